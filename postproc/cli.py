@@ -1,0 +1,34 @@
+"""The `couette` command: render/run scenes, analyze trajectories, run models.
+
+Each sub-command lives in the module that does its work; this file only wires them.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="couette", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    from inputs import cli as scene_cli
+    from postproc import analyze
+    from postproc.models import cli as model_cli
+
+    scene_cli.add_parsers(sub)  # render, run
+    analyze.add_parser(sub)  # analyze
+    model_cli.add_parser(sub)  # model walk | model moments
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, FileNotFoundError) as exc:  # bad input: one clear line, no traceback
+        print(f"couette {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+"""Tracks: grain trajectories in the cell's polar frame, the common input of every analysis.
+
+Units: lengths in mean diameters d, times in seconds of the paper's clock.
+r = R - R_i is the distance from the wheel surface outward; theta is unwrapped
+(continuous across +-pi) and increases along the wheel's motion.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Tracks:
+    """Flowing grains' positions, frames x grains, in polar coordinates about the wheel centre.
+
+    Attributes
+    ----------
+    r : (n_frames, n_grains) float64, R - R_i in d
+    theta : (n_frames, n_grains) float64, unwrapped angle in rad, positive along the wheel's motion
+    wheel_radius : R_i in d (the wheel's surface, where r = 0)
+    frame_dt : time between frames in paper seconds
+    ids : (n_grains,) grain ids
+    diameter : (n_grains,) grain diameters in d (NaN where unknown)
+    meta : free-form provenance (source file, units conversion, ...)
+    """
+
+    r: np.ndarray
+    theta: np.ndarray
+    wheel_radius: float
+    frame_dt: float
+    ids: np.ndarray
+    diameter: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.r = np.asarray(self.r, dtype=np.float64)
+        self.theta = np.asarray(self.theta, dtype=np.float64)
+        if self.r.shape != self.theta.shape or self.r.ndim != 2:
+            raise ValueError(f"r and theta must both be (frames, grains); got {self.r.shape} and {self.theta.shape}")
+        if not (self.frame_dt > 0):
+            raise ValueError(f"frame_dt must be > 0 s, got {self.frame_dt}")
+        if not (self.wheel_radius > 0):
+            raise ValueError(f"wheel_radius must be > 0 d, got {self.wheel_radius}")
+        self.ids = np.asarray(self.ids)
+        self.diameter = np.asarray(self.diameter, dtype=np.float64)
+
+    @property
+    def n_frames(self) -> int:
+        return self.r.shape[0]
+
+    @property
+    def n_grains(self) -> int:
+        return self.r.shape[1]
+
+    @property
+    def R(self) -> np.ndarray:
+        """Distance from the wheel centre, in d."""
+        return self.r + self.wheel_radius
+
+    @property
+    def times(self) -> np.ndarray:
+        """Frame times in paper seconds, starting at 0."""
+        return np.arange(self.n_frames) * self.frame_dt
+
+    @classmethod
+    def from_cartesian(cls, x, y, center, wheel_radius, frame_dt, ids, diameter, sense=+1, meta=None):
+        """Build from cartesian positions (frames x grains, in d) about `center` (in d).
+
+        sense = +1 if the wheel turns counter-clockwise (theta grows with the math angle), -1 if clockwise.
+        """
+        if sense not in (1, -1):
+            raise ValueError(f"sense must be +1 (counter-clockwise) or -1 (clockwise), got {sense}")
+        dx = np.asarray(x, dtype=np.float64) - center[0]
+        dy = np.asarray(y, dtype=np.float64) - center[1]
+        R = np.hypot(dx, dy)
+        theta = np.unwrap(np.arctan2(dy, dx), axis=0) * sense
+        return cls(r=R - wheel_radius, theta=theta, wheel_radius=wheel_radius, frame_dt=frame_dt,
+                   ids=ids, diameter=diameter, meta=dict(meta or {}))
