@@ -1,0 +1,64 @@
+"""`couette render` and `couette run`: a scene config to decks, decks to LAMMPS output."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .engine import LAUNCHERS, STAGE_OUTPUTS, run_stage
+from .render import STAGES, write_run_dir
+from .scene import PRESETS, Scene, load_config, validate
+
+
+def _render(args) -> int:
+    config = load_config(preset=args.preset, config_path=args.config)
+    if args.ranks is not None:
+        config["run"]["ranks"] = args.ranks
+    scene = Scene(config)
+    out = write_run_dir(scene, args.out, force=args.force)
+    s = scene.summary()
+    print(f"couette render: {out}: {s['n_flow']} grains ({s['n_small']} small, {s['n_large']} large), "
+          f"{s['n_wheel_teeth']} wheel + {s['n_ring_teeth']} ring teeth, area fraction {s['area_fraction_built']:.4f}, "
+          f"dt = {s['dt']:.3g} (t_c/{1 / config['time']['dt_over_tc']:.0f}), frame dt = {s['frame_dt_s']:.4g} s, "
+          f"{s['production_frames']} production frames")
+    return 0
+
+
+def _run(args) -> int:
+    run_dir = Path(args.run_dir)
+    meta = run_dir / "scene.json"
+    if not meta.is_file():
+        raise FileNotFoundError(f"{meta} does not exist; render the scene first (couette render --out {run_dir})")
+    scene = Scene(validate(json.loads(meta.read_text())["config"]))
+    stages = STAGES if args.stage == "all" else (args.stage,)
+    ranks = args.ranks or scene.config["run"]["ranks"]
+    for stage in stages:
+        done = [f for f in STAGE_OUTPUTS[stage] if (run_dir / f).exists()]
+        if done and not args.force:
+            raise FileExistsError(f"{run_dir}: stage {stage} already wrote {', '.join(done)}; pass --force to run it again")
+        result = run_stage(run_dir, stage, ranks=ranks, launcher=args.launcher,
+                           expect_steps=scene.stage_end_step(stage), expect_atoms=scene.n_atoms, echo=not args.quiet)
+        record = {"stage": stage, "ranks": ranks, "wall_s": result.wall_s, "steps": result.steps,
+                  "atoms": result.atoms, "atom_steps_per_s": result.atom_steps_per_s}
+        (run_dir / f"timing.{stage}.json").write_text(json.dumps(record, indent=2) + "\n")
+        print(f"couette run: {stage} done in {result.wall_s:.1f} s ({result.steps} steps, {result.atoms} atoms, "
+              f"{(result.atom_steps_per_s or 0) / 1e6:.2f} M atom-steps/s on {ranks} rank(s)); log {result.log}")
+    return 0
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("render", help="render a scene preset/config into LAMMPS decks")
+    p.add_argument("--preset", choices=PRESETS, help="a built-in preset (default: the config's `base`, else tiny)")
+    p.add_argument("--config", help="a YAML scene config; its keys override the preset's")
+    p.add_argument("--ranks", type=int, help="MPI ranks to record in the run (overrides run.ranks)")
+    p.add_argument("--out", required=True, help="run directory to write decks, scene.json and run.yaml into")
+    p.add_argument("--force", action="store_true", help="overwrite decks already in --out")
+    p.set_defaults(func=_render)
+
+    p = sub.add_parser("run", help="run a rendered scene's LAMMPS stages")
+    p.add_argument("run_dir", help="a directory written by `couette render`")
+    p.add_argument("--stage", choices=STAGES + ("all",), default="all")
+    p.add_argument("--ranks", type=int, help="MPI ranks (default: the scene's run.ranks)")
+    p.add_argument("--launcher", choices=LAUNCHERS, default="mpirun", help="MPI launcher when ranks > 1")
+    p.add_argument("--force", action="store_true", help="run a stage again even if its outputs exist")
+    p.add_argument("--quiet", action="store_true", help="do not echo LAMMPS's screen output")
+    p.set_defaults(func=_run)

@@ -1,0 +1,174 @@
+"""Run rendered decks with LAMMPS from the PyPI wheel, and check that each stage really finished.
+
+A LAMMPS ERROR fails the stage with LAMMPS's own line; a stage that exits 0 but stops early
+(fewer steps than asked, atoms lost) fails too. MPI comes from the `mpich` wheel, whose
+libmpi.so.12 the wheel's liblammps.so needs: `lmp` finds it by itself, the in-process
+`lammps.lammps()` does after `load_mpi()`.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+LAUNCHERS = ("mpirun", "srun")
+STAGE_OUTPUTS = {
+    "prepare": ("prepared.restart", "system.data"),
+    "shear": ("steady.restart",),
+    "produce": ("traj.dcd", "produced.restart"),
+}
+
+
+class LammpsError(RuntimeError):
+    """A LAMMPS stage that failed or ended early; the message carries LAMMPS's own line."""
+
+
+def mpi_library_dir() -> Path:
+    """The folder holding the mpich wheel's libmpi.so.12."""
+    try:
+        files = metadata.files("mpich") or []
+    except metadata.PackageNotFoundError as exc:
+        raise LammpsError("the mpich wheel is not installed: pip install mpich") from exc
+    for f in files:
+        if f.name.startswith("libmpi.so"):
+            return Path(f.locate()).resolve().parent
+    raise LammpsError("the mpich wheel has no libmpi.so")
+
+
+def load_mpi() -> None:
+    """Make libmpi.so.12 loadable for an in-process `lammps.lammps()` (no LD_LIBRARY_PATH needed)."""
+    lib = mpi_library_dir() / "libmpi.so.12"
+    ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
+
+
+def lammps_library(*cmdargs: str):
+    """An in-process LAMMPS instance (python module), with MPI found from the mpich wheel."""
+    load_mpi()
+    import lammps  # noqa: PLC0415  (import after libmpi is loaded)
+
+    return lammps.lammps(cmdargs=list(cmdargs) or ["-log", "none", "-screen", "none"])
+
+
+def _bin(name: str) -> str:
+    here = Path(sys.prefix) / "bin" / name
+    if here.exists():
+        return str(here)
+    found = shutil.which(name)
+    if not found:
+        raise LammpsError(f"{name} not found in {here.parent} or on PATH; install the project (pip install .)")
+    return found
+
+
+def lammps_command(ranks: int = 1, launcher: str = "mpirun") -> list[str]:
+    """The command line that starts LAMMPS on `ranks` MPI ranks."""
+    if not isinstance(ranks, int) or ranks < 1:
+        raise ValueError(f"ranks = {ranks!r}: must be an integer >= 1")
+    if launcher not in LAUNCHERS:
+        raise ValueError(f"launcher = {launcher!r}: must be one of {', '.join(LAUNCHERS)}")
+    lmp = _bin("lmp")
+    if ranks == 1:
+        return [lmp]
+    if launcher == "srun":
+        return ["srun", "-n", str(ranks), lmp]
+    env_dir = str(mpi_library_dir())
+    os.environ["LD_LIBRARY_PATH"] = ":".join(p for p in (os.environ.get("LD_LIBRARY_PATH"), env_dir) if p)
+    return [_bin("mpirun"), "-np", str(ranks), lmp]
+
+
+@dataclass
+class StageResult:
+    stage: str
+    wall_s: float
+    steps: int
+    atoms: int
+    atom_steps_per_s: float | None
+    log: Path
+
+
+_THERMO_HEADER = re.compile(r"^\s*Step\s")
+_LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+
+
+def _error_line(*texts: str) -> str | None:
+    for text in texts:
+        for line in text.splitlines():
+            if "ERROR" in line and not line.lstrip().startswith(("if ", "print")):
+                return line.strip()
+    return None
+
+
+def parse_log(text: str) -> dict:
+    """Last thermo step, atom counts seen in thermo, loop timings, and whether LAMMPS reached its end."""
+    steps, atoms, loops = [], set(), []
+    cols = None
+    for line in text.splitlines():
+        if _THERMO_HEADER.match(line):
+            cols = line.split()
+            continue
+        m = _LOOP.match(line)
+        if m:
+            loops.append((float(m.group(1)), int(m.group(3)), int(m.group(4))))
+            cols = None
+            continue
+        if cols:
+            parts = line.split()
+            if len(parts) == len(cols) and parts[0].lstrip("-").isdigit():
+                steps.append(int(parts[0]))
+                if "Atoms" in cols:
+                    atoms.add(int(float(parts[cols.index("Atoms")])))
+            else:
+                cols = None
+    return {"last_step": steps[-1] if steps else None, "atoms": atoms, "loops": loops,
+            "finished": "Total wall time" in text}
+
+
+def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "mpirun",
+              expect_steps: int | None = None, expect_atoms: int | None = None, echo: bool = True) -> StageResult:
+    """Run in.<stage>.lmp in run_dir, writing log.<stage>.lammps; raise LammpsError unless it completed.
+
+    expect_steps: the stage's final timestep (checked against the last thermo line);
+    expect_atoms: the atom count every thermo line must show (no grain lost).
+    """
+    run_dir = Path(run_dir)
+    deck = run_dir / f"in.{stage}.lmp"
+    if not deck.is_file():
+        raise FileNotFoundError(f"{deck} does not exist; render the scene first (couette render)")
+    log = run_dir / f"log.{stage}.lammps"
+    cmd = lammps_command(ranks, launcher) + ["-in", deck.name, "-log", log.name, "-nocite"]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    screen = []
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        screen.append(line)
+        if echo:
+            sys.stdout.write(line)
+    rc = proc.wait()
+    wall = time.perf_counter() - t0
+    screen_text = "".join(screen)
+    log_text = log.read_text() if log.exists() else ""
+    err = _error_line(log_text, screen_text)
+    if rc != 0 or err:
+        tail = "\n".join(screen_text.splitlines()[-5:])
+        raise LammpsError(f"LAMMPS stage {stage} failed (exit {rc}) in {run_dir}: {err or tail}")
+    info = parse_log(log_text)
+    if not info["finished"]:
+        raise LammpsError(f"LAMMPS stage {stage} ended without 'Total wall time' in {log}: the run stopped early")
+    if expect_steps is not None and info["last_step"] != expect_steps:
+        raise LammpsError(f"LAMMPS stage {stage} stopped at step {info['last_step']}, expected {expect_steps} "
+                          f"(a run that ends early with exit code 0, e.g. fix halt): see {log}")
+    if expect_atoms is not None and info["atoms"] - {expect_atoms}:
+        raise LammpsError(f"LAMMPS stage {stage} lost grains: thermo shows atom counts {sorted(info['atoms'])}, "
+                          f"expected {expect_atoms} throughout: see {log}")
+    steps = sum(n for _, n, _ in info["loops"])
+    loop_t = sum(t for t, _, _ in info["loops"])
+    natoms = info["loops"][-1][2] if info["loops"] else 0
+    rate = steps * natoms / loop_t if loop_t > 0 else None
+    return StageResult(stage, wall, steps, natoms, rate, log)

@@ -1,0 +1,123 @@
+"""Render a validated scene into LAMMPS decks (prepare, shear, produce) and the run's metadata.
+
+Only numbers and names from fixed sets reach a deck: every template value is checked here
+(finite int/float, or a string from ALLOWED_NAMES) before jinja2 sees it.
+"""
+from __future__ import annotations
+
+import json
+import math
+from numbers import Real
+from pathlib import Path
+
+import jinja2
+import yaml
+
+from .scene import FLOW_TYPES, RING_TYPE, WHEEL_TYPE, Scene
+
+STAGES = ("prepare", "shear", "produce")
+ALLOWED_NAMES = {"contact_model": {"hooke", "hertz"}}
+
+
+def deck_values(scene: Scene) -> dict:
+    """Every value a deck template uses, in sim units (length d, lj time)."""
+    c = scene.config
+    grow_from = c["protocol"]["grow_from"]
+    values = {
+        "n_wheel": scene.n_wheel, "n_ring": scene.n_ring, "n_flow": scene.n_flow, "n_small": scene.n_small,
+        "wheel_tooth_radius": scene.wheel_tooth_radius, "ring_tooth_radius": scene.ring_tooth_radius,
+        "box_half": scene.ring_tooth_radius + c["walls"]["tooth_diameter"] + 1.0,
+        "insert_inner": c["geometry"]["wheel_radius"] + 0.5 * grow_from * scene.d_large,
+        "insert_outer": c["geometry"]["ring_radius"] - 0.5 * grow_from * scene.d_large,
+        "insert_overlap": grow_from * scene.d_large,
+        "large_fraction": scene.n_large / scene.n_flow,
+        "d_small_start": grow_from * scene.d_small, "d_large_start": grow_from * scene.d_large,
+        "grow_factor": 1.0 / grow_from,
+        "tooth_diameter": c["walls"]["tooth_diameter"], "density": c["grains"]["density"],
+        "seed": c["protocol"]["seed"],
+        "contact_model": c["contact"]["model"],
+        "kn": c["contact"]["kn"], "kt": c["contact"]["kn"] * c["contact"]["kt_over_kn"],
+        "restitution": c["contact"]["restitution"], "friction": c["contact"]["friction"],
+        "skin": 0.3 * scene.d_large,
+        "wheel_type": WHEEL_TYPE, "ring_type": RING_TYPE,
+        "dt": scene.dt,
+        "damp_prepare": 1.0 / (200.0 * scene.contact_time) * c["grains"]["density"],
+        "grow_steps": c["protocol"]["grow_steps"], "relax_steps": c["protocol"]["relax_steps"],
+        "thermo_every": c["output"]["thermo_every"],
+        "wheel_speed": c["drive"]["wheel_speed"], "wheel_period": scene.wheel_period,
+        "shear_steps": scene.shear_steps,
+        "frame_every": scene.frame_every, "frame_dt_s": scene.frame_dt,
+        "production_steps": scene.production_steps,
+    }
+    return values
+
+
+def _checked(values: dict) -> dict:
+    out = {}
+    for key, value in values.items():
+        if isinstance(value, bool):
+            raise TypeError(f"deck value {key} is a bool; decks take numbers or names from fixed sets")
+        if isinstance(value, Real):
+            if not math.isfinite(value):
+                raise ValueError(f"deck value {key} = {value} is not finite")
+            out[key] = value
+        elif isinstance(value, str) and value in ALLOWED_NAMES.get(key, ()):
+            out[key] = value
+        else:
+            raise ValueError(f"deck value {key} = {value!r} is neither a number nor one of {sorted(ALLOWED_NAMES.get(key, ()))}")
+    out["flow_types"] = " ".join(str(int(t)) for t in FLOW_TYPES)
+    return out
+
+
+def _env() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("inputs", "templates"),
+        undefined=jinja2.StrictUndefined, keep_trailing_newline=True, autoescape=False)
+
+
+def render_decks(scene: Scene) -> dict[str, str]:
+    """Deck text per stage."""
+    values = _checked(deck_values(scene))
+    values["name"] = scene.config["name"]  # validated by the schema: ^[A-Za-z0-9_-]{1,40}$, used only in a comment
+    env = _env()
+    return {stage: env.get_template(f"{stage}.in").render(**values) for stage in STAGES}
+
+
+def run_metadata(scene: Scene) -> dict:
+    """run.yaml: what an analysis needs to read this run's trajectory (geometry in sim units = d)."""
+    return {
+        "trajectory": "traj.dcd",
+        "topology": "system.data",
+        "center": [0.0, 0.0],
+        "wheel_radius": float(scene.config["geometry"]["wheel_radius"]),
+        "ring_radius": float(scene.config["geometry"]["ring_radius"]),
+        "diameter": 1.0,
+        "frame_dt": float(scene.frame_dt),
+        "sense": 1,
+        "flow_types": list(FLOW_TYPES),
+        "wall_types": [WHEEL_TYPE, RING_TYPE],
+        "wheel_speed_d_per_s": float(scene.paper_v0),
+        "paper_seconds_per_sim_time": float(scene.paper_seconds_per_sim_time),
+        "dt_sim": float(scene.dt),
+        "frame_every": int(scene.frame_every),
+        "n_flow": int(scene.n_flow),
+        "n_atoms": int(scene.n_atoms),
+        "scene": scene.config["name"],
+    }
+
+
+def write_run_dir(scene: Scene, out: str | Path, force: bool = False) -> Path:
+    """Write in.<stage>.lmp, scene.json (config + derived numbers) and run.yaml into `out`.
+
+    Refuses to overwrite a directory that already holds decks unless force=True.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    existing = [p.name for p in out.glob("in.*.lmp")]
+    if existing and not force:
+        raise FileExistsError(f"{out} already holds decks ({', '.join(sorted(existing))}); pass --force to overwrite")
+    for stage, text in render_decks(scene).items():
+        (out / f"in.{stage}.lmp").write_text(text)
+    (out / "scene.json").write_text(json.dumps({"config": scene.config, "derived": scene.summary()}, indent=2) + "\n")
+    (out / "run.yaml").write_text(yaml.safe_dump(run_metadata(scene), sort_keys=False))
+    return out

@@ -1,0 +1,255 @@
+"""Scene config: load a preset or a user config, validate it, derive the numbers a deck needs.
+
+Lengths in mean diameters d (d = (d_S + d_L)/2 = 1 sim length unit), masses from a 2D
+density per d^2, sim time in LAMMPS lj units; the paper's clock in seconds is reached
+through the wheel's surface speed: t_paper = t_sim * V_sim / V_0, V_0 = 2 pi f R_i,paper.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from importlib import resources
+from pathlib import Path
+
+import jsonschema
+import yaml
+
+PRESETS = ("tiny", "small", "paper")
+PAPER_WHEEL_RADIUS_D = 44.6  # R_i = 20.5 cm / 0.46 cm (paper, section II)
+FLOW_TYPES = (1, 2)  # small, large
+WHEEL_TYPE, RING_TYPE = 3, 4
+
+
+class SceneError(ValueError):
+    """A config value outside its allowed range, named by its field."""
+
+
+def _schema() -> dict:
+    return json.loads(resources.files("inputs").joinpath("scene.schema.json").read_text())
+
+
+def preset_path(name: str) -> Path:
+    if name not in PRESETS:
+        raise SceneError(f"preset = {name!r}: must be one of {', '.join(PRESETS)}")
+    return Path(str(resources.files("inputs").joinpath("presets", f"{name}.yaml")))
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _describe(error: jsonschema.ValidationError, schema: dict) -> str:
+    path = ".".join(str(p) for p in error.absolute_path) or "(top level)"
+    sub = schema
+    for p in error.absolute_path:
+        sub = sub.get("properties", {}).get(str(p), {})
+    bounds = []
+    for key, word in (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="), ("exclusiveMaximum", "<")):
+        if key in sub:
+            bounds.append(f"{word} {sub[key]}")
+    allowed = f"allowed: {' and '.join(bounds)}" if bounds else ""
+    if "enum" in sub:
+        allowed = f"allowed: one of {', '.join(map(str, sub['enum']))}"
+    if error.validator == "additionalProperties":
+        allowed = f"allowed keys: {', '.join(sorted(sub.get('properties', {})))}"
+    what = sub.get("description", "")
+    msg = f"{path}: {error.message}"
+    if allowed:
+        msg += f" ({allowed})"
+    if what:
+        msg += f" -- {what}"
+    return msg
+
+
+def validate(config: dict) -> dict:
+    """Check a merged config against the schema and the cross-field rules; return it unchanged."""
+    schema = _schema()
+    validator = jsonschema.Draft202012Validator(schema)
+    errors = sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path))
+    if errors:
+        raise SceneError("invalid scene config:\n  " + "\n  ".join(_describe(e, schema) for e in errors))
+    g, gr, w = config["geometry"], config["grains"], config["walls"]
+    if g["ring_radius"] < g["wheel_radius"] + 4.0:
+        raise SceneError(
+            f"geometry.ring_radius = {g['ring_radius']}: must be >= geometry.wheel_radius + 4 d "
+            f"= {g['wheel_radius'] + 4.0} so that grains fit between wheel and ring")
+    if not gr["small_diameter"] <= gr["large_diameter"]:
+        raise SceneError(f"grains.small_diameter = {gr['small_diameter']}: must be <= grains.large_diameter = {gr['large_diameter']}")
+    if w["tooth_diameter"] >= g["wheel_radius"]:
+        raise SceneError(f"walls.tooth_diameter = {w['tooth_diameter']}: must be < geometry.wheel_radius = {g['wheel_radius']}")
+    return config
+
+
+def load_config(preset: str | None = None, config_path: str | Path | None = None, overrides: dict | None = None) -> dict:
+    """Merge preset <- config file (its `base` key names the preset) <- overrides, then validate."""
+    user = {}
+    if config_path is not None:
+        path = Path(config_path)
+        if not path.is_file():
+            raise FileNotFoundError(f"config file {path} does not exist")
+        user = yaml.safe_load(path.read_text()) or {}
+        if not isinstance(user, dict):
+            raise SceneError(f"{path}: a scene config must be a mapping of sections, got {type(user).__name__}")
+    base_name = preset or user.get("base") or "tiny"
+    base = yaml.safe_load(preset_path(base_name).read_text())
+    config = _merge(base, user)
+    if overrides:
+        config = _merge(config, overrides)
+    config.pop("base", None)
+    return validate(config)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Derived numbers of a validated config (sim units: length d, lj time)."""
+
+    config: dict
+
+    # --- grains ---
+    @property
+    def d_small(self) -> float:
+        g = self.config["grains"]
+        return 2.0 * g["small_diameter"] / (g["small_diameter"] + g["large_diameter"])
+
+    @property
+    def d_large(self) -> float:
+        return 2.0 - self.d_small
+
+    @property
+    def annulus_area(self) -> float:
+        g = self.config["geometry"]
+        return math.pi * (g["ring_radius"] ** 2 - g["wheel_radius"] ** 2)
+
+    @property
+    def small_fraction(self) -> Fraction:
+        return Fraction(self.config["grains"]["small_fraction"]).limit_denominator(100)
+
+    @property
+    def n_flow(self) -> int:
+        """Number of flowing grains giving the target area fraction, a multiple of the fraction's denominator."""
+        f = self.small_fraction
+        mean_area = math.pi / 4 * (float(f) * self.d_small ** 2 + (1 - float(f)) * self.d_large ** 2)
+        n = self.config["grains"]["area_fraction"] * self.annulus_area / mean_area
+        q = f.denominator
+        return max(q, int(round(n / q)) * q)
+
+    @property
+    def n_large(self) -> int:
+        return self.n_flow - int(self.n_flow * self.small_fraction)
+
+    @property
+    def n_small(self) -> int:
+        return self.n_flow - self.n_large
+
+    @property
+    def area_fraction(self) -> float:
+        """Area fraction actually built (differs from the target by the integer rounding of n_flow)."""
+        return math.pi / 4 * (self.n_small * self.d_small ** 2 + self.n_large * self.d_large ** 2) / self.annulus_area
+
+    # --- walls ---
+    @property
+    def wheel_tooth_radius(self) -> float:
+        return self.config["geometry"]["wheel_radius"] - 0.5 * self.config["walls"]["tooth_diameter"]
+
+    @property
+    def ring_tooth_radius(self) -> float:
+        return self.config["geometry"]["ring_radius"] + 0.5 * self.config["walls"]["tooth_diameter"]
+
+    def _n_teeth(self, radius: float) -> int:
+        w = self.config["walls"]
+        return int(math.floor(2 * math.pi * radius / (w["tooth_diameter"] + w["tooth_gap"])))
+
+    @property
+    def n_wheel(self) -> int:
+        return self._n_teeth(self.wheel_tooth_radius)
+
+    @property
+    def n_ring(self) -> int:
+        return self._n_teeth(self.ring_tooth_radius)
+
+    @property
+    def n_atoms(self) -> int:
+        return self.n_flow + self.n_wheel + self.n_ring
+
+    # --- time ---
+    @property
+    def contact_time(self) -> float:
+        """Binary contact time of two small grains (hooke, with restitution damping), sim time."""
+        c, g = self.config["contact"], self.config["grains"]
+        m = g["density"] * math.pi / 4 * self.d_small ** 2
+        m_eff = m / 2
+        ln_e = math.log(c["restitution"])
+        zeta2 = ln_e ** 2 / (math.pi ** 2 + ln_e ** 2)
+        omega0 = math.sqrt(c["kn"] / m_eff)
+        return math.pi / (omega0 * math.sqrt(1.0 - zeta2))
+
+    @property
+    def dt(self) -> float:
+        return self.contact_time * self.config["time"]["dt_over_tc"]
+
+    @property
+    def wheel_period(self) -> float:
+        """Sim time for one wheel revolution (surface at R_i moves at wheel_speed)."""
+        return 2 * math.pi * self.config["geometry"]["wheel_radius"] / self.config["drive"]["wheel_speed"]
+
+    @property
+    def paper_v0(self) -> float:
+        """The paper's wheel surface speed V_0 in d/s at the configured frequency (0.28 d/s at 1 mHz)."""
+        return 2 * math.pi * self.config["drive"]["paper_frequency_mhz"] * 1e-3 * PAPER_WHEEL_RADIUS_D
+
+    @property
+    def paper_seconds_per_sim_time(self) -> float:
+        return self.config["drive"]["wheel_speed"] / self.paper_v0
+
+    @property
+    def frame_every(self) -> int:
+        """Steps between frames, from output.frame_dt_s (paper seconds)."""
+        return max(1, int(round(self.config["output"]["frame_dt_s"] / (self.dt * self.paper_seconds_per_sim_time))))
+
+    @property
+    def frame_dt(self) -> float:
+        """The frame interval actually used, paper seconds (the integer step count is the source of truth)."""
+        return self.frame_every * self.dt * self.paper_seconds_per_sim_time
+
+    @property
+    def production_frames(self) -> int:
+        return max(2, int(round(self.config["protocol"]["production_s"] / self.frame_dt)))
+
+    @property
+    def production_steps(self) -> int:
+        return self.production_frames * self.frame_every
+
+    @property
+    def shear_steps(self) -> int:
+        return int(round(self.config["protocol"]["shear_revolutions"] * self.wheel_period / self.dt))
+
+    def stage_end_step(self, stage: str) -> int:
+        """The timestep at which each stage's last run ends (production restarts its clock at 0)."""
+        p = self.config["protocol"]
+        prepared = p["grow_steps"] + p["relax_steps"]
+        return {"prepare": prepared, "shear": prepared + self.shear_steps, "produce": self.production_steps}[stage]
+
+    def summary(self) -> dict:
+        """Numbers worth reporting, JSON-ready."""
+        return {
+            "n_flow": self.n_flow, "n_small": self.n_small, "n_large": self.n_large,
+            "n_wheel_teeth": self.n_wheel, "n_ring_teeth": self.n_ring, "n_atoms": self.n_atoms,
+            "d_small": self.d_small, "d_large": self.d_large,
+            "area_fraction_target": self.config["grains"]["area_fraction"], "area_fraction_built": self.area_fraction,
+            "contact_time": self.contact_time, "dt": self.dt, "wheel_period": self.wheel_period,
+            "wheel_angular_speed": 2 * math.pi / self.wheel_period,
+            "paper_v0_d_per_s": self.paper_v0, "paper_seconds_per_sim_time": self.paper_seconds_per_sim_time,
+            "frame_every": self.frame_every, "frame_dt_s": self.frame_dt,
+            "production_frames": self.production_frames, "production_steps": self.production_steps,
+            "shear_steps": self.shear_steps,
+            "stage_end_step": {st: self.stage_end_step(st) for st in ("prepare", "shear", "produce")},
+        }
