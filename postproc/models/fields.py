@@ -1,0 +1,226 @@
+"""Mean flow and diffusivity fields over r, shared by the random walk and the moment solver.
+
+Units: r in mean grain diameters d (distance from the wheel surface, r >= 0), time in paper
+seconds, velocities in d/s, shear rates in 1/s, diffusivities in d^2/s. x is the tangential
+direction (R*theta) along the wheel's motion, so the paper's v(r) > 0 decreases with r and the
+local shear rate is gamma_dot(r) = -dv/dr >= 0.
+
+The paper's random walk (section IV) ties the step lengths to the local shear rate,
+L_r = c1 gamma_dot^(1/2), L_theta = c2 gamma_dot^(1/2) every tau, i.e. an Ito diffusivity
+D = L^2 / (2 tau): with tau = 1 s, c1 = 0.48, c2 = 0.66 this is D_rr = 0.115 gamma_dot and
+D_tt = 0.218 gamma_dot, close to the measured 0.108 and 0.223 gamma_dot (Fig. 9), so tau = 1 s is
+the default step time here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+from scipy.interpolate import PchipInterpolator
+
+#: Paper defaults (numbers.md): V0 at f = 1 mHz, exponential fit of Fig. 2, walk constants of Fig. 11.
+PAPER_V0 = 0.28  # d/s
+PAPER_EXP = (1.071, 0.521)  # v/V0 = A exp(-k r)
+PAPER_GAUSS = (0.925, 0.284, 0.0534)  # v/V0 = A exp(-b r - c r^2)
+PAPER_C1, PAPER_C2 = 0.48, 0.66  # d s^(1/2)
+DEFAULT_TAU = 1.0  # s
+
+Array = np.ndarray
+
+
+def _const(value: float) -> Callable[[Array], Array]:
+    return lambda r: np.full(np.shape(r), float(value))
+
+
+@dataclass(frozen=True)
+class Fields:
+    """v(r) in d/s and the diffusivity tensor D_rr, D_tt, D_rt (d^2/s) as vectorised callables of r (d).
+
+    shear_rate(r) = -dv/dr in 1/s. D_rt is the r-x cross term (0 if None). `label` is free text for
+    provenance. Any callable must accept a numpy array and return an array of the same shape.
+    """
+
+    v: Callable[[Array], Array]
+    shear_rate: Callable[[Array], Array]
+    D_rr: Callable[[Array], Array]
+    D_tt: Callable[[Array], Array]
+    D_rt: Callable[[Array], Array] | None = None
+    label: str = ""
+    fused: Callable[[Array], tuple] | None = None  # optional r -> (v, D_rr, D_tt) sharing work (speed only)
+
+    def evaluate(self, r):
+        """(v, D_rr, D_tt) at r, as float arrays; uses `fused` when given (one exp for the paper's walk)."""
+        if self.fused is not None:
+            return self.fused(r)
+        return (np.asarray(self.v(r), float), np.asarray(self.D_rr(r), float), np.asarray(self.D_tt(r), float))
+
+    def with_diffusivity(self, D_rr, D_tt, D_rt=None, label: str | None = None) -> "Fields":
+        """Same flow, new diffusivity callables."""
+        return replace(self, D_rr=D_rr, D_tt=D_tt, D_rt=D_rt, label=label or self.label, fused=None)
+
+    def without_flow(self) -> "Fields":
+        """Same diffusivities with v = 0 (used for the 'current' flow removal)."""
+        return replace(self, v=_const(0.0), shear_rate=_const(0.0), label=self.label + " (no flow)", fused=None)
+
+
+# ----------------------------------------------------------------------------- velocity profiles
+
+def exponential_profile(V0: float = PAPER_V0, A: float = PAPER_EXP[0], k: float = PAPER_EXP[1]):
+    """v(r) = V0 A exp(-k r) (d/s) and gamma_dot = k v (1/s); paper Fig. 2 defaults."""
+    _check_pos("V0", V0), _check_pos("k", k)
+    return (lambda r: V0 * A * np.exp(-k * np.asarray(r, float)),
+            lambda r: k * V0 * A * np.exp(-k * np.asarray(r, float)))
+
+
+def gaussian_profile(V0: float = PAPER_V0, A: float = PAPER_GAUSS[0], b: float = PAPER_GAUSS[1],
+                     c: float = PAPER_GAUSS[2]):
+    """v(r) = V0 A exp(-b r - c r^2) (d/s), gamma_dot = (b + 2 c r) v; paper Fig. 2 gaussian fit."""
+    _check_pos("V0", V0)
+
+    def v(r):
+        r = np.asarray(r, float)
+        return V0 * A * np.exp(-b * r - c * r * r)
+
+    return v, lambda r: (b + 2 * c * np.asarray(r, float)) * v(r)
+
+
+def uniform_shear_profile(shear_rate: float, v_wall: float = 0.0):
+    """v(r) = v_wall - shear_rate * r (d/s): uniform shear, gamma_dot = shear_rate (1/s) everywhere."""
+    return (lambda r: v_wall - shear_rate * np.asarray(r, float)), _const(shear_rate)
+
+
+def table_profile(r_mid, v_theta):
+    """v(r) from a measured table (profile.csv columns r_mid in d, v_theta in d/s).
+
+    Interpolated with a monotone PCHIP spline (scipy) so that gamma_dot = -dv/dr is the spline's
+    derivative and does not oscillate; beyond the table v is held at its end values (gamma_dot = 0
+    there). gamma_dot is clipped at 0 from below (a noisy table can locally increase).
+    """
+    r_mid = np.asarray(r_mid, float)
+    v_theta = np.asarray(v_theta, float)
+    ok = np.isfinite(r_mid) & np.isfinite(v_theta)
+    r_mid, v_theta = r_mid[ok], v_theta[ok]
+    order = np.argsort(r_mid)
+    r_mid, v_theta = r_mid[order], v_theta[order]
+    if r_mid.size < 2:
+        raise ValueError(f"profile table needs >= 2 finite rows (r_mid, v_theta), got {r_mid.size}")
+    spline = PchipInterpolator(r_mid, v_theta, extrapolate=False)
+    dspline = spline.derivative()
+    lo, hi = r_mid[0], r_mid[-1]
+
+    def v(r):
+        rc = np.clip(np.asarray(r, float), lo, hi)
+        return spline(rc)
+
+    def g(r):
+        r = np.asarray(r, float)
+        out = -dspline(np.clip(r, lo, hi))
+        out = np.where((r < lo) | (r > hi), 0.0, out)
+        return np.clip(out, 0.0, None)
+
+    return v, g
+
+
+def read_profile_csv(path) -> tuple[Callable, Callable]:
+    """Read profile.csv (columns r_mid [d], v_theta [d/s]) into (v, gamma_dot) callables."""
+    df = pd.read_csv(Path(path))
+    for col in ("r_mid", "v_theta"):
+        if col not in df:
+            raise ValueError(f"profile table {path} lacks column {col!r} (needs r_mid, v_theta)")
+    return table_profile(df["r_mid"].to_numpy(), df["v_theta"].to_numpy())
+
+
+# ----------------------------------------------------------------------------- field builders
+
+def paper_walk_fields(profile: str = "exponential", V0: float = PAPER_V0, c1: float = PAPER_C1,
+                      c2: float = PAPER_C2, tau: float = DEFAULT_TAU, frozen_shear_rate: float | None = None,
+                      profile_csv=None) -> Fields:
+    """The paper's random-walk fields: v(r) from `profile`, D_rr = c1^2 gamma_dot/(2 tau), D_tt = c2^2 gamma_dot/(2 tau).
+
+    profile: "exponential" or "gaussian" (paper Fig. 2 fits scaled by V0 in d/s) or "table" with
+    `profile_csv` a profile.csv path. c1, c2 in d s^(1/2) (step length per sqrt(gamma_dot)), tau in s.
+    frozen_shear_rate (1/s): if given, the step lengths use this constant gamma_dot everywhere (the
+    paper's "gamma_dot made uniform" check) while the walker is still advected by v(r).
+    """
+    _check_pos("c1", c1, allow_zero=True), _check_pos("c2", c2, allow_zero=True), _check_pos("tau", tau)
+    if profile == "exponential":
+        v, g = exponential_profile(V0)
+    elif profile == "gaussian":
+        v, g = gaussian_profile(V0)
+    elif profile == "table":
+        if profile_csv is None:
+            raise ValueError("profile 'table' needs profile_csv (a profile.csv with r_mid, v_theta)")
+        v, g = read_profile_csv(profile_csv)
+    else:
+        raise ValueError(f"profile must be one of exponential, gaussian, table; got {profile!r}")
+    gd = g if frozen_shear_rate is None else _const(frozen_shear_rate)
+    a_r, a_t = c1 * c1 / (2 * tau), c2 * c2 / (2 * tau)
+    fused = None
+    if profile == "exponential" and frozen_shear_rate is None:
+        A, k = PAPER_EXP
+
+        def fused(r):
+            vv = np.multiply(np.asarray(r, float), -k)
+            np.exp(vv, out=vv)
+            vv *= V0 * A
+            return vv, (a_r * k) * vv, (a_t * k) * vv
+
+    return Fields(v=v, shear_rate=g, D_rr=lambda r: a_r * gd(r), D_tt=lambda r: a_t * gd(r), D_rt=None, fused=fused,
+                  label=f"paper walk: {profile} v, c1={c1}, c2={c2}, tau={tau} s"
+                        + ("" if frozen_shear_rate is None else f", frozen gamma_dot={frozen_shear_rate}"))
+
+
+def uniform_shear_fields(shear_rate: float, D_xx: float, D_xy: float, D_yy: float, v_wall: float = 0.0) -> Fields:
+    """Uniform shear v = v_wall - shear_rate r with constant D (d^2/s): the setting of Eqs. 2-4.
+
+    In the paper's notation y = r, so the signed gradient dv_x/dy = -shear_rate; D_xx is D_tt,
+    D_yy is D_rr, D_xy is D_rt.
+    """
+    _check_pos("D_xx", D_xx, allow_zero=True), _check_pos("D_yy", D_yy, allow_zero=True)
+    if D_xy * D_xy > D_xx * D_yy:
+        raise ValueError(f"D_xy^2 must be <= D_xx D_yy (positive semi-definite D); got D_xy={D_xy}")
+    v, g = uniform_shear_profile(shear_rate, v_wall)
+    return Fields(v=v, shear_rate=g, D_rr=_const(D_yy), D_tt=_const(D_xx),
+                  D_rt=None if D_xy == 0 else _const(D_xy),
+                  label=f"uniform shear {shear_rate} 1/s, D=({D_xx}, {D_xy}, {D_yy}) d^2/s")
+
+
+def table_diffusivity(r_lo, r_hi, D_rr, D_tt, D_rt=None):
+    """D(r) callables from a measured diffusivity table (bins r_lo..r_hi in d, D in d^2/s).
+
+    Linear interpolation between bin mid-points (numpy.interp), held constant beyond the ends;
+    negative values are clipped at 0 for D_rr, D_tt.
+    """
+    mid = 0.5 * (np.asarray(r_lo, float) + np.asarray(r_hi, float))
+    order = np.argsort(mid)
+    mid = mid[order]
+
+    def make(vals, clip):
+        vals = np.asarray(vals, float)[order]
+        ok = np.isfinite(vals)
+        if ok.sum() < 1:
+            raise ValueError("diffusivity table has no finite values")
+        m, y = mid[ok], vals[ok]
+        y = np.clip(y, 0, None) if clip else y
+        return lambda r: np.interp(np.asarray(r, float), m, y)
+
+    return make(D_rr, True), make(D_tt, True), (None if D_rt is None else make(D_rt, False))
+
+
+def read_diffusivity_csv(path):
+    """Read diffusivity.csv (r_lo, r_hi, D_rr, D_tt[, D_rt]) into D callables (see table_diffusivity)."""
+    df = pd.read_csv(Path(path))
+    for col in ("r_lo", "r_hi", "D_rr", "D_tt"):
+        if col not in df:
+            raise ValueError(f"diffusivity table {path} lacks column {col!r} (needs r_lo, r_hi, D_rr, D_tt)")
+    return table_diffusivity(df["r_lo"], df["r_hi"], df["D_rr"], df["D_tt"],
+                             df["D_rt"] if "D_rt" in df else None)
+
+
+def _check_pos(name, value, allow_zero=False):
+    ok = np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {value}")

@@ -1,0 +1,198 @@
+"""The paper's random walk (section IV), vectorised over walkers, writing `couette analyze`'s msd table.
+
+Each step dt = tau/substeps a walker at r (d) steps +-L_r(r) radially and +-L_t(r) tangentially with
+equal probability, L = sqrt(2 D(r) dt), D from a `Fields` (for the paper's walk D = c^2 gamma_dot/(2 tau),
+so with substeps = 1 the steps are exactly L_r = c1 gamma_dot^(1/2), L_theta = c2 gamma_dot^(1/2)).
+A radial step that would cross the wheel (r < 0) is replaced by the step away from it (the paper's
+rule). The walker is advected by the mean flow, x += (v(r_old) + v(r_new))/2 dt: the trapezoid
+rule makes the walk's shear coupling exact to O(dt^2) in uniform shear (the pre-step rule would
+bias <xy> and <xx> by O(dt/t)); the paper does not say which it used. If D_rt != 0 the two signs are
+correlated so that <dr dx> = 2 D_rt dt.
+
+Time origins: every walker starts at t = 0, spread uniformly over [r0_lo, r0_hi) in bins of
+`bin_width`, the same number per bin; moments are from that start. Flow removal (msd table):
+  "none"    raw tangential displacement X;
+  "initial" X - v(r0) t, r0 the walker's own start (Eqs. 2-4 hold for this one in uniform shear);
+  "current" X - sum of the advection it received, i.e. the mean flow at its current r removed each
+            step (the paper's experimental procedure); in the walk this is exactly the sum of its
+            random tangential steps.
+MSDs are raw second moments <D^2> (not variances); mean_r, mean_t give the first moments and
+*_se the Monte-Carlo standard errors sqrt(var(D^2)/n).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pandas as pd
+
+from .fields import Fields
+
+MSD_COLUMNS = ["r_lo", "r_hi", "n", "lag", "t", "msd_rr", "msd_tt", "msd_rt", "flow_removal",
+               "msd_rr_se", "msd_tt_se", "msd_rt_se", "mean_r", "mean_t", "source"]
+FLOW_REMOVALS = ("current", "initial", "none")
+
+
+def default_lags(n_steps: int, n_max: int = 300) -> np.ndarray:
+    """Lags (in steps of tau) to record: all if n_steps <= n_max, else ~n_max log-spaced plus a linear grid."""
+    if n_steps <= n_max:
+        return np.arange(1, n_steps + 1)
+    lags = np.unique(np.concatenate([
+        np.round(np.geomspace(1, n_steps, n_max // 2)).astype(int),
+        np.round(np.linspace(1, n_steps, n_max // 2)).astype(int)]))
+    return lags[(lags >= 1) & (lags <= n_steps)]
+
+
+def _bin_edges(r0_range, bin_width):
+    lo, hi = map(float, r0_range)
+    if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+        raise ValueError(f"r0_range must be (lo, hi) with hi > lo, got {r0_range}")
+    if not (bin_width > 0):
+        raise ValueError(f"bin_width must be > 0 d, got {bin_width}")
+    n = int(round((hi - lo) / bin_width))
+    if n < 1 or abs(n * bin_width - (hi - lo)) > 1e-9 * max(1.0, hi - lo):
+        raise ValueError(f"r0_range length {hi - lo} d must be a whole number of bin_width {bin_width} d")
+    return lo + bin_width * np.arange(n + 1)
+
+
+class _Signs:
+    """+-1 int8 signs from random bytes (numpy Generator.bytes + unpackbits), drawn in blocks of steps.
+
+    Hand-written because drawing each step's signs with Generator.random/integers costs ~4 ns a
+    walker against ~0.3 ns here, which is most of the walk's time.
+    """
+
+    def __init__(self, rng, n, block=32):
+        self.rng, self.n, self.block = rng, n, block
+        self.buf, self.i = None, block
+
+    def next(self):
+        if self.i >= self.block:
+            b = np.unpackbits(np.frombuffer(self.rng.bytes((self.n * self.block + 7) // 8), np.uint8))
+            b = b[: self.n * self.block].reshape(self.block, self.n).view(np.int8)
+            b *= 2
+            b -= 1
+            self.buf, self.i = b, 0
+        self.i += 1
+        return self.buf[self.i - 1]
+
+
+def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000, tau: float = 1.0,
+                substeps: int = 1, r0_range=(0.0, 10.0), bin_width: float = 1.0, lags=None,
+                reflect: bool = True, steps_at: str = "current", seed: int = 0,
+                return_timing: bool = False):
+    """Run the walk and return the msd table (pandas DataFrame, columns MSD_COLUMNS).
+
+    fields: v(r) [d/s] and D(r) [d^2/s]. n_walkers: total, split equally over the initial bins
+    (rounded down). n_steps: number of output steps of tau (s); each is split into `substeps` walk
+    steps of dt = tau/substeps with L = sqrt(2 D dt). lags: output lags in units of tau (default
+    `default_lags`). reflect: reflecting wheel at r = 0 (False: unbounded in r). steps_at: "current"
+    (D at the walker's current r, the paper's walk) or "initial" (D frozen at each walker's start r0:
+    the paper's "gamma_dot made uniform" check). seed: numpy Generator seed.
+    return_timing: also return the CPU seconds spent (time.process_time).
+    """
+    if not (tau > 0):
+        raise ValueError(f"tau must be > 0 s, got {tau}")
+    if int(substeps) < 1:
+        raise ValueError(f"substeps must be an integer >= 1, got {substeps}")
+    if int(n_steps) < 1:
+        raise ValueError(f"n_steps must be an integer >= 1, got {n_steps}")
+    if steps_at not in ("current", "initial"):
+        raise ValueError(f"steps_at must be 'current' or 'initial', got {steps_at!r}")
+    substeps, n_steps = int(substeps), int(n_steps)
+    edges = _bin_edges(r0_range, bin_width)
+    if reflect and edges[0] < 0:
+        raise ValueError(f"r0_range must start at >= 0 d with a wall at r = 0, got {r0_range}")
+    nb = edges.size - 1
+    npb = int(n_walkers) // nb
+    if npb < 2:
+        raise ValueError(f"n_walkers must be >= 2 per bin ({nb} bins), got {n_walkers}")
+    lags = default_lags(n_steps) if lags is None else np.unique(np.asarray(lags, int))
+    if lags.size == 0 or lags.min() < 1 or lags.max() > n_steps:
+        raise ValueError(f"lags must lie in 1..n_steps={n_steps}")
+    record = np.zeros(n_steps + 1, bool)
+    record[lags] = True
+
+    cpu0 = time.process_time()
+    rng = np.random.default_rng(seed)
+    n = nb * npb
+    r0 = (edges[:-1, None] + (edges[1] - edges[0]) * rng.random((nb, npb))).ravel()
+    dt = tau / substeps
+    R = r0.copy()
+    X = np.zeros(n)  # raw tangential displacement
+    Xc = np.zeros(n)  # random tangential steps only ("current" flow removal)
+    v0, Drr, Dtt = fields.evaluate(r0)
+    v0 = np.array(v0, float)
+    v_old = v0.copy()
+    signs_r, signs_t = _Signs(rng, n), _Signs(rng, n)
+    Lr, Lt, rho = np.empty(n), np.empty(n), None
+
+    def lengths(r, Drr, Dtt):
+        np.multiply(Drr, 2 * dt, out=Lr)
+        np.maximum(Lr, 0, out=Lr)
+        np.sqrt(Lr, out=Lr)
+        np.multiply(Dtt, 2 * dt, out=Lt)
+        np.maximum(Lt, 0, out=Lt)
+        np.sqrt(Lt, out=Lt)
+        if fields.D_rt is None:
+            return None
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c = np.nan_to_num(2 * dt * np.asarray(fields.D_rt(r), float) / (Lr * Lt))
+        if np.any(np.abs(c) > 1 + 1e-9):
+            raise ValueError("D_rt must satisfy D_rt^2 <= D_rr D_tt everywhere")
+        return np.clip(c, -1, 1)
+
+    rho = lengths(r0, Drr, Dtt)
+    Rn = np.empty(n)
+    tmp = np.empty(n)
+    rows = []
+    for step in range(1, n_steps * substeps + 1):
+        sr = signs_r.next()
+        np.multiply(Lr, sr, out=tmp)
+        np.add(R, tmp, out=Rn)
+        if reflect:  # a step through the wheel becomes the step away from it
+            np.add(R, Lr, out=tmp)
+            np.copyto(Rn, tmp, where=Rn < 0)
+        if rho is None:
+            np.multiply(Lt, signs_t.next(), out=tmp)
+        else:  # same sign as the drawn radial step with probability (1 + rho)/2
+            st = np.where(rng.random(n) < 0.5 * (1 + rho), sr, -sr)
+            np.multiply(Lt, st, out=tmp)
+        Xc += tmp
+        X += tmp
+        v_new, Drr, Dtt = fields.evaluate(Rn)
+        np.add(v_old, v_new, out=tmp)
+        tmp *= 0.5 * dt
+        X += tmp
+        R, Rn = Rn, R
+        v_old = v_new
+        if steps_at == "current":
+            rho = lengths(R, Drr, Dtt)
+        if step % substeps == 0 and record[step // substeps]:
+            lag = step // substeps
+            rows.extend(_stats(R - r0, X, Xc, v0, lag, lag * tau, edges, nb, npb))
+    cpu = time.process_time() - cpu0
+    df = pd.DataFrame(rows, columns=MSD_COLUMNS)
+    df = df.sort_values(["flow_removal", "r_lo", "lag"], kind="stable").reset_index(drop=True)
+    return (df, cpu) if return_timing else df
+
+
+def _stats(dR, X, Xc, v0, lag, t, edges, nb, npb):
+    """Per-bin moments and their MC standard errors at one lag (walkers are contiguous per bin)."""
+    dR = dR.reshape(nb, npb)
+    rr = dR * dR
+    m_rr = rr.mean(1)
+    se_rr = rr.std(1) / np.sqrt(npb)
+    mean_r = dR.mean(1)
+    out = []
+    for mode, T in (("none", X), ("initial", X - v0 * t), ("current", Xc)):
+        T = T.reshape(nb, npb)
+        tt = T * T
+        rt = dR * T
+        m_tt, m_rt = tt.mean(1), rt.mean(1)
+        se_tt, se_rt = tt.std(1) / np.sqrt(npb), rt.std(1) / np.sqrt(npb)
+        mean_t = T.mean(1)
+        for b in range(nb):
+            out.append((edges[b], edges[b + 1], npb, lag, t, m_rr[b], m_tt[b], m_rt[b], mode,
+                        se_rr[b], se_tt[b], se_rt[b], mean_r[b], mean_t[b], "walk"))
+    return out
