@@ -75,7 +75,7 @@ def _diffusion_operator(D, h, D_face, convention):
 
 def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.0, t_max: float = 100.0,
                   dt_out: float = 1.0, h: float = 0.05, substeps: int = 4, r_max: float = 40.0,
-                  convention: str = "ito", return_timing: bool = False):
+                  convention: str = "ito", initial_velocity: str = "bin", return_timing: bool = False):
     """Solve the moment equations and return the msd table (DataFrame, columns random_walk.MSD_COLUMNS).
 
     fields: v(r) in d/s, D_rr, D_tt, D_rt in d^2/s. Walkers start uniformly over [r0_lo, r0_hi) in
@@ -83,8 +83,12 @@ def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.
     h: cell width (d); bin edges must be multiples of h. substeps: time steps per dt_out.
     r_max: outer wall (d, zero flux; put it where D ~ 0 or far beyond the spread).
     convention: "ito" (matches the random walk) or "fick".
+    initial_velocity: "bin" (v0 = bin mean of v(r0), as `couette analyze`) or "walker" (v0 = v(r0)),
+    the velocity removed by the "initial" flow removal (see random_walk).
     return_timing: also return the CPU seconds (time.process_time).
     """
+    if initial_velocity not in ("bin", "walker"):
+        raise ValueError(f"initial_velocity must be 'bin' or 'walker', got {initial_velocity!r}")
     if convention not in ("ito", "fick"):
         raise ValueError(f"convention must be 'ito' or 'fick', got {convention!r}")
     for name, val in (("h", h), ("dt_out", dt_out), ("t_max", t_max), ("r_max", r_max)):
@@ -178,7 +182,7 @@ def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.
         prev, state = state, new
         if step % substeps == 0:
             lag = step // substeps
-            rows.extend(_functionals(state, r, v, IC, h, lag, lag * dt_out, edges, cw, crw, cvw))
+            rows.extend(_functionals(state, r, v, IC, h, lag, lag * dt_out, edges, cw, crw, cvw, initial_velocity))
     cpu = time.process_time() - cpu0
     df = pd.DataFrame(rows, columns=MSD_COLUMNS)
     df = df.sort_values(["flow_removal", "r_lo", "lag"], kind="stable").reset_index(drop=True)
@@ -189,7 +193,7 @@ def _take(x, sl):
     return x if np.isscalar(x) else x[:, sl]
 
 
-def _functionals(s, r, v, IC, h, lag, t, edges, cw, crw, cvw):
+def _functionals(s, r, v, IC, h, lag, t, edges, cw, crw, cvw, initial_velocity):
     """Moments per bin from the moment fields (midpoint quadrature, so <(r - r0)^2> = 0 at t = 0)."""
     I = lambda f: h * f.sum(axis=0)  # noqa: E731
     rr = r[:, None]
@@ -203,10 +207,14 @@ def _functionals(s, r, v, IC, h, lag, t, edges, cw, crw, cvw):
     rt_none = I(rr * m1[:, cw]) - I(m1[:, crw])
     tt_none = I(m2)
     mt_none = I(m1[:, cw])
-    # initial: X - v(r0) t
+    # initial: X - v0 t, v0 = v(r0) per walker or its bin mean
     v0_mean = I(v[:, None] * W)
-    tt_init = tt_none - 2 * t * I(m1[:, cvw]) + t**2 * I(v[:, None] ** 2 * W)
-    rt_init = rt_none - t * (I(rr * m0[:, cvw]) - I(rr * v[:, None] * W))
+    if initial_velocity == "walker":
+        tt_init = tt_none - 2 * t * I(m1[:, cvw]) + t**2 * I(v[:, None] ** 2 * W)
+        rt_init = rt_none - t * (I(rr * m0[:, cvw]) - I(rr * v[:, None] * W))
+    else:
+        tt_init = tt_none - 2 * t * v0_mean * mt_none + t**2 * v0_mean**2
+        rt_init = rt_none - t * v0_mean * mean_r
     mt_init = mt_none - t * v0_mean
     # current: v = 0 system
     rt_cur = I(rr * m1c[:, :nb]) - I(m1c[:, nb:2 * nb])

@@ -12,7 +12,10 @@ correlated so that <dr dx> = 2 D_rt dt.
 Time origins: every walker starts at t = 0, spread uniformly over [r0_lo, r0_hi) in bins of
 `bin_width`, the same number per bin; moments are from that start. Flow removal (msd table):
   "none"    raw tangential displacement X;
-  "initial" X - v(r0) t, r0 the walker's own start (Eqs. 2-4 hold for this one in uniform shear);
+  "initial" X - v0 t with v0 = the mean of v(r0) over the walkers of the initial bin
+            (initial_velocity="bin", default, as `couette analyze` does with the bin's mean angular
+            velocity) or v0 = v(r0) of the walker's own start (initial_velocity="walker"; Eqs. 2-4
+            hold exactly for this one in uniform shear);
   "current" X - sum of the advection it received, i.e. the mean flow at its current r removed each
             step (the paper's experimental procedure); in the walk this is exactly the sum of its
             random tangential steps.
@@ -79,8 +82,8 @@ class _Signs:
 
 def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000, tau: float = 1.0,
                 substeps: int = 1, r0_range=(0.0, 10.0), bin_width: float = 1.0, lags=None,
-                reflect: bool = True, steps_at: str = "current", seed: int = 0,
-                return_timing: bool = False):
+                reflect: bool = True, steps_at: str = "current", initial_velocity: str = "bin",
+                seed: int = 0, return_timing: bool = False):
     """Run the walk and return the msd table (pandas DataFrame, columns MSD_COLUMNS).
 
     fields: v(r) [d/s] and D(r) [d^2/s]. n_walkers: total, split equally over the initial bins
@@ -88,7 +91,8 @@ def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000
     steps of dt = tau/substeps with L = sqrt(2 D dt). lags: output lags in units of tau (default
     `default_lags`). reflect: reflecting wheel at r = 0 (False: unbounded in r). steps_at: "current"
     (D at the walker's current r, the paper's walk) or "initial" (D frozen at each walker's start r0:
-    the paper's "gamma_dot made uniform" check). seed: numpy Generator seed.
+    the paper's "gamma_dot made uniform" check). initial_velocity: "bin" or "walker", the v0 of the
+    "initial" flow removal (module docstring). seed: numpy Generator seed.
     return_timing: also return the CPU seconds spent (time.process_time).
     """
     if not (tau > 0):
@@ -97,6 +101,8 @@ def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000
         raise ValueError(f"substeps must be an integer >= 1, got {substeps}")
     if int(n_steps) < 1:
         raise ValueError(f"n_steps must be an integer >= 1, got {n_steps}")
+    if initial_velocity not in ("bin", "walker"):
+        raise ValueError(f"initial_velocity must be 'bin' or 'walker', got {initial_velocity!r}")
     if steps_at not in ("current", "initial"):
         raise ValueError(f"steps_at must be 'current' or 'initial', got {steps_at!r}")
     substeps, n_steps = int(substeps), int(n_steps)
@@ -124,6 +130,7 @@ def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000
     v0, Drr, Dtt = fields.evaluate(r0)
     v0 = np.array(v0, float)
     v_old = v0.copy()
+    v0_removed = v0 if initial_velocity == "walker" else np.repeat(v0.reshape(nb, npb).mean(1), npb)
     signs_r, signs_t = _Signs(rng, n), _Signs(rng, n)
     Lr, Lt, rho = np.empty(n), np.empty(n), None
 
@@ -170,7 +177,7 @@ def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000
             rho = lengths(R, Drr, Dtt)
         if step % substeps == 0 and record[step // substeps]:
             lag = step // substeps
-            rows.extend(_stats(R - r0, X, Xc, v0, lag, lag * tau, edges, nb, npb))
+            rows.extend(_stats(R - r0, X, Xc, v0_removed, lag, lag * tau, edges, nb, npb))
     cpu = time.process_time() - cpu0
     df = pd.DataFrame(rows, columns=MSD_COLUMNS)
     df = df.sort_values(["flow_removal", "r_lo", "lag"], kind="stable").reset_index(drop=True)
