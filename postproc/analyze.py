@@ -1,0 +1,166 @@
+"""`couette analyze`: every measurement of the paper on one trajectory, written as tidy CSV tables.
+
+Tables in --out DIR (lengths in d, times in s, r from the wheel surface, theta-hat along the wheel's
+motion, phi from r-hat toward theta-hat):
+  profile.csv         v_theta(r), shear rate, resolvable window (postproc.profile)
+  profile_fit.csv     the paper's exponential / gaussian / tail fits
+  msd.csv             MSDs per (bin, lag) (postproc.msd)
+  diffusivity.csv     D_rr, D_tt, D_rt from MSD slopes with bootstrap CIs (postproc.diffusion)
+  diffusivity_gk.csv  the same from Green-Kubo integrals (postproc.greenkubo)
+  vacf.csv            velocity correlations and running integrals per (bin, lag)
+  angles.csv          D_phiphi(phi) per bin (postproc.angles)
+  phi_min.csv         angle of minimum diffusivity per bin, parabola fit and exact, with CIs
+  shear_fits.csv      D = k shear_rate fits through the origin
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+from . import io as pio
+from . import msd as pmsd
+from . import profile as pprof
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the `analyze` sub-command to an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "analyze", help="measure v(r), MSDs, D tensors, Green-Kubo, D_phiphi on a trajectory",
+        description=__doc__.splitlines()[0])
+    p.add_argument("trajectory", nargs="?", metavar="TRAJ",
+                   help="trajectory (.dcd, .dump/.lammpstrj, .csv); default: the config's `trajectory`")
+    p.add_argument("--topology", metavar="DATA", help="LAMMPS data file (needed for .dcd)")
+    p.add_argument("--config", metavar="RUN.yaml", help="run.yaml with center, wheel_radius, diameter, frame_dt, "
+                   "sense, flow_types, trajectory, topology (flags override)")
+    p.add_argument("--center", nargs=2, type=float, metavar=("X", "Y"), help="wheel centre (trajectory units)")
+    p.add_argument("--wheel-radius", type=float, metavar="R", help="R_i, the wheel surface (trajectory units)")
+    p.add_argument("--diameter", type=float, metavar="D", help="mean grain diameter d (trajectory units; default 1)")
+    p.add_argument("--frame-dt", type=float, metavar="DT", help="paper seconds between frames")
+    p.add_argument("--sense", type=int, choices=(1, -1), help="+1 wheel turns counter-clockwise, -1 clockwise")
+    p.add_argument("--types", nargs="+", metavar="T", help="atom types of flowing grains (default: all, or config flow_types)")
+    p.add_argument("--bin-width", type=float, default=1.0, metavar="W", help="radial bin width in d (default 1)")
+    p.add_argument("--fit-window", nargs=2, type=float, default=(5.0, 30.0), metavar=("T0", "T1"),
+                   help="MSD fit window in s (default 5 30)")
+    p.add_argument("--gk-window", nargs=2, type=float, default=(85.0, 185.0), metavar=("T0", "T1"),
+                   help="Green-Kubo plateau window in s (default 85 185; detected when the run is shorter)")
+    p.add_argument("--flow-removal", choices=pmsd.FLOW_REMOVAL, default="current",
+                   help="mean-flow removal for MSDs (default current)")
+    p.add_argument("--max-lag-time", type=float, metavar="T", help="longest MSD lag written, s (default: whole run)")
+    p.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples for CIs (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="random seed for the bootstrap")
+    p.add_argument("--engine", choices=("fast", "mdanalysis"), default="fast", help="dump text parser")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.set_defaults(func=run_analyze)
+    return p
+
+
+def _load_config(path):
+    import yaml
+
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"config: no such file {path}")
+    with open(path) as fh:
+        cfg = yaml.safe_load(fh) or {}
+    if not isinstance(cfg, dict):
+        raise ValueError(f"config: {path} must be a YAML mapping")
+    base = os.path.dirname(os.path.abspath(path))
+    for k in ("trajectory", "topology"):
+        if cfg.get(k) is not None and not os.path.isabs(cfg[k]):
+            cfg[k] = os.path.join(base, cfg[k])
+    return cfg
+
+
+def resolve_inputs(args) -> dict:
+    """Merge --config with flags (flags win); check every geometry field."""
+    cfg = _load_config(args.config) if args.config else {}
+    pick = lambda flag, key, default=None: flag if flag is not None else cfg.get(key, default)
+    g = dict(
+        trajectory=pick(args.trajectory, "trajectory"),
+        topology=pick(args.topology, "topology"),
+        center=pick(args.center, "center"),
+        wheel_radius=pick(args.wheel_radius, "wheel_radius"),
+        diameter=pick(args.diameter, "diameter", 1.0),
+        frame_dt=pick(args.frame_dt, "frame_dt"),
+        sense=int(pick(args.sense, "sense", 1)),
+        types=pick(args.types, "flow_types"),
+    )
+    if g["trajectory"] is None:
+        raise ValueError("trajectory: give TRAJ or a --config with `trajectory`")
+    if g["center"] is None or g["wheel_radius"] is None:
+        raise ValueError("center / wheel_radius: give --config RUN.yaml or --center X Y --wheel-radius R")
+    if g["frame_dt"] is None:
+        raise ValueError("frame_dt: give --frame-dt DT (s, > 0) or a config with frame_dt")
+    g["center"] = [float(c) for c in g["center"]]
+    g["wheel_radius"] = float(g["wheel_radius"])
+    g["diameter"] = float(g["diameter"])
+    g["frame_dt"] = float(g["frame_dt"])
+    t0, t1 = args.fit_window
+    if not (0 <= t0 < t1):
+        raise ValueError(f"fit_window: need 0 <= T0 < T1 (s), got {t0} {t1}")
+    g0, g1 = args.gk_window
+    if not (0 <= g0 < g1):
+        raise ValueError(f"gk_window: need 0 <= T0 < T1 (s), got {g0} {g1}")
+    if not (args.bin_width > 0):
+        raise ValueError(f"bin_width must be > 0 d (paper: 1 or 0.5), got {args.bin_width}")
+    if args.n_boot < 0:
+        raise ValueError(f"n_boot must be >= 0, got {args.n_boot}")
+    return g
+
+
+def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(85.0, 185.0),
+            flow_removal="current", max_lag=None, n_boot=200, seed=0) -> dict:
+    """Run every measurement on `tracks` and write the tables into `out`; returns {name: DataFrame}."""
+    os.makedirs(out, exist_ok=True)
+    timings = {}
+    t = time.perf_counter()
+    edges = pprof.bin_edges(tracks.r, bin_width)
+    prof = pprof.velocity_profile(tracks, edges=edges)
+    fits = pprof.fit_profile(prof)
+    timings["profile"] = time.perf_counter() - t
+    t = time.perf_counter()
+    keep = int(np.ceil(fit_window[1] / tracks.frame_dt)) + 1
+    res = pmsd.compute_msd(tracks, edges=edges, flow_removal=flow_removal, profile=prof, max_lag=max_lag,
+                           keep_lag=keep, seed=seed)
+    msd_tab = res.table()
+    timings["msd"] = time.perf_counter() - t
+    tables = dict(profile=prof, msd=msd_tab)
+    import pandas as pd
+
+    tables["profile_fit"] = pd.DataFrame([fits])
+    tables.update(_later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal, n_boot, seed, timings))
+    t = time.perf_counter()
+    for name, df in tables.items():
+        df.to_csv(os.path.join(out, f"{name}.csv"), index=False)
+    timings["write"] = time.perf_counter() - t
+    with open(os.path.join(out, "analysis.json"), "w") as fh:
+        json.dump(dict(n_frames=tracks.n_frames, n_grains=tracks.n_grains, frame_dt=tracks.frame_dt,
+                       wheel_radius=tracks.wheel_radius, bin_width=bin_width, fit_window=list(fit_window),
+                       gk_window=list(gk_window), flow_removal=flow_removal, n_boot=n_boot, seed=seed,
+                       timings_s=timings, source=tracks.meta.get("source")), fh, indent=1, default=str)
+    return tables
+
+
+def _later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal, n_boot, seed, timings) -> dict:
+    """Diffusivity, Green-Kubo and angle tables (filled in as those modules exist)."""
+    return {}
+
+
+def run_analyze(args) -> int:
+    """Entry point of `couette analyze` (see add_parser); returns 0 on success."""
+    g = resolve_inputs(args)
+    t = time.perf_counter()
+    tracks = pio.read_tracks(g["trajectory"], g["topology"], center=g["center"], wheel_radius=g["wheel_radius"],
+                             frame_dt=g["frame_dt"], diameter=g["diameter"], sense=g["sense"], types=g["types"],
+                             engine=args.engine)
+    t_read = time.perf_counter() - t
+    max_lag = None if args.max_lag_time is None else int(round(args.max_lag_time / g["frame_dt"]))
+    analyze(tracks, args.out, bin_width=args.bin_width, fit_window=tuple(args.fit_window),
+            gk_window=tuple(args.gk_window), flow_removal=args.flow_removal, max_lag=max_lag,
+            n_boot=args.n_boot, seed=args.seed)
+    print(f"couette analyze: {tracks.n_grains} grains x {tracks.n_frames} frames read in {t_read:.2f} s; "
+          f"tables in {args.out}")
+    return 0

@@ -1,0 +1,303 @@
+"""Readers: trajectories -> Tracks (frames x flowing grains, polar about the wheel centre, lengths in d).
+
+Formats (chosen from the extension by `read_tracks`):
+  * DCD + LAMMPS data file (``.dcd``; MDAnalysis DCDReader, topology from the data file's Atoms
+    section, atom_style sphere ``id type diameter density x y z`` or any style MDAnalysis parses);
+  * LAMMPS / LIGGGHTS ``dump custom`` text (``.dump``, ``.lammpstrj``; columns id [type] x y [z]
+    or xu yu [zu], or scaled xs ys). ``engine="fast"`` (default) parses the text in one vectorised
+    pass (pandas C parser); ``engine="mdanalysis"`` uses MDAnalysis's LAMMPSDUMP reader, whose
+    subtraction of the box's lower corner is undone here (it needs x, y and z columns);
+  * trackpy-style CSV (``.csv``; columns frame, particle, x, y; gaps allowed, become NaN).
+
+Geometry is given in the trajectory's own length unit: centre (x, y), wheel_radius R_i (the wheel
+surface) and diameter d (the unit of the result). frame_dt is the paper-clock time between frames (s).
+sense = +1 when the wheel turns counter-clockwise, -1 clockwise.
+"""
+from __future__ import annotations
+
+import os
+import warnings
+
+import numpy as np
+import pandas as pd
+
+from .tracks import Tracks
+
+DUMP_EXT = (".dump", ".lammpstrj")
+FORMATS = {".dcd": "dcd", ".csv": "csv", ".dump": "dump", ".lammpstrj": "dump"}
+
+
+def _check_geometry(center, wheel_radius, diameter, frame_dt, sense):
+    if center is None or len(center) != 2 or not np.all(np.isfinite(center)):
+        raise ValueError(f"center must be two finite numbers (x y), got {center}")
+    if wheel_radius is None or not (np.isfinite(wheel_radius) and wheel_radius > 0):
+        raise ValueError(f"wheel_radius must be > 0 (trajectory length units), got {wheel_radius}")
+    if not (diameter is not None and np.isfinite(diameter) and diameter > 0):
+        raise ValueError(f"diameter must be > 0 (trajectory length units), got {diameter}")
+    if frame_dt is None or not (np.isfinite(frame_dt) and frame_dt > 0):
+        raise ValueError(f"frame_dt must be > 0 s, got {frame_dt}")
+    if sense not in (1, -1):
+        raise ValueError(f"sense must be +1 (counter-clockwise) or -1 (clockwise), got {sense}")
+
+
+def _build(x, y, ids, diam, types, *, center, wheel_radius, diameter, frame_dt, sense, meta):
+    _check_geometry(center, wheel_radius, diameter, frame_dt, sense)
+    d = float(diameter)
+    tr = Tracks.from_cartesian(np.asarray(x, np.float64) / d, np.asarray(y, np.float64) / d,
+                               (center[0] / d, center[1] / d), wheel_radius / d, frame_dt, ids,
+                               np.asarray(diam, np.float64) / d, sense=sense, meta=meta)
+    tr.meta.update(length_unit=d)
+    return tr
+
+
+def _type_mask(types_all, types):
+    if types is None or len(types) == 0:
+        return np.ones(len(types_all), dtype=bool)
+    sel = np.isin(np.asarray(types_all).astype(str), [str(t) for t in types])
+    if not sel.any():
+        raise ValueError(f"types: none of {list(types)} present; trajectory has types "
+                         f"{sorted(set(np.asarray(types_all).astype(str)))}")
+    return sel
+
+
+def read_data_atoms(path: str) -> pd.DataFrame:
+    """Atoms section of a LAMMPS data file as a table (id, type, and diameter when atom_style sphere).
+
+    Columns follow the ``# style`` comment of the Atoms header when present (sphere: id type diameter
+    density x y z [ix iy iz]); otherwise id and type are the first two columns.
+    """
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"topology: no such data file {path}")
+    with open(path) as fh:
+        lines = fh.read().splitlines()
+    start = None
+    style = None
+    for i, ln in enumerate(lines):
+        if ln.strip().startswith("Atoms"):
+            start = i
+            if "#" in ln:
+                style = ln.split("#", 1)[1].strip()
+            break
+    if start is None:
+        raise ValueError(f"topology: {path} has no Atoms section")
+    rows = []
+    for ln in lines[start + 1:]:
+        t = ln.split("#")[0].strip()
+        if not t:
+            if rows:
+                break
+            continue
+        if t[0].isalpha():
+            break
+        rows.append(t.split())
+    width = min(len(r) for r in rows)
+    arr = np.array([r[:width] for r in rows], dtype=np.float64)
+    cols = {"id": arr[:, 0].astype(np.int64), "type": arr[:, 1].astype(np.int64)}
+    if style in (None, "sphere") and width >= 7:
+        cols["diameter"] = arr[:, 2]
+    return pd.DataFrame(cols).sort_values("id", ignore_index=True)
+
+
+def read_dcd(trajectory: str, topology: str, *, center, wheel_radius, frame_dt, diameter=1.0, sense=1,
+             types=None, atom_style="id type diameter density x y z") -> Tracks:
+    """DCD trajectory + LAMMPS data file -> Tracks of the atoms whose type is in `types` (default all)."""
+    import MDAnalysis as mda
+
+    for name, p in (("trajectory", trajectory), ("topology", topology)):
+        if p is None or not os.path.exists(p):
+            raise FileNotFoundError(f"{name}: no such file {p}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(topology, trajectory, format="DCD", topology_format="DATA", atom_style=atom_style)
+    atoms = read_data_atoms(topology)
+    ids = u.atoms.ids
+    types_all = u.atoms.types
+    sel = _type_mask(types_all, types)
+    ag = u.atoms[sel]
+    pos = u.trajectory.timeseries(atomgroup=ag, order="fac")  # frames x atoms x 3, float32 (DCD precision)
+    diam = np.full(sel.sum(), np.nan)
+    if "diameter" in atoms:
+        diam = atoms.set_index("id")["diameter"].reindex(ids[sel]).to_numpy()
+    return _build(pos[:, :, 0], pos[:, :, 1], ids[sel], diam, None, center=center, wheel_radius=wheel_radius,
+                  diameter=diameter, frame_dt=frame_dt, sense=sense,
+                  meta=dict(source=os.path.abspath(trajectory), topology=os.path.abspath(topology), format="dcd"))
+
+
+def _dump_header(path):
+    with open(path) as fh:
+        head = [fh.readline() for _ in range(9)]
+    if not head[0].startswith("ITEM: TIMESTEP") or not head[8].startswith("ITEM: ATOMS"):
+        raise ValueError(f"trajectory: {path} is not a LAMMPS dump (expected 'ITEM: TIMESTEP' ... 'ITEM: ATOMS')")
+    n_atoms = int(head[3])
+    cols = head[8].split()[2:]
+    triclinic = len(head[4].split()) > 6
+    return n_atoms, cols, triclinic
+
+
+def _coord_cols(cols):
+    for names, scaled in ((("x", "y"), False), (("xu", "yu"), False), (("xs", "ys"), True), (("xsu", "ysu"), True)):
+        if all(n in cols for n in names):
+            return names, scaled
+    raise ValueError(f"trajectory: dump has no coordinate columns (need x y, xu yu, xs ys or xsu ysu); has {cols}")
+
+
+def read_dump(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, sense=1, types=None,
+              engine: str = "fast") -> Tracks:
+    """LAMMPS/LIGGGHTS `dump custom` text -> Tracks; atoms sorted by id, filtered by `types`.
+
+    Coordinates are the dump's own (box lower corner not subtracted). The atom count must be constant
+    and timesteps evenly spaced (frame_dt is their spacing on the paper clock).
+    """
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"trajectory: no such file {path}")
+    if engine not in ("fast", "mdanalysis"):
+        raise ValueError(f"engine must be 'fast' or 'mdanalysis', got {engine!r}")
+    n_atoms, cols, triclinic = _dump_header(path)
+    (cx, cy), scaled = _coord_cols(cols)
+    if engine == "mdanalysis":
+        return _read_dump_mda(path, cols, center=center, wheel_radius=wheel_radius, frame_dt=frame_dt,
+                              diameter=diameter, sense=sense, types=types)
+    if triclinic:
+        raise ValueError("trajectory: triclinic dumps need engine='mdanalysis'")
+    nc = len(cols)
+    block = 5 + n_atoms
+    df = pd.read_csv(path, sep=r"\s+", header=None, comment="I", names=range(nc), dtype=np.float64,
+                     engine="c", skip_blank_lines=True)
+    a = df.to_numpy()
+    if a.shape[0] % block:
+        raise ValueError(f"trajectory: {path}: number of atoms must stay {n_atoms} in every frame "
+                         f"(got {a.shape[0]} data lines, not a multiple of {block})")
+    a = a.reshape(-1, block, nc)
+    steps = a[:, 0, 0]
+    lo = a[:, 2:5, 0]
+    hi = a[:, 2:5, 1]
+    at = a[:, 5:, :]
+    if "id" in cols:
+        order = np.argsort(at[:, :, cols.index("id")], axis=1, kind="stable")
+        at = np.take_along_axis(at, order[:, :, None], axis=1)
+    _check_steps(steps)
+    x = at[:, :, cols.index(cx)]
+    y = at[:, :, cols.index(cy)]
+    if scaled:
+        x = lo[:, 0:1] + x * (hi[:, 0:1] - lo[:, 0:1])
+        y = lo[:, 1:2] + y * (hi[:, 1:2] - lo[:, 1:2])
+    ids = at[0, :, cols.index("id")].astype(np.int64) if "id" in cols else np.arange(1, n_atoms + 1)
+    types_all = at[0, :, cols.index("type")].astype(np.int64) if "type" in cols else np.ones(n_atoms, np.int64)
+    sel = _type_mask(types_all, types)
+    diam = at[0, sel, cols.index("diameter")] if "diameter" in cols else (
+        2 * at[0, sel, cols.index("radius")] if "radius" in cols else np.full(sel.sum(), np.nan))
+    return _build(x[:, sel], y[:, sel], ids[sel], diam, None, center=center, wheel_radius=wheel_radius,
+                  diameter=diameter, frame_dt=frame_dt, sense=sense,
+                  meta=dict(source=os.path.abspath(path), format="dump", timesteps=steps.astype(np.int64).tolist()))
+
+
+def _check_steps(steps):
+    if len(steps) > 2:
+        d = np.diff(steps)
+        if not np.all(d == d[0]) or d[0] <= 0:
+            raise ValueError("trajectory: timesteps must increase in even increments (frame_dt applies "
+                             f"to every frame); got increments {sorted(set(d.tolist()))[:5]}")
+
+
+def _read_dump_mda(path, cols, *, center, wheel_radius, frame_dt, diameter, sense, types):
+    import MDAnalysis as mda
+
+    if not (("z" in cols) or ("zu" in cols) or ("zs" in cols) or ("zsu" in cols)):
+        raise ValueError("trajectory: MDAnalysis's LAMMPSDUMP reader needs x, y and z columns; use engine='fast'")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(path, format="LAMMPSDUMP", topology_format="LAMMPSDUMP")
+    reader = u.trajectory
+    pos = reader.timeseries(order="fac").astype(np.float64)
+    # undo the reader's subtraction of the box's lower corner, frame by frame
+    lo = np.empty((len(reader), 3))
+    steps = np.empty(len(reader))
+    with open(path) as fh:
+        for k, off in enumerate(reader._offsets):
+            fh.seek(off)
+            fh.readline()
+            steps[k] = float(fh.readline())
+            fh.readline(), fh.readline(), fh.readline()
+            lo[k] = [float(fh.readline().split()[0]) for _ in range(3)]
+    _check_steps(steps)
+    pos += lo[:, None, :]
+    ids = u.atoms.ids
+    types_all = u.atoms.types
+    sel = _type_mask(types_all, types)
+    return _build(pos[:, sel, 0], pos[:, sel, 1], ids[sel], np.full(sel.sum(), np.nan), None, center=center,
+                  wheel_radius=wheel_radius, diameter=diameter, frame_dt=frame_dt, sense=sense,
+                  meta=dict(source=os.path.abspath(path), format="dump", engine="mdanalysis"))
+
+
+def read_csv_tracks(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, sense=1, types=None) -> Tracks:
+    """trackpy-style CSV (frame, particle, x, y [, diameter or size]) -> Tracks; missing frames become NaN.
+
+    frame is an integer frame number (frame_dt apart); a `type` column, if present, is filtered by `types`.
+    """
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"trajectory: no such file {path}")
+    df = pd.read_csv(path)
+    missing = [c for c in ("frame", "particle", "x", "y") if c not in df.columns]
+    if missing:
+        raise ValueError(f"trajectory: CSV needs columns frame, particle, x, y; missing {missing}")
+    if types and "type" in df.columns:
+        df = df[_type_mask(df["type"].to_numpy(), types)]
+    if df.empty:
+        raise ValueError("trajectory: CSV has no rows")
+    fr = df["frame"].to_numpy()
+    if not np.all(np.mod(fr, 1) == 0):
+        raise ValueError("trajectory: CSV frame must be integers")
+    fr = fr.astype(np.int64)
+    f0 = fr.min()
+    pids, gi = np.unique(df["particle"].to_numpy(), return_inverse=True)
+    T = int(fr.max() - f0 + 1)
+    x = np.full((T, len(pids)), np.nan)
+    y = np.full((T, len(pids)), np.nan)
+    x[fr - f0, gi] = df["x"].to_numpy(np.float64)
+    y[fr - f0, gi] = df["y"].to_numpy(np.float64)
+    diam = np.full(len(pids), np.nan)
+    for c in ("diameter", "size"):
+        if c in df.columns:
+            diam = pd.Series(df[c].to_numpy(np.float64)).groupby(gi).mean().reindex(range(len(pids))).to_numpy()
+            if c == "size":
+                diam = diam * 2
+            break
+    _check_geometry(center, wheel_radius, diameter, frame_dt, sense)
+    d = float(diameter)
+    dx = x / d - center[0] / d
+    dy = y / d - center[1] / d
+    R = np.hypot(dx, dy)
+    ang = np.arctan2(dy, dx)
+    ok = np.isfinite(ang)
+    from .profile import fill_gaps
+
+    filled = fill_gaps(np.nan_to_num(ang), ok)
+    theta = np.unwrap(filled, axis=0) * sense
+    theta[~ok] = np.nan
+    return Tracks(r=R - wheel_radius / d, theta=theta, wheel_radius=wheel_radius / d, frame_dt=frame_dt,
+                  ids=pids, diameter=diam / d, meta=dict(source=os.path.abspath(path), format="csv",
+                                                          first_frame=int(f0), length_unit=d))
+
+
+def trajectory_format(path: str) -> str:
+    """'dcd', 'dump' or 'csv' from the file extension."""
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in FORMATS:
+        raise ValueError(f"trajectory: cannot tell the format of {path!r} from its extension; "
+                         f"allowed {', '.join(FORMATS)}")
+    return FORMATS[ext]
+
+
+def read_tracks(trajectory: str, topology: str | None = None, *, center, wheel_radius, frame_dt, diameter=1.0,
+                sense=1, types=None, engine="fast") -> Tracks:
+    """Any supported trajectory -> Tracks, the format from the extension (see module docstring)."""
+    fmt = trajectory_format(trajectory)
+    geo = dict(center=center, wheel_radius=wheel_radius, frame_dt=frame_dt, diameter=diameter, sense=sense,
+               types=types)
+    if fmt == "dcd":
+        if topology is None:
+            raise ValueError("topology: a DCD trajectory needs --topology DATA (LAMMPS data file)")
+        return read_dcd(trajectory, topology, **geo)
+    if fmt == "dump":
+        return read_dump(trajectory, engine=engine, **geo)
+    return read_csv_tracks(trajectory, **geo)

@@ -1,0 +1,269 @@
+"""Mean squared displacements per radial bin, mean flow removed, over grains and all time origins (§III.B).
+
+Units: lengths in d, times in s. A (grain, origin t0) pair belongs to the bin holding the grain's
+r at t0 ("initial r" of that displacement; ``bin_by="first"`` uses the grain's first frame instead).
+Tangential displacements are arc lengths: each step k -> k+1 contributes R_mid * dtheta (R_mid the
+step's midpoint distance from the centre), so Delta_s = R Delta_theta along the path.
+
+Mean flow removal (``flow_removal``):
+  * ``"current"`` (default, the paper's): each step subtracts omega(r_mid) dt, omega(r) the measured
+    angular-velocity profile at the grain's current radius, so ds = R_mid (dtheta - omega(r_mid) dt);
+  * ``"initial"``: the displacement over a lag tau subtracts R(t0) omega_b tau, omega_b the mean
+    angular velocity of the bin the grain starts in;
+  * ``"none"``: nothing is subtracted.
+Both removals are exact for solid-body rotation.
+
+Sums over time origins use FFT correlations (Wiener-Khinchin) with float64 accumulators, with
+masks so that gaps (NaN) in tracks are handled exactly; the sums equal the brute-force ones to
+round-off. Grains are processed in random groups (also used for bootstrap over grains) and
+chunked so that memory stays bounded.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+import scipy.fft as sfft
+
+from .profile import bin_edges, digitize, fill_gaps, omega_interpolator, velocity_profile, wrap_angle
+from .tracks import Tracks
+
+FLOW_REMOVAL = ("current", "initial", "none")
+MSD_COLUMNS = ["r_lo", "r_hi", "n", "lag", "t", "msd_rr", "msd_tt", "msd_rt", "flow_removal"]
+
+
+def check_flow_removal(mode: str) -> str:
+    if mode not in FLOW_REMOVAL:
+        raise ValueError(f"flow_removal must be one of {', '.join(FLOW_REMOVAL)}; got {mode!r}")
+    return mode
+
+
+def polar_coordinates(tracks: Tracks, profile: pd.DataFrame | None = None, flow_removal: str = "current"):
+    """Radial and tangential coordinates of every grain, frames x grains, in d.
+
+    Returns dict: r (d, gaps filled), s (d, cumulative arc length along theta-hat with the mean flow
+    removed per step for ``flow_removal="current"``, raw otherwise; s = 0 at frame 0),
+    R (d, distance from centre), valid (frames x grains bool: position known).
+    """
+    check_flow_removal(flow_removal)
+    valid = np.isfinite(tracks.r) & np.isfinite(tracks.theta)
+    r = fill_gaps(tracks.r, valid) if not valid.all() else tracks.r
+    th = fill_gaps(tracks.theta, valid) if not valid.all() else tracks.theta
+    r = np.nan_to_num(r)  # grains never seen: all masked
+    th = np.nan_to_num(th)
+    r_mid = 0.5 * (r[1:] + r[:-1])
+    dth = wrap_angle(np.diff(th, axis=0))
+    if flow_removal == "current":
+        if profile is None:
+            raise ValueError("flow_removal='current' needs the velocity profile")
+        dth = dth - omega_interpolator(profile)(r_mid) * tracks.frame_dt
+    ds = (r_mid + tracks.wheel_radius) * dth
+    s = np.zeros_like(r)
+    np.cumsum(ds, axis=0, out=s[1:])
+    return dict(r=r, s=s, R=r + tracks.wheel_radius, valid=valid)
+
+
+def _groups(n_grains: int, n_groups: int, seed: int) -> np.ndarray:
+    """Random assignment of grains to n_groups groups of near-equal size."""
+    n_groups = max(1, min(n_groups, n_grains))
+    perm = np.random.default_rng(seed).permutation(n_grains)
+    g = np.empty(n_grains, dtype=np.int64)
+    g[perm] = np.arange(n_grains) % n_groups
+    return g
+
+
+def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators: list, n_bins: int,
+                        max_lag: int, keep_lag: int, groups: np.ndarray, n_groups: int,
+                        mem_bytes: float = 4e8):
+    """Sum over grains g and origins t (with bins[t, g] == b) of sum_k coef_k * L_ik[t, g] * R_jk[t + tau, g].
+
+    bins: (T, G) int, bin of each origin, -1 to exclude. left / right: lists of (T, G) float arrays
+    (zero where invalid). accumulators: list of lists of (coef, i, j). Returns (total, per_group,
+    visits): total (n_bins, n_acc, max_lag + 1); per_group (n_groups, n_bins, n_acc, keep_lag + 1);
+    visits (n_bins,) distinct grains with an origin in each bin. FFT over time, float64 throughout.
+    """
+    T, G = bins.shape
+    nfft = sfft.next_fast_len(2 * T - 1, real=True)
+    nf = nfft // 2 + 1
+    n_acc = len(accumulators)
+    pairs = sorted({(i, j) for acc in accumulators for _, i, j in acc})
+    total = np.zeros((n_bins, n_acc, max_lag + 1))
+    per_group = np.zeros((n_groups, n_bins, n_acc, keep_lag + 1))
+    visits = np.zeros(n_bins, dtype=np.int64)
+    per_grain = nf * 16 * (len(right) + len(left) + 2)
+    chunk = int(max(8, mem_bytes // per_grain))
+    li_used = sorted({i for i, _ in pairs})
+    for grp in range(n_groups):
+        members = np.nonzero(groups == grp)[0]
+        spec = {}
+        for c0 in range(0, members.size, chunk):
+            gsel = members[c0:c0 + chunk]
+            bc = bins[:, gsel].T  # (g, T)
+            Rs = [sfft.rfft(np.ascontiguousarray(a[:, gsel].T), n=nfft, axis=1) for a in right]
+            pres = np.zeros((gsel.size, n_bins), dtype=bool)
+            gi, ti = np.nonzero(bc >= 0)
+            pres[gi, bc[gi, ti]] = True
+            visits += pres.sum(0)
+            for b in np.nonzero(pres.any(0))[0]:
+                gm = np.nonzero(pres[:, b])[0]
+                ind = bc[gm] == b
+                Ls = {i: np.conj(sfft.rfft(np.where(ind, left[i][:, gsel[gm]].T, 0.0), n=nfft, axis=1))
+                      for i in li_used}
+                prod = {(i, j): np.einsum("gf,gf->f", Ls[i], Rs[j][gm]) for i, j in pairs}
+                acc = spec.setdefault(b, np.zeros((n_acc, nf), dtype=np.complex128))
+                for a, terms in enumerate(accumulators):
+                    for coef, i, j in terms:
+                        acc[a] += coef * prod[(i, j)]
+        for b, acc in spec.items():
+            tdom = sfft.irfft(acc, n=nfft, axis=1)
+            total[b] += tdom[:, :max_lag + 1]
+            per_group[grp, b] = tdom[:, :keep_lag + 1]
+    return total, per_group, visits
+
+
+# accumulator indices for the MSD
+_N, _SR, _SS, _SRR, _SSS, _SRS, _QR, _QRR, _QRS, _QRr = range(10)
+_MSD_ACC = [
+    [(1, 0, 0)],                                  # N pairs
+    [(1, 0, 1), (-1, 1, 0)],                      # sum dr
+    [(1, 0, 2), (-1, 2, 0)],                      # sum ds
+    [(1, 0, 3), (1, 3, 0), (-2, 1, 1)],           # sum dr^2
+    [(1, 0, 4), (1, 4, 0), (-2, 2, 2)],           # sum ds^2
+    [(1, 0, 5), (1, 5, 0), (-1, 1, 2), (-1, 2, 1)],  # sum dr ds
+]
+_MSD_ACC_INITIAL = [
+    [(1, 6, 0)],                                  # sum R0
+    [(1, 7, 0)],                                  # sum R0^2
+    [(1, 6, 2), (-1, 8, 0)],                      # sum R0 ds
+    [(1, 6, 1), (-1, 9, 0)],                      # sum R0 dr
+]
+
+
+@dataclass
+class MSDResult:
+    """Raw sums behind the MSD table, kept for fits and the bootstrap over grains.
+
+    edges (d); lags (frames); t (s); sums (n_bins, n_acc, n_lags) over all grains; group_sums
+    (n_groups, n_bins, n_acc, keep_lag + 1) per random grain group; n (n_bins,) distinct grains;
+    omega_bin (rad/s) used by flow_removal="initial".
+    """
+
+    edges: np.ndarray
+    lags: np.ndarray
+    frame_dt: float
+    sums: np.ndarray
+    group_sums: np.ndarray
+    n: np.ndarray
+    flow_removal: str
+    omega_bin: np.ndarray
+    wheel_radius: float
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.lags * self.frame_dt
+
+    def moments(self, sums: np.ndarray | None = None) -> dict:
+        """msd_rr, msd_tt, msd_rt, mean_dr, mean_dt (d^2, d) and n_pairs from `sums` (default: all grains).
+
+        `sums` may carry leading axes (..., n_bins, n_acc, n_lags); NaN where no pairs.
+        """
+        S = self.sums if sums is None else sums
+        L = S.shape[-1]
+        tau = self.t[:L]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            N = np.rint(S[..., _N, :])
+            inv = np.where(N > 0, 1.0 / np.where(N > 0, N, 1), np.nan)
+            mr = S[..., _SR, :] * inv
+            rr = S[..., _SRR, :] * inv
+            ss, rs, ms = S[..., _SSS, :], S[..., _SRS, :], S[..., _SS, :]
+            if self.flow_removal == "initial":
+                c = (self.omega_bin[:, None] * tau[None, :])  # (n_bins, L)
+                ss = ss - 2 * c * S[..., _QRS, :] + c * c * S[..., _QRR, :]
+                rs = rs - c * S[..., _QRr, :]
+                ms = ms - c * S[..., _QR, :]
+            out = dict(n_pairs=N, msd_rr=np.maximum(rr, 0.0), msd_tt=np.maximum(ss * inv, 0.0), msd_rt=rs * inv,
+                       mean_dr=mr, mean_dt=ms * inv)
+        if self.lags[0] == 0:  # zero lag: exactly zero where defined (round-off otherwise)
+            for k in ("msd_rr", "msd_tt", "msd_rt", "mean_dr", "mean_dt"):
+                out[k][..., 0] = np.where(N[..., 0] > 0, 0.0, np.nan)
+        return out
+
+    def table(self) -> pd.DataFrame:
+        """Tidy MSD table: one row per (bin, lag); columns MSD_COLUMNS + n_pairs, mean_dr, mean_dt."""
+        m = self.moments()
+        nb, L = m["msd_rr"].shape
+        rep = lambda a: np.repeat(a, L)
+        df = pd.DataFrame(dict(
+            r_lo=rep(self.edges[:-1]), r_hi=rep(self.edges[1:]), n=rep(self.n),
+            lag=np.tile(self.lags, nb), t=np.tile(self.t, nb),
+            msd_rr=m["msd_rr"].ravel(), msd_tt=m["msd_tt"].ravel(), msd_rt=m["msd_rt"].ravel(),
+            flow_removal=self.flow_removal, n_pairs=m["n_pairs"].ravel().astype(np.int64),
+            mean_dr=m["mean_dr"].ravel(), mean_dt=m["mean_dt"].ravel()))
+        return df
+
+
+def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
+                flow_removal: str = "current", profile: pd.DataFrame | None = None,
+                max_lag: int | None = None, keep_lag: int | None = None, bin_by: str = "origin",
+                n_groups: int = 32, seed: int = 0, mem_bytes: float = 4e8) -> MSDResult:
+    """MSDs <dr^2>, <(R dtheta)^2>, <dr R dtheta> (d^2) per bin of initial r, over grains and time origins.
+
+    bin_width (d) or explicit edges (d); flow_removal in FLOW_REMOVAL; profile: velocity_profile table
+    (computed on the same edges if None); max_lag (frames, default all: n_frames - 1); keep_lag (frames)
+    how many lags per grain group to keep for the bootstrap (default: lags up to 30 s); bin_by
+    "origin" (r at each time origin) or "first" (r at the grain's first valid frame).
+    """
+    check_flow_removal(flow_removal)
+    if bin_by not in ("origin", "first"):
+        raise ValueError(f"bin_by must be 'origin' or 'first'; got {bin_by!r}")
+    T = tracks.n_frames
+    if T < 2:
+        raise ValueError(f"trajectory needs >= 2 frames, got {T}")
+    if edges is None:
+        edges = bin_edges(tracks.r, bin_width)
+    edges = np.asarray(edges, dtype=np.float64)
+    nb = len(edges) - 1
+    max_lag = T - 1 if max_lag is None else int(min(max(max_lag, 1), T - 1))
+    if keep_lag is None:
+        keep_lag = int(np.ceil(30.0 / tracks.frame_dt)) + 1
+    keep_lag = int(min(max(keep_lag, 1), max_lag))
+    if profile is None and flow_removal != "none":
+        profile = velocity_profile(tracks, edges=edges)
+    pc = polar_coordinates(tracks, profile, flow_removal)
+    m = pc["valid"].astype(np.float64)
+    bins = digitize(np.where(pc["valid"], tracks.r, np.nan), edges)
+    if bin_by == "first":
+        first = np.argmax(pc["valid"], axis=0)
+        b0 = bins[first, np.arange(tracks.n_grains)]
+        bins = np.where(pc["valid"], b0[None, :], -1)
+    # centre coordinates per grain (MSD is translation invariant) to keep round-off small
+    with np.errstate(invalid="ignore"):
+        cnt = np.maximum(m.sum(0), 1)
+        r = pc["r"] - (pc["r"] * m).sum(0) / cnt
+        s = pc["s"] - (pc["s"] * m).sum(0) / cnt
+    r *= m
+    s *= m
+    right = [m, r, s, r * r, s * s, r * s]
+    left = right[:6]
+    accs = list(_MSD_ACC)
+    omega_bin = np.zeros(nb)
+    if flow_removal == "initial":
+        R = pc["R"] * m
+        left = left + [R, R * R, R * s, R * r]
+        accs = accs + _MSD_ACC_INITIAL
+        node = np.where(np.isfinite(profile["r_mean"]), profile["r_mean"], 0.5 * (edges[1:] + edges[:-1]))
+        omega_bin = omega_interpolator(profile)(node.to_numpy() if hasattr(node, "to_numpy") else node)
+    groups = _groups(tracks.n_grains, n_groups, seed)
+    ng = int(groups.max()) + 1 if groups.size else 1
+    total, per_group, visits = binned_correlations(bins, left, right, accs, nb, max_lag, keep_lag,
+                                                   groups, ng, mem_bytes)
+    return MSDResult(edges=edges, lags=np.arange(max_lag + 1), frame_dt=tracks.frame_dt, sums=total,
+                     group_sums=per_group, n=visits, flow_removal=flow_removal, omega_bin=omega_bin,
+                     wheel_radius=tracks.wheel_radius, meta=dict(bin_by=bin_by, groups=groups))
+
+
+def msd(tracks: Tracks, bin_width: float = 1.0, flow_removal: str = "current", **kw) -> pd.DataFrame:
+    """Tidy MSD table (see MSDResult.table): r_lo, r_hi, n, lag, t (s), msd_rr, msd_tt, msd_rt (d^2), flow_removal, ..."""
+    return compute_msd(tracks, bin_width=bin_width, flow_removal=flow_removal, **kw).table()

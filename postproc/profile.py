@@ -1,0 +1,202 @@
+"""Mean tangential velocity profile v_theta(r), local shear rate, and the paper's fits (§III.A).
+
+Units: r in d (from the wheel surface outward), velocities in d/s, angular velocity in rad/s,
+shear rate in 1/s. Every step k (frame k -> k+1) of every grain is one sample, binned by the
+step's midpoint radius (Eulerian average).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import warnings
+
+from scipy.optimize import OptimizeWarning, curve_fit
+
+from .tracks import Tracks
+
+PROFILE_COLUMNS = ["r_lo", "r_hi", "r_mid", "n", "v_theta", "v_theta_err", "shear_rate", "resolvable"]
+
+
+def bin_edges(r: np.ndarray, width: float = 1.0, origin: float = 0.0) -> np.ndarray:
+    """Bin edges in d, `width` apart, aligned on `origin`, covering every finite value of `r` (in d).
+
+    width must be > 0 (the paper uses d or d/2).
+    """
+    if not (np.isfinite(width) and width > 0):
+        raise ValueError(f"bin_width must be > 0 d (the paper uses 1 or 0.5), got {width}")
+    r = np.asarray(r, dtype=np.float64)
+    finite = r[np.isfinite(r)]
+    if finite.size == 0:
+        return np.array([origin, origin + width])
+    lo = origin + np.floor((finite.min() - origin) / width) * width
+    hi = origin + (np.floor((finite.max() - origin) / width) + 1) * width
+    n = int(round((hi - lo) / width))
+    return lo + width * np.arange(n + 1)
+
+
+def digitize(r: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Bin index of every value of r (in d) for `edges`; -1 where r is NaN or outside."""
+    r = np.asarray(r, dtype=np.float64)
+    idx = np.searchsorted(edges, r, side="right") - 1
+    bad = ~np.isfinite(r) | (idx < 0) | (idx >= len(edges) - 1)
+    idx[bad] = -1
+    return idx
+
+
+def wrap_angle(dtheta: np.ndarray) -> np.ndarray:
+    """Map angle increments (rad) into [-pi, pi), so wrapped input theta still gives true steps."""
+    return (dtheta + np.pi) % (2 * np.pi) - np.pi
+
+
+def fill_gaps(a: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Forward-fill (then back-fill leading gaps) each column of `a` (frames x grains) where not `valid`."""
+    n = a.shape[0]
+    idx = np.where(valid, np.arange(n)[:, None], -1)
+    np.maximum.accumulate(idx, axis=0, out=idx)
+    first = np.argmax(valid, axis=0)  # first valid frame per grain (0 if none)
+    idx = np.where(idx < 0, first[None, :], idx)
+    return np.take_along_axis(a, idx, axis=0)
+
+
+def steps(tracks: Tracks):
+    """Per-step quantities of every grain, (frames-1) x grains.
+
+    Returns dict with r_mid (midpoint r in d), R_mid (midpoint distance from centre in d),
+    dtheta (rad, wrapped into [-pi, pi)), dr (d), valid (both ends finite).
+    """
+    r, th = tracks.r, tracks.theta
+    ok = np.isfinite(r) & np.isfinite(th)
+    valid = ok[1:] & ok[:-1]
+    r_mid = 0.5 * (r[1:] + r[:-1])
+    dth = wrap_angle(th[1:] - th[:-1])
+    return dict(r_mid=r_mid, R_mid=r_mid + tracks.wheel_radius, dtheta=dth, dr=r[1:] - r[:-1], valid=valid)
+
+
+def velocity_profile(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
+                     pixels_per_d: float = 20.0) -> pd.DataFrame:
+    """Mean tangential velocity per bin of r, one row per bin (tidy).
+
+    Columns: r_lo, r_hi, r_mid, r_mean (d); n (grains that contributed), n_samples (steps);
+    v_theta (d/s) = <R_mid dtheta>/dt over steps whose midpoint lies in the bin; v_theta_err (d/s),
+    the standard error over grains (each grain's time-mean in the bin); omega (rad/s) = <dtheta>/dt;
+    shear_rate (1/s) = -dv_theta/dr (finite differences over non-empty bins);
+    shear_rate_polar (1/s) = -R d(omega)/dR; v_min_resolvable, v_max_resolvable (d/s) and
+    resolvable = (1/N)(1/pixels_per_d)(d/dt) <= |v_theta| <= 0.1 d/dt (paper Eq. 9, N = frames).
+    Empty bins are NaN with n = 0.
+    """
+    if edges is None:
+        edges = bin_edges(tracks.r, bin_width)
+    edges = np.asarray(edges, dtype=np.float64)
+    nb = len(edges) - 1
+    st = steps(tracks)
+    b = digitize(np.where(st["valid"], st["r_mid"], np.nan), edges)
+    sel = b >= 0
+    bb = b[sel]
+    v = (st["R_mid"] * st["dtheta"])[sel] / tracks.frame_dt
+    om = st["dtheta"][sel] / tracks.frame_dt
+    rm = st["r_mid"][sel]
+    cnt = np.bincount(bb, minlength=nb).astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vmean = np.bincount(bb, v, nb) / cnt
+        omean = np.bincount(bb, om, nb) / cnt
+        rmean = np.bincount(bb, rm, nb) / cnt
+        # per-grain means in each bin -> standard error over grains
+        g = np.broadcast_to(np.arange(tracks.n_grains)[None, :], b.shape)[sel]
+        gb = g * nb + bb
+        gc = np.bincount(gb, minlength=nb * tracks.n_grains)
+        gs = np.bincount(gb, v, nb * tracks.n_grains)
+        has = gc > 0
+        gmean = gs[has] / gc[has]
+        gbin = np.nonzero(has)[0] % nb
+        ng = np.bincount(gbin, minlength=nb)
+        m1 = np.bincount(gbin, gmean, nb) / ng
+        m2 = np.bincount(gbin, gmean ** 2, nb) / ng
+        var = np.maximum(m2 - m1 ** 2, 0.0) * ng / (ng - 1)
+        err = np.sqrt(var / ng)
+    err[ng < 2] = np.nan
+    empty = cnt == 0
+    vmean[empty] = omean[empty] = rmean[empty] = np.nan
+    r_mid = 0.5 * (edges[1:] + edges[:-1])
+    shear = np.full(nb, np.nan)
+    shear_p = np.full(nb, np.nan)
+    fin = np.isfinite(vmean)
+    if fin.sum() >= 2:
+        shear[fin] = -np.gradient(vmean[fin], r_mid[fin])
+        shear_p[fin] = -(r_mid[fin] + tracks.wheel_radius) * np.gradient(omean[fin], r_mid[fin])
+    lo_v = 1.0 / (tracks.n_frames * pixels_per_d * tracks.frame_dt)
+    hi_v = 0.1 / tracks.frame_dt
+    resolvable = fin & (np.abs(vmean) >= lo_v) & (np.abs(vmean) <= hi_v)
+    return pd.DataFrame(dict(
+        r_lo=edges[:-1], r_hi=edges[1:], r_mid=r_mid, n=ng.astype(np.int64), v_theta=vmean,
+        v_theta_err=err, shear_rate=shear, resolvable=resolvable, r_mean=rmean,
+        n_samples=cnt.astype(np.int64), omega=omean, shear_rate_polar=shear_p,
+        v_min_resolvable=lo_v, v_max_resolvable=hi_v))
+
+
+def omega_interpolator(profile: pd.DataFrame):
+    """Angular velocity omega(r) in rad/s, linear between non-empty bins (at their mean r), constant beyond."""
+    ok = np.isfinite(profile["omega"].to_numpy()) & np.isfinite(profile["r_mean"].to_numpy())
+    x = profile["r_mean"].to_numpy()[ok]
+    y = profile["omega"].to_numpy()[ok]
+    if x.size == 0:
+        return lambda r: np.zeros_like(np.asarray(r, dtype=np.float64))
+    order = np.argsort(x)
+    x, y = x[order], y[order]
+    return lambda r: np.interp(r, x, y)
+
+
+def _exp(r, a, b):
+    return a * np.exp(-b * r)
+
+
+def _gauss(r, a, b, c):
+    return a * np.exp(-b * r - c * r * r)
+
+
+def fit_profile(profile: pd.DataFrame, r_max: float = 7.5, v0: float | None = None,
+                tail_r_min: float = 3.0, resolvable_only: bool = True) -> dict:
+    """The paper's fits to v_theta(r) (Fig. 2 and Fig. 3).
+
+    exp:   v = exp_a * exp(-exp_b r)                    over bins with r_mid < r_max (d)
+    gauss: v = gauss_a * exp(-gauss_b r - gauss_c r^2)  same bins
+    tail:  v = tail_a * exp(-tail_b r), a straight line in log v over resolvable bins with r_mid >= tail_r_min.
+    v is divided by v0 (d/s) when given (the paper scales by V0 = 0.28 d/s, so exp_a = 1.071, exp_b = 0.521/d);
+    otherwise a is in d/s. b in 1/d, c in 1/d^2. Parameters are NaN when too few bins (< 2 or 3) qualify.
+    Returns a dict of floats, plus n_fit / n_tail (bins used).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", OptimizeWarning)
+        return _fit_profile(profile, r_max, v0, tail_r_min, resolvable_only)
+
+
+def _fit_profile(profile, r_max, v0, tail_r_min, resolvable_only):
+    r = profile["r_mid"].to_numpy()
+    v = profile["v_theta"].to_numpy() / (v0 if v0 else 1.0)
+    ok = np.isfinite(v) & (v > 0)
+    if resolvable_only and "resolvable" in profile:
+        ok &= profile["resolvable"].to_numpy().astype(bool)
+    out = dict(exp_a=np.nan, exp_b=np.nan, gauss_a=np.nan, gauss_b=np.nan, gauss_c=np.nan,
+               tail_a=np.nan, tail_b=np.nan)
+    core = ok & (r < r_max)
+    out["n_fit"] = int(core.sum())
+    if core.sum() >= 2:
+        lb, la = np.polyfit(r[core], np.log(v[core]), 1)
+        try:
+            (a, b), _ = curve_fit(_exp, r[core], v[core], p0=(np.exp(la), -lb), maxfev=10000)
+            out.update(exp_a=a, exp_b=b)
+        except RuntimeError:
+            pass
+        if core.sum() >= 3:
+            try:
+                p, _ = curve_fit(_gauss, r[core], v[core], p0=(out["exp_a"] if np.isfinite(out["exp_a"]) else 1.0,
+                                                             out["exp_b"] if np.isfinite(out["exp_b"]) else 0.5, 0.0),
+                                 maxfev=10000)
+                out.update(gauss_a=p[0], gauss_b=p[1], gauss_c=p[2])
+            except RuntimeError:
+                pass
+    tail = ok & (r >= tail_r_min)
+    out["n_tail"] = int(tail.sum())
+    if tail.sum() >= 2:
+        sl, ic = np.polyfit(r[tail], np.log(v[tail]), 1)
+        out.update(tail_a=float(np.exp(ic)), tail_b=float(-sl))
+    return {k: (float(x) if not isinstance(x, int) else x) for k, x in out.items()}

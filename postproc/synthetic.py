@@ -1,0 +1,68 @@
+"""Synthetic trajectories with exactly known transport, for tests and benchmarks.
+
+Units: lengths in d, times in s. Grains random-walk in the local (r-hat, theta-hat) frame with a
+constant diffusion tensor D = [[D_rr, D_rt], [D_rt, D_tt]] (d^2/s), on top of a mean tangential
+flow v(r) (d/s), with an optional Ornstein-Uhlenbeck velocity instead of white steps.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .tracks import Tracks
+
+
+def tensor_from_axes(d_min: float, d_max: float, phi_min_deg: float) -> np.ndarray:
+    """Diffusion tensor (d^2/s) in (r, theta) with minimum d_min along phi_min (deg from r-hat toward theta-hat)."""
+    p = np.deg2rad(phi_min_deg)
+    e1 = np.array([np.cos(p), np.sin(p)])
+    e2 = np.array([-np.sin(p), np.cos(p)])
+    return d_min * np.outer(e1, e1) + d_max * np.outer(e2, e2)
+
+
+def random_walk(n_grains=200, n_frames=400, frame_dt=0.5, D=((0.1, 0.0), (0.0, 0.2)), wheel_radius=40.0,
+                r_range=(2.0, 12.0), v_profile=None, seed=0, ou_tau=None) -> Tracks:
+    """Tracks of grains stepping with covariance 2 D dt per frame (white) plus the mean flow v_profile(r) dt.
+
+    With ou_tau (s): the per-frame velocity is an AR(1) (discretised Ornstein-Uhlenbeck) process with
+    correlation time ou_tau and stationary covariance D / ou_tau, so the long-time diffusivity is D
+    (up to O((dt/tau)^2)). Radial positions are not confined. theta is unwrapped, along the flow.
+    """
+    rng = np.random.default_rng(seed)
+    D = np.asarray(D, dtype=np.float64)
+    L = np.linalg.cholesky(D + 1e-300 * np.eye(2)) if np.all(np.linalg.eigvalsh(D) > 0) else None
+    shape = (n_frames - 1, n_grains)
+    z = rng.standard_normal(shape + (2,))
+    if L is None:
+        w, V = np.linalg.eigh(D)
+        L = V * np.sqrt(np.clip(w, 0, None))
+    if ou_tau is None:
+        st = np.sqrt(2 * frame_dt) * z @ L.T  # covariance 2 D dt
+    else:
+        a = np.exp(-frame_dt / ou_tau)
+        vel = np.empty_like(z)
+        sig = z @ L.T / np.sqrt(ou_tau)  # covariance D / tau
+        vel[0] = sig[0]
+        k = np.sqrt(1 - a * a)
+        for i in range(1, shape[0]):
+            vel[i] = a * vel[i - 1] + k * sig[i]
+        st = vel * frame_dt
+    r = np.empty((n_frames, n_grains))
+    s_th = np.empty((n_frames, n_grains))
+    r[0] = rng.uniform(*r_range, n_grains)
+    s_th[0] = rng.uniform(-np.pi, np.pi, n_grains)
+    for k in range(n_frames - 1):
+        R = r[k] + wheel_radius
+        flow = v_profile(r[k]) if v_profile is not None else 0.0
+        r_new = r[k] + st[k, :, 0]
+        R_mid = 0.5 * (R + r_new + wheel_radius)
+        s_th[k + 1] = s_th[k] + (st[k, :, 1] + flow * frame_dt) / R_mid
+        r[k + 1] = r_new
+    return Tracks(r=r, theta=s_th, wheel_radius=wheel_radius, frame_dt=frame_dt, ids=np.arange(1, n_grains + 1),
+                  diameter=np.ones(n_grains), meta=dict(source="synthetic", D=D.tolist()))
+
+
+def to_cartesian(tracks: Tracks, center=(0.0, 0.0), sense=1):
+    """Cartesian x, y (frames x grains, d) of tracks about `center`; sense +1 counter-clockwise wheel."""
+    R = tracks.R
+    ang = sense * tracks.theta
+    return center[0] + R * np.cos(ang), center[1] + R * np.sin(ang)

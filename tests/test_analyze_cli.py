@@ -1,0 +1,80 @@
+"""`couette analyze` end to end on a tiny DCD + data run directory and on a dump, via argparse."""
+import argparse
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from postproc import analyze
+from test_io import CENTER, R_I, make_xy, write_dcd_fixture, write_dump
+
+
+def parse(argv):
+    p = argparse.ArgumentParser(prog="couette")
+    sub = p.add_subparsers(dest="command", required=True)
+    analyze.add_parser(sub)
+    return p.parse_args(["analyze"] + argv)
+
+
+@pytest.fixture
+def run_dir(tmp_path):
+    tr, x, y = make_xy(n_grains=40, n_frames=80, seed=3)
+    write_dcd_fixture(tmp_path, x, y)
+    (tmp_path / "run.yaml").write_text(
+        "trajectory: traj.dcd\ntopology: system.data\n"
+        f"center: [{CENTER[0]}, {CENTER[1]}]\nwheel_radius: {R_I}\ndiameter: 1.0\nframe_dt: 0.5\nsense: 1\n"
+        "flow_types: [1, 2]\n")
+    return tmp_path, tr
+
+
+def test_config_run_writes_profile_and_msd(run_dir):
+    d, tr = run_dir
+    out = d / "out"
+    args = parse(["--config", str(d / "run.yaml"), "--out", str(out), "--n-boot", "20"])
+    assert args.func(args) == 0
+    prof = pd.read_csv(out / "profile.csv")
+    assert list(prof.columns[:8]) == ["r_lo", "r_hi", "r_mid", "n", "v_theta", "v_theta_err", "shear_rate", "resolvable"]
+    msd = pd.read_csv(out / "msd.csv")
+    assert list(msd.columns[:9]) == ["r_lo", "r_hi", "n", "lag", "t", "msd_rr", "msd_tt", "msd_rt", "flow_removal"]
+    assert (msd["flow_removal"] == "current").all()
+    assert msd["t"].max() == pytest.approx(79 * 0.5)
+    assert prof["n"].sum() >= 40  # only the 40 flowing grains (walls type 3 excluded)
+    # the MSD from the CLI equals the library's on the truth tracks (DCD float32 round-off aside)
+    from postproc import msd as pm
+    ref = pm.msd(tr, bin_width=1.0)
+    merged = msd.merge(ref, on=["r_lo", "lag"], suffixes=("", "_ref"))
+    ok = merged["n_pairs"] > 50
+    np.testing.assert_allclose(merged.loc[ok, "msd_rr"], merged.loc[ok, "msd_rr_ref"], rtol=1e-3, atol=1e-8)
+
+
+def test_flags_override_config_and_dump_input(run_dir, tmp_path):
+    d, tr = run_dir
+    x, y = tr.R * np.cos(tr.theta) + CENTER[0], tr.R * np.sin(tr.theta) + CENTER[1]
+    write_dump(tmp_path / "t.dump", x, y)
+    out = tmp_path / "o2"
+    args = parse([str(tmp_path / "t.dump"), "--center", str(CENTER[0]), str(CENTER[1]), "--wheel-radius", str(R_I),
+                  "--frame-dt", "0.5", "--bin-width", "0.5", "--flow-removal", "none", "--max-lag-time", "10",
+                  "--out", str(out), "--n-boot", "10"])
+    assert analyze.run_analyze(args) == 0
+    msd = pd.read_csv(out / "msd.csv")
+    assert set(np.round(msd["r_hi"] - msd["r_lo"], 9)) == {0.5}
+    assert (msd["flow_removal"] == "none").all() and msd["lag"].max() == 20
+
+
+@pytest.mark.parametrize("extra,match", [
+    (["--frame-dt", "-1"], "frame_dt"), (["--bin-width", "0"], "bin_width"),
+    (["--fit-window", "30", "5"], "fit_window"), (["--types", "7"], "types")])
+def test_bad_input_raises_value_error_naming_field(run_dir, extra, match):
+    d, _ = run_dir
+    args = parse(["--config", str(d / "run.yaml"), "--out", str(d / "bad")] + extra)
+    with pytest.raises(ValueError, match=match):
+        analyze.run_analyze(args)
+
+
+def test_missing_geometry_and_files(tmp_path):
+    args = parse([str(tmp_path / "x.dump"), "--frame-dt", "1", "--out", str(tmp_path / "o")])
+    with pytest.raises(ValueError, match="wheel_radius"):
+        analyze.run_analyze(args)
+    args = parse(["--config", str(tmp_path / "none.yaml"), "--out", str(tmp_path / "o")])
+    with pytest.raises(FileNotFoundError, match="config"):
+        analyze.run_analyze(args)

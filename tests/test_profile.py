@@ -1,0 +1,89 @@
+"""v_theta(r) per bin, shear rate, resolvable window and the paper's fits, on exactly known profiles."""
+import numpy as np
+import pytest
+
+from postproc import profile as pp
+from postproc.tracks import Tracks
+
+
+def rigid_layers(v_of_r, r_values, n_frames=50, dt=0.5, R_i=40.0, per_layer=5):
+    """Grains at fixed r (d), each moving at exactly v_of_r(r) d/s along theta."""
+    r = np.repeat(np.asarray(r_values, float), per_layer)
+    t = np.arange(n_frames)[:, None] * dt
+    th0 = np.linspace(-np.pi, np.pi, r.size, endpoint=False)
+    theta = th0[None, :] + v_of_r(r)[None, :] / (r + R_i)[None, :] * t
+    return Tracks(r=np.broadcast_to(r, theta.shape).copy(), theta=theta, wheel_radius=R_i, frame_dt=dt,
+                  ids=np.arange(r.size), diameter=np.ones(r.size))
+
+
+def test_exponential_and_gaussian_fits_recover_paper_parameters():
+    V0 = 0.28
+    rmid = np.arange(0, 10) + 0.5
+    tr = rigid_layers(lambda r: V0 * 1.071 * np.exp(-0.521 * r), rmid, n_frames=400, dt=0.2)
+    prof = pp.velocity_profile(tr, bin_width=1.0)
+    np.testing.assert_allclose(prof["v_theta"], V0 * 1.071 * np.exp(-0.521 * rmid), rtol=1e-9)
+    fit = pp.fit_profile(prof, r_max=7.5, v0=V0)
+    assert fit["exp_a"] == pytest.approx(1.071, rel=1e-6) and fit["exp_b"] == pytest.approx(0.521, rel=1e-6)
+    assert fit["gauss_c"] == pytest.approx(0.0, abs=1e-6)
+    assert fit["n_fit"] == 7  # r_mid = 0.5 ... 6.5 < 7.5
+    trg = rigid_layers(lambda r: V0 * 0.925 * np.exp(-0.284 * r - 0.0534 * r ** 2), rmid, n_frames=400, dt=0.2)
+    fg = pp.fit_profile(pp.velocity_profile(trg), v0=V0, resolvable_only=False)
+    assert (fg["gauss_a"], fg["gauss_b"], fg["gauss_c"]) == pytest.approx((0.925, 0.284, 0.0534), rel=1e-5)
+
+
+def test_exponential_tail():
+    rmid = np.arange(0, 12) + 0.5
+    tr = rigid_layers(lambda r: 0.3 * np.exp(-1.25 * r), rmid, n_frames=2000, dt=1.0)
+    fit = pp.fit_profile(pp.velocity_profile(tr), tail_r_min=3.0, resolvable_only=False)
+    assert fit["tail_b"] == pytest.approx(1.25, rel=1e-6) and fit["tail_a"] == pytest.approx(0.3, rel=1e-6)
+
+
+def test_linear_profile_gives_constant_shear_rate_and_solid_body_zero_polar_rate():
+    rmid = np.arange(0, 8) + 0.5
+    tr = rigid_layers(lambda r: 1.0 - 0.1 * r, rmid)
+    prof = pp.velocity_profile(tr)
+    np.testing.assert_allclose(prof["shear_rate"], 0.1, rtol=1e-9)
+    R_i = 40.0
+    sb = rigid_layers(lambda r: 0.01 * (r + R_i), rmid)  # solid body, omega = 0.01 rad/s
+    p2 = pp.velocity_profile(sb)
+    np.testing.assert_allclose(p2["omega"], 0.01, rtol=1e-9)
+    np.testing.assert_allclose(p2["shear_rate_polar"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(p2["shear_rate"], -0.01, rtol=1e-9)
+
+
+def test_resolvable_window_paper_eq9():
+    dt, N = 0.5, 100
+    lo, hi = 1 / (N * 20 * dt), 0.1 / dt  # 2e-4 and 0.2 d/s
+    speeds = {0.5: lo / 2, 1.5: lo * 2, 2.5: hi / 2, 3.5: hi * 2}
+    tr = rigid_layers(lambda r: np.vectorize(speeds.get)(r), list(speeds), n_frames=N, dt=dt)
+    prof = pp.velocity_profile(tr)
+    assert prof["resolvable"].tolist() == [False, True, True, False]
+    assert prof["v_min_resolvable"].iloc[0] == pytest.approx(lo)
+
+
+def test_empty_bins_are_nan_with_n_zero_and_error_needs_two_grains():
+    tr = rigid_layers(lambda r: 0.1 + 0 * r, [0.5, 4.5], per_layer=1)
+    prof = pp.velocity_profile(tr)
+    assert prof["n"].tolist() == [1, 0, 0, 0, 1]
+    assert prof[["v_theta", "shear_rate"]].iloc[1:4].isna().all().all()
+    assert prof["v_theta_err"].isna().all()
+    assert np.isfinite(prof["v_theta"].iloc[[0, 4]]).all()
+    assert not np.isinf(prof.select_dtypes(float).to_numpy()).any()
+
+
+def test_error_is_standard_error_over_grains():
+    rng = np.random.default_rng(3)
+    v = 0.2 + 0.05 * rng.standard_normal(400)
+    R_i, dt = 40.0, 0.5
+    r = np.full(400, 2.5)
+    t = np.arange(20)[:, None] * dt
+    tr = Tracks(r=np.broadcast_to(r, (20, 400)).copy(), theta=v / (r + R_i) * t, wheel_radius=R_i, frame_dt=dt,
+                ids=np.arange(400), diameter=np.ones(400))
+    prof = pp.velocity_profile(tr).dropna(subset=["v_theta"])
+    assert prof["v_theta"].iloc[0] == pytest.approx(v.mean(), rel=1e-9)
+    assert prof["v_theta_err"].iloc[0] == pytest.approx(v.std(ddof=1) / 20, rel=1e-6)
+
+
+def test_bin_width_checked():
+    with pytest.raises(ValueError, match="bin_width"):
+        pp.bin_edges(np.array([1.0]), 0.0)
