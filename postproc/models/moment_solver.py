@@ -125,7 +125,9 @@ def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.
     W = np.zeros((N, nb))
     for b in range(nb):
         W[ie[b]:ie[b + 1], b] = 1.0 / (edges[b + 1] - edges[b])
-    IC = np.hstack([W, r[:, None] * W, v[:, None] * W])
+    # the v(r0)-weighted columns are needed only for the per-walker "initial" removal
+    ncol = 3 if initial_velocity == "walker" else 2
+    IC = np.hstack([W, r[:, None] * W, v[:, None] * W][:ncol])
     cw, crw, cvw = slice(0, nb), slice(nb, 2 * nb), slice(2 * nb, 3 * nb)
 
     def cross(q, k):
@@ -154,32 +156,42 @@ def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.
             lu[beta] = _Tridiag(-beta * dt * lower, 1.0 - beta * dt * diag, -beta * dt * upper)
         return lu[beta]
 
-    # state: m0 (all columns), m1 (all), m2 (w), m1c (w, rw), m2c (w)
-    state = {"m0": IC.copy(), "m1": np.zeros_like(IC), "m2": np.zeros((N, nb)),
-             "m1c": np.zeros((N, 2 * nb)), "m2c": np.zeros((N, nb))}
+    # state, three Fortran-ordered blocks solved in sequence (block lower-triangular system):
+    #   S0 = m0 for the columns [w | r w (| v w)];  S1 = [m1 (w, rw(, vw)) | m1 with v = 0 (w, rw)];
+    #   S2 = [m2 (w) | m2 with v = 0 (w)]
+    nc = ncol * nb
+    S = [np.asfortranarray(IC), np.zeros((N, nc + 2 * nb), order="F"), np.zeros((N, 2 * nb), order="F")]
     prev = None
+    vv, Dtt2 = v[:, None], 2 * D_tt[:, None]
     rows = []
     n_steps = n_out * substeps
     for step in range(1, n_steps + 1):
         if prev is None:  # backward Euler start
-            beta, comb = 1.0, {k: s for k, s in state.items()}
+            beta, comb = 1.0, S
         else:  # BDF2
             beta = 2.0 / 3.0
-            comb = {k: (4 * state[k] - prev[k]) / 3 for k in state}
+            comb = [(4 * a - b) / 3 for a, b in zip(S, prev)]
         M = factor(beta)
         bdt = beta * dt
-        new = {}
-        new["m0"] = M.solve(comb["m0"])
-        m0 = new["m0"]
-        new["m1"] = M.solve(comb["m1"] + bdt * (v[:, None] * m0 + cross(m0, 1)))
-        m1 = new["m1"]
-        new["m2"] = M.solve(comb["m2"] + bdt * (2 * v[:, None] * m1[:, cw] + 2 * D_tt[:, None] * m0[:, cw]
-                                                + _take(cross(m1, 2), cw)))
-        m0c = m0[:, :2 * nb]
-        new["m1c"] = M.solve(comb["m1c"] + bdt * _take(cross(m0c, 1), slice(None)))
-        m1c = new["m1c"]
-        new["m2c"] = M.solve(comb["m2c"] + bdt * (2 * D_tt[:, None] * m0[:, cw] + _take(cross(m1c, 2), cw)))
-        prev, state = state, new
+        m0 = M.solve(np.asfortranarray(comb[0]))
+        src1 = np.empty((N, nc + 2 * nb), order="F")
+        src1[:, :nc] = vv * m0
+        src1[:, nc:] = 0.0
+        if D_rt is not None:
+            c1 = cross(m0, 1)
+            src1[:, :nc] += c1
+            src1[:, nc:] += c1[:, :2 * nb]
+        m1all = M.solve(comb[1] + bdt * src1)
+        m1, m1c = m1all[:, :nc], m1all[:, nc:]
+        src2 = np.empty((N, 2 * nb), order="F")
+        src2[:, :nb] = 2 * vv * m1[:, cw] + Dtt2 * m0[:, cw]
+        src2[:, nb:] = Dtt2 * m0[:, cw]
+        if D_rt is not None:
+            src2[:, :nb] += cross(m1[:, cw], 2)
+            src2[:, nb:] += cross(m1c[:, :nb], 2)
+        m2all = M.solve(comb[2] + bdt * src2)
+        prev, S = S, [m0, m1all, m2all]
+        state = {"m0": m0, "m1": m1, "m2": m2all[:, :nb], "m1c": m1c, "m2c": m2all[:, nb:]}
         if step % substeps == 0:
             lag = step // substeps
             rows.extend(_functionals(state, r, v, IC, h, lag, lag * dt_out, edges, cw, crw, cvw, initial_velocity))
