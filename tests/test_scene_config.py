@@ -1,0 +1,73 @@
+"""Scene configs: presets validate, bad values are rejected naming the field and its range, nothing injects commands."""
+import pytest
+import yaml
+
+from inputs.render import render_decks, _checked
+from inputs.scene import PRESETS, Scene, SceneError, load_config
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_presets_validate_and_build_exact_ratio(name):
+    scene = Scene(load_config(name))
+    assert scene.n_small == 3 * scene.n_large  # exact 3 small : 1 large
+    assert abs(scene.area_fraction - scene.config["grains"]["area_fraction"]) < 0.005
+    assert abs(scene.d_small / scene.d_large - 0.42 / 0.50) < 1e-12
+    assert abs((scene.d_small + scene.d_large) / 2 - 1.0) < 1e-12  # lengths in mean diameters
+
+
+def test_clock_maps_wheel_speed_to_paper_v0():
+    scene = Scene(load_config("tiny"))
+    assert scene.paper_v0 == pytest.approx(0.28, abs=0.001)  # V_0 = 0.28 d/s at 1 mHz (paper III.A)
+    # one frame interval of sim time, mapped to paper seconds, is frame_dt
+    assert scene.frame_every * scene.dt * scene.paper_seconds_per_sim_time == pytest.approx(scene.frame_dt)
+    assert scene.frame_dt == pytest.approx(scene.config["output"]["frame_dt_s"], rel=1e-3)
+
+
+def _write(tmp_path, cfg):
+    p = tmp_path / "c.yaml"
+    p.write_text(yaml.safe_dump(cfg))
+    return p
+
+
+@pytest.mark.parametrize("cfg, field, hint", [
+    ({"grains": {"area_fraction": 0.95}}, "grains.area_fraction", "<= 0.9"),
+    ({"contact": {"kn": -5.0}}, "contact.kn", ">= 10"),
+    ({"contact": {"restitution": 1.5}}, "contact.restitution", "<= 1.0"),
+    ({"time": {"dt_over_tc": 0.5}}, "time.dt_over_tc", "<= 0.2"),
+    ({"contact": {"model": "tsuji"}}, "contact.model", "one of hooke, hertz"),
+    ({"geometry": {"ring_radius": 10.0}}, "geometry.ring_radius", "wheel_radius + 4"),
+    ({"grains": {"colour": "red"}}, "grains", "allowed keys"),
+    ({"protocol": {"seed": 0}}, "protocol.seed", ">= 1"),
+    ({"run": {"ranks": 0}}, "run.ranks", ">= 1"),
+])
+def test_bad_configs_name_field_and_range(tmp_path, cfg, field, hint):
+    with pytest.raises(SceneError) as err:
+        load_config("tiny", config_path=_write(tmp_path, cfg))
+    assert field in str(err.value) and hint in str(err.value)
+
+
+@pytest.mark.parametrize("cfg", [
+    {"name": "tiny\nshell rm -rf /"},
+    {"contact": {"model": "hooke 1 1\nshell touch /tmp/pwned"}},
+    {"contact": {"kn": "1000\nshell touch /tmp/pwned"}},
+    {"drive": {"wheel_speed": "0.1 # ${x}"}},
+])
+def test_injection_attempts_are_rejected(tmp_path, cfg):
+    with pytest.raises(SceneError):
+        load_config("tiny", config_path=_write(tmp_path, cfg))
+
+
+def test_deck_values_refuse_free_text():
+    with pytest.raises(ValueError, match="contact_model"):
+        _checked({"contact_model": "hooke\nshell ls"})
+    with pytest.raises(ValueError, match="not finite"):
+        _checked({"kn": float("nan")})
+
+
+def test_rendered_decks_hold_only_the_scene_numbers():
+    scene = Scene(load_config("tiny"))
+    decks = render_decks(scene)
+    assert "shell" not in "".join(decks.values())
+    assert f"create_atoms    1 random {scene.n_flow} " in decks["prepare"]
+    assert "wheel move rotate" in decks["shear"] and "units box" in decks["shear"]
+    assert "coeff_restitution" in decks["prepare"] and "tsuji" not in decks["prepare"]
