@@ -53,17 +53,30 @@ def slope_diffusivity(msd: pd.DataFrame, fit_window=(5.0, 30.0), flow_removal: s
 def model_diffusivity(msd: pd.DataFrame, fields, fit_window=(5.0, 30.0), flow_removal: str = "current") -> pd.DataFrame:
     """diffusivity.csv table for a model run: the analysis' estimator if importable, else `slope_diffusivity`.
 
-    shear_rate is the fields' gamma_dot at each bin's mid-point (1/s).
+    Uses postproc.diffusion.diffusivity_from_msd (the estimator applied to data) with min_grains=0
+    (the solver's rows have n = 0: no sampling). Its CIs are NaN without per-grain data, so they are
+    filled from the walk's MC errors by `slope_diffusivity` (solver: CI = D). shear_rate is the
+    fields' gamma_dot at each bin's mid-point (1/s).
     """
+    sub = msd[msd["flow_removal"] == flow_removal]
+    own = slope_diffusivity(msd, fit_window, flow_removal)
     try:
         from postproc.diffusion import diffusivity_from_msd  # the analysis' estimator (same as for data)
     except ImportError:
         diffusivity_from_msd = None
     if diffusivity_from_msd is not None:
-        sub = msd[msd["flow_removal"] == flow_removal]
-        df = diffusivity_from_msd(sub, fit_window=tuple(fit_window))
+        try:
+            df = diffusivity_from_msd(sub, fit_window=tuple(fit_window), min_grains=0)
+        except TypeError:  # older signature
+            df = diffusivity_from_msd(sub, fit_window=tuple(fit_window))
+        df = df.reset_index(drop=True)
+        for c in ("rr", "tt", "rt"):
+            for end in ("lo", "hi"):
+                col = f"D_{c}_{end}"
+                if col not in df or df[col].isna().all():
+                    df[col] = own[col].to_numpy()
     else:
-        df = slope_diffusivity(msd, fit_window, flow_removal)
+        df = own
     mid = 0.5 * (df["r_lo"].to_numpy() + df["r_hi"].to_numpy())
     df["shear_rate"] = np.asarray(fields.shear_rate(mid), float)
     cols = [c for c in DIFFUSIVITY_COLUMNS if c in df] + [c for c in df if c not in DIFFUSIVITY_COLUMNS]
