@@ -1,0 +1,62 @@
+# Scene stages: render decks, then prepare -> shear -> produce in LAMMPS.
+# `couette run` fails the job with LAMMPS's own ERROR line, and also when a stage ends early
+# with exit code 0 (fewer steps than asked) or loses grains.
+
+rule render:
+    output:
+        decks=expand("results/{{run}}/in.{stage}.lmp", stage=["prepare", "shear", "produce"]),
+        meta="results/{run}/run.yaml",
+        scene="results/{run}/scene.json",
+    log:
+        "results/{run}/logs/render.log",
+    shell:
+        "{COUETTE} render --preset {wildcards.run} --out results/{wildcards.run} --force > {log} 2>&1"
+
+
+rule prepare:
+    input:
+        "results/{run}/in.prepare.lmp",
+    output:
+        restart="results/{run}/prepared.restart",
+        data="results/{run}/system.data",
+    threads: lambda wc: ranks(wc)
+    resources:
+        tasks=lambda wc: ranks(wc),
+        mpi="mpirun",
+    log:
+        "results/{run}/logs/prepare.log",
+    shell:
+        "{COUETTE} run results/{wildcards.run} --stage prepare --ranks {resources.tasks} --force > {log} 2>&1"
+
+
+rule shear:
+    input:
+        "results/{run}/in.shear.lmp",
+        "results/{run}/prepared.restart",
+    output:
+        "results/{run}/steady.restart",
+    threads: lambda wc: ranks(wc)
+    resources:
+        tasks=lambda wc: ranks(wc),
+        mpi="mpirun",
+    log:
+        "results/{run}/logs/shear.log",
+    shell:
+        "{COUETTE} run results/{wildcards.run} --stage shear --ranks {resources.tasks} --force > {log} 2>&1"
+
+
+rule produce:
+    input:
+        "results/{run}/in.produce.lmp",
+        "results/{run}/steady.restart",
+    output:
+        traj="results/{run}/traj.dcd",
+        restart="results/{run}/produced.restart",
+    threads: lambda wc: ranks(wc)
+    resources:
+        tasks=lambda wc: ranks(wc),
+        mpi="mpirun",
+    log:
+        "results/{run}/logs/produce.log",
+    shell:
+        "{COUETTE} run results/{wildcards.run} --stage produce --ranks {resources.tasks} --force > {log} 2>&1"

@@ -1,0 +1,24 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: couette workflow config (workflow/config.yaml)
+type: object
+additionalProperties: false
+required: [runs, analysis]
+properties:
+  runs:
+    type: array
+    minItems: 1
+    items: {type: string, enum: [tiny, small, paper]}
+    description: presets to run
+  analysis:
+    type: object
+    additionalProperties: false
+    required: [bin_width, fit_window, flow_removal]
+    properties:
+      bin_width: {type: number, minimum: 0.1, maximum: 10, description: radial bin width in d}
+      fit_window:
+        type: array
+        items: {type: number, minimum: 0}
+        minItems: 2
+        maxItems: 2
+        description: MSD fit window [t0, t1] in paper seconds
+      flow_removal: {type: string, enum: [current, initial, none]}
