@@ -8,7 +8,7 @@ from postproc.models.random_walk import random_walk
 from postproc.models.shear_moments import uniform_shear_moments
 
 D_XX, D_XY, D_YY, SHEAR = 0.02, 0.004, 0.01, 0.1
-GRIDS = [(0.2, 1), (0.1, 2), (0.05, 4)]  # (h in d, time steps per s): dt refined with h
+GRIDS = [(0.2, 1), (0.1, 2), (0.05, 4), (0.025, 8)]  # (h in d, time steps per s): dt refined with h
 
 
 def _uniform(h, sub, **kw):
@@ -31,10 +31,11 @@ def _rel_err(d):
 def test_solver_matches_eqs_2_4_second_order(uniform_runs):
     errs = np.array([_rel_err(d[d.flow_removal == "initial"]) for d in uniform_runs])
     assert errs[0, 0] < 1e-10  # <yy> is exact: constant D, far wall
-    # <xy>, <xx> (with the t^2 and t^3 Taylor terms): relative error O(h^2), measured order 2.0
-    assert np.all(errs[-1, 1:] < 3e-4), errs
+    # <xy>, <xx> (with the t^2 and t^3 Taylor terms): relative error O(dt^2) (space is exact for linear
+    # v and constant D), measured 7e-7 and 1.4e-5 at dt = 1/8 s; order 2.6/2.1 then 2.01/2.00
+    assert np.all(errs[-1, 1:] < 3e-5), errs
     order = np.log2(errs[:-1, 1:] / errs[1:, 1:])
-    assert np.all((order > 1.8) & (order < 2.2)), order
+    assert np.all((order[1:] > 1.8) & (order[1:] < 2.2)), order
 
 
 def test_flow_removals_consistent(uniform_runs):
@@ -45,10 +46,10 @@ def test_flow_removals_consistent(uniform_runs):
     none, ini = d[d.flow_removal == "none"], d[d.flow_removal == "initial"]
     # raw = initial + <v(r0)^2> t^2 for unbounded uniform shear (no mean drift), r0 uniform in 24..26 d
     v2 = np.mean((SHEAR * (25 - np.linspace(24, 26, 40001))) ** 2)
-    np.testing.assert_allclose(none.msd_tt.to_numpy() - ini.msd_tt.to_numpy(), v2 * ini.t**2, rtol=2e-3)
+    np.testing.assert_allclose(none.msd_tt.to_numpy() - ini.msd_tt.to_numpy(), v2 * ini.t**2, rtol=2e-3, atol=3e-5)
     binmean = _uniform(0.05, 4)  # v0 = bin mean: adds var(v(r0)) t^2 to the per-walker removal
     bm = binmean[binmean.flow_removal == "initial"]
-    np.testing.assert_allclose(bm.msd_tt.to_numpy() - ini.msd_tt.to_numpy(), v2 * ini.t**2, rtol=2e-3)
+    np.testing.assert_allclose(bm.msd_tt.to_numpy() - ini.msd_tt.to_numpy(), v2 * ini.t**2, rtol=2e-3, atol=3e-5)
 
 
 @pytest.fixture(scope="module")

@@ -149,93 +149,109 @@ def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.
 
     dt = dt_out / substeps
     lower, diag, upper = A
-    lu = {}
+    walker = initial_velocity == "walker"
+    # advection velocity per m1 column: bin mode solves directly for X' = X - vbar_b t (v - vbar_b),
+    # which avoids the cancellation <X^2> - 2 vbar t <X> + vbar^2 t^2 at small t
+    vbar = h * (v[:, None] * W).sum(axis=0)  # (nb,) bin mean of v(r0), d/s
+    Vsh = np.tile(v[:, None] - (0.0 if walker else vbar[None, :]), (1, ncol))
 
-    def factor(beta):
-        if beta not in lu:
-            lu[beta] = _Tridiag(-beta * dt * lower, 1.0 - beta * dt * diag, -beta * dt * upper)
-        return lu[beta]
-
-    # state, three Fortran-ordered blocks solved in sequence (block lower-triangular system):
-    #   S0 = m0 for the columns [w | r w (| v w)];  S1 = [m1 (w, rw(, vw)) | m1 with v = 0 (w, rw)];
-    #   S2 = [m2 (w) | m2 with v = 0 (w)]
+    # state: one Fortran-ordered array, column blocks [m0 | m1 | m1c | m2 | m2c] (m1c, m2c: v = 0);
+    # the system is block lower triangular, so the blocks are solved in this order each step
     nc = ncol * nb
-    S = [np.asfortranarray(IC), np.zeros((N, nc + 2 * nb), order="F"), np.zeros((N, 2 * nb), order="F")]
-    prev = None
-    vv, Dtt2 = v[:, None], 2 * D_tt[:, None]
-    rows = []
-    n_steps = n_out * substeps
-    for step in range(1, n_steps + 1):
-        if prev is None:  # backward Euler start
-            beta, comb = 1.0, S
-        else:  # BDF2
-            beta = 2.0 / 3.0
-            comb = [(4 * a - b) / 3 for a, b in zip(S, prev)]
-        M = factor(beta)
+    o1, oc, o2, o2c = nc, 2 * nc, 2 * nc + 2 * nb, 2 * nc + 3 * nb
+    C = 2 * nc + 4 * nb
+    S = np.zeros((N, C), order="F")
+    S[:, :nc] = IC
+    Dtt2 = 2 * D_tt[:, None]
+    quad = h * np.vstack([np.ones(N), r, r * r])  # (3, N): integrals of 1, r, r^2 times a field
+    outputs = []
+
+    def step_once(S, P, beta, M, dt):
+        """One implicit step: backward Euler (P None, beta 1) or BDF2 (beta 2/3) with LU M."""
+        comb = S if P is None else (4 * S - P) / 3
         bdt = beta * dt
-        m0 = M.solve(np.asfortranarray(comb[0]))
-        src1 = np.empty((N, nc + 2 * nb), order="F")
-        src1[:, :nc] = vv * m0
-        src1[:, nc:] = 0.0
+        new = np.empty_like(S, order="F")
+        new[:, :nc] = M.solve(comb[:, :nc])
+        m0 = new[:, :nc]
+        src = np.zeros((N, 2 * nb + nc), order="F")
+        src[:, :nc] = Vsh * m0
         if D_rt is not None:
             c1 = cross(m0, 1)
-            src1[:, :nc] += c1
-            src1[:, nc:] += c1[:, :2 * nb]
-        m1all = M.solve(comb[1] + bdt * src1)
-        m1, m1c = m1all[:, :nc], m1all[:, nc:]
+            src[:, :nc] += c1
+            src[:, nc:] += c1[:, :2 * nb]
+        new[:, o1:o2] = M.solve(np.asfortranarray(comb[:, o1:o2] + bdt * src))
+        m1w, m1cw = new[:, o1:o1 + nb], new[:, oc:oc + nb]
         src2 = np.empty((N, 2 * nb), order="F")
-        src2[:, :nb] = 2 * vv * m1[:, cw] + Dtt2 * m0[:, cw]
-        src2[:, nb:] = Dtt2 * m0[:, cw]
+        src2[:, :nb] = 2 * Vsh[:, :nb] * m1w + Dtt2 * m0[:, :nb]
+        src2[:, nb:] = Dtt2 * m0[:, :nb]
         if D_rt is not None:
-            src2[:, :nb] += cross(m1[:, cw], 2)
-            src2[:, nb:] += cross(m1c[:, :nb], 2)
-        m2all = M.solve(comb[2] + bdt * src2)
-        prev, S = S, [m0, m1all, m2all]
-        state = {"m0": m0, "m1": m1, "m2": m2all[:, :nb], "m1c": m1c, "m2c": m2all[:, nb:]}
+            src2[:, :nb] += cross(m1w, 2)
+            src2[:, nb:] += cross(m1cw, 2)
+        new[:, o2:] = M.solve(np.asfortranarray(comb[:, o2:] + bdt * src2))
+        return new
+
+    def lu(beta, dt):
+        return _Tridiag(-beta * dt * lower, 1.0 - beta * dt * diag, -beta * dt * upper)
+
+    # start: the first output interval with steps 4x finer (BE then BDF2), which removes most of the
+    # backward-Euler start-up error from the discontinuous (bin-indicator) initial data
+    fine = 4
+    dtf = dt / fine
+    n_fine = substeps * fine
+    Mf_be, Mf = lu(1.0, dtf), lu(2.0 / 3.0, dtf)
+    P = None
+    saved = S if n_fine == fine else None
+    for k in range(1, n_fine + 1):
+        S, P = step_once(S, P, 1.0 if P is None else 2.0 / 3.0, Mf_be if P is None else Mf, dtf), S
+        if k == n_fine - fine:
+            saved = S
+    outputs.append(quad @ S)
+    M = lu(2.0 / 3.0, dt)
+    P = saved  # state one coarse step back, for BDF2 at the coarse step
+    for step in range(substeps + 1, n_out * substeps + 1):
+        S, P = step_once(S, P, 2.0 / 3.0, M, dt), S
         if step % substeps == 0:
-            lag = step // substeps
-            rows.extend(_functionals(state, r, v, IC, h, lag, lag * dt_out, edges, cw, crw, cvw, initial_velocity))
+            outputs.append(quad @ S)
+    t = dt_out * np.arange(1, n_out + 1)
+    df = _table(np.array(outputs), t, edges, nb, nc, o1, oc, o2, o2c, IC, r, v, vbar, h, walker)
     cpu = time.process_time() - cpu0
-    df = pd.DataFrame(rows, columns=MSD_COLUMNS)
-    df = df.sort_values(["flow_removal", "r_lo", "lag"], kind="stable").reset_index(drop=True)
     return (df, cpu) if return_timing else df
 
 
-def _take(x, sl):
-    return x if np.isscalar(x) else x[:, sl]
-
-
-def _functionals(s, r, v, IC, h, lag, t, edges, cw, crw, cvw, initial_velocity):
-    """Moments per bin from the moment fields (midpoint quadrature, so <(r - r0)^2> = 0 at t = 0)."""
-    I = lambda f: h * f.sum(axis=0)  # noqa: E731
-    rr = r[:, None]
-    m0, m1, m2, m1c, m2c = s["m0"], s["m1"], s["m2"], s["m1c"], s["m2c"]
-    W = IC[:, cw]
-    r0_mean = I(rr * W)
-    mean_r = I(rr * m0[:, cw]) - r0_mean
-    msd_rr = I(rr**2 * m0[:, cw]) - 2 * I(rr * m0[:, crw]) + I(rr**2 * W)
-    nb = W.shape[1]
-    # none
-    rt_none = I(rr * m1[:, cw]) - I(m1[:, crw])
-    tt_none = I(m2)
-    mt_none = I(m1[:, cw])
-    # initial: X - v0 t, v0 = v(r0) per walker or its bin mean
-    v0_mean = I(v[:, None] * W)
-    if initial_velocity == "walker":
-        tt_init = tt_none - 2 * t * I(m1[:, cvw]) + t**2 * I(v[:, None] ** 2 * W)
-        rt_init = rt_none - t * (I(rr * m0[:, cvw]) - I(rr * v[:, None] * W))
-    else:
-        tt_init = tt_none - 2 * t * v0_mean * mt_none + t**2 * v0_mean**2
-        rt_init = rt_none - t * v0_mean * mean_r
-    mt_init = mt_none - t * v0_mean
-    # current: v = 0 system
-    rt_cur = I(rr * m1c[:, :nb]) - I(m1c[:, nb:2 * nb])
-    tt_cur = I(m2c)
-    mt_cur = I(m1c[:, :nb])
-    out = []
-    for mode, tt, rt, mt in (("none", tt_none, rt_none, mt_none), ("initial", tt_init, rt_init, mt_init),
-                             ("current", tt_cur, rt_cur, mt_cur)):
-        for b in range(nb):
-            out.append((edges[b], edges[b + 1], 0, lag, t, msd_rr[b], tt[b], rt[b], mode,
-                        np.nan, np.nan, np.nan, mean_r[b], mt[b], "moments"))
-    return out
+def _table(Q, t, edges, nb, nc, o1, oc, o2, o2c, IC, r, v, vbar, h, walker):
+    """msd table from the stored integrals Q[lag, (1, r, r^2), column] (midpoint quadrature)."""
+    T = t[:, None]
+    w, rw = slice(0, nb), slice(nb, 2 * nb)
+    W = IC[:, w]
+    r0_mean = h * (r[:, None] * W).sum(0)
+    r0_sq = h * (r[:, None] ** 2 * W).sum(0)
+    mean_r = Q[:, 1, w] - r0_mean
+    msd_rr = Q[:, 2, w] - 2 * Q[:, 1, nb:2 * nb] + r0_sq
+    m1 = lambda k, sl: Q[:, k, o1:oc][:, sl]  # noqa: E731
+    rt1 = m1(1, w) - m1(0, rw)  # <dr X1>, X1 = X (walker mode) or X - vbar t (bin mode)
+    tt1, mt1 = Q[:, 0, o2:o2c], m1(0, w)
+    rt_cur = Q[:, 1, oc:oc + nb] - Q[:, 0, oc + nb:oc + 2 * nb]
+    tt_cur, mt_cur = Q[:, 0, o2c:], Q[:, 0, oc:oc + nb]
+    vb = vbar[None, :]
+    if walker:  # X1 = X: initial removal X - v(r0) t from the v(r0)-weighted columns
+        cvw = slice(2 * nb, 3 * nb)
+        rt_none, tt_none, mt_none = rt1, tt1, mt1
+        tt_init = tt1 - 2 * T * m1(0, cvw) + T**2 * h * (v[:, None] ** 2 * W).sum(0)
+        rt_init = rt1 - T * (Q[:, 1, cvw] - h * (r[:, None] * v[:, None] * W).sum(0))
+        mt_init = mt1 - T * vb
+    else:  # X1 = X - vbar t
+        rt_init, tt_init, mt_init = rt1, tt1, mt1
+        tt_none = tt1 + 2 * T * vb * mt1 + T**2 * vb**2
+        rt_none = rt1 + T * vb * mean_r
+        mt_none = mt1 + T * vb
+    n_out = t.size
+    lag = np.arange(1, n_out + 1)
+    parts = []
+    for mode, tt, rt, mt in (("current", tt_cur, rt_cur, mt_cur), ("initial", tt_init, rt_init, mt_init),
+                             ("none", tt_none, rt_none, mt_none)):
+        parts.append(pd.DataFrame({
+            "r_lo": np.repeat(edges[:-1], n_out), "r_hi": np.repeat(edges[1:], n_out), "n": 0,
+            "lag": np.tile(lag, nb), "t": np.tile(t, nb), "msd_rr": msd_rr.T.ravel(), "msd_tt": tt.T.ravel(),
+            "msd_rt": rt.T.ravel(), "flow_removal": mode, "msd_rr_se": np.nan, "msd_tt_se": np.nan,
+            "msd_rt_se": np.nan, "mean_r": mean_r.T.ravel(), "mean_t": mt.T.ravel(), "source": "moments"}))
+    return pd.concat(parts, ignore_index=True)[MSD_COLUMNS]
