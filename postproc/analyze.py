@@ -145,8 +145,35 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
 
 
 def _later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal, n_boot, seed, timings) -> dict:
-    """Diffusivity, Green-Kubo and angle tables (filled in as those modules exist)."""
-    return {}
+    """Diffusivity (MSD and Green-Kubo), D_phiphi, phi_min and shear-scaling tables."""
+    from . import angles as pang
+    from . import diffusion as pdiff
+    from . import greenkubo as pgk
+
+    out = {}
+    t = time.perf_counter()
+    samples = pdiff.bootstrap_tensors(res, fit_window, n_boot, seed)
+    diff = pdiff.diffusivity_table(res, fit_window, prof, samples=samples)
+    out["diffusivity"] = diff
+    timings["diffusivity"] = time.perf_counter() - t
+    t = time.perf_counter()
+    keep = int(np.ceil(gk_window[1] / tracks.frame_dt)) + 1
+    vac = pgk.compute_vacf(tracks, edges=edges, profile=prof, flow_removal=flow_removal, keep_lag=keep, seed=seed)
+    out["diffusivity_gk"] = pgk.green_kubo_table(vac, gk_window, prof, n_boot, seed)
+    out["vacf"] = vac.table()
+    timings["green_kubo"] = time.perf_counter() - t
+    t = time.perf_counter()
+    out["angles"] = pang.angles_table(diff, samples=samples)
+    out["phi_min"] = pang.phi_min_table(diff, samples=samples)
+    fits = pdiff.fit_shear_scaling(diff)
+    fits.insert(0, "method", "msd")
+    fits_gk = pdiff.fit_shear_scaling(out["diffusivity_gk"])
+    fits_gk.insert(0, "method", "green_kubo")
+    import pandas as pd
+
+    out["shear_fits"] = pd.concat([fits, fits_gk], ignore_index=True)
+    timings["angles"] = time.perf_counter() - t
+    return out
 
 
 def run_analyze(args) -> int:

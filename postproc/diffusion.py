@@ -1,0 +1,189 @@
+"""Diffusivities D_rr, D_tt (= D_theta theta), D_rt from MSD slopes (§III.B-C), bootstrap CIs, D vs shear rate.
+
+Units: D in d^2/s, t in s, shear rate in 1/s, D/shear_rate in d^2.
+D_ab = (1/2) d<Delta a Delta b>/dt, the slope from an ordinary least-squares line (with intercept)
+through the MSD over the fit window (default 5 s <= t <= 30 s, the paper's).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .msd import MSDResult, compute_msd
+from .tracks import Tracks
+
+COMPONENTS = ("rr", "tt", "rt")
+DIFF_COLUMNS = ["r_lo", "r_hi", "n", "shear_rate", "D_rr", "D_tt", "D_rt",
+                "D_rr_lo", "D_rr_hi", "D_tt_lo", "D_tt_hi", "D_rt_lo", "D_rt_hi"]
+
+
+def check_fit_window(fit_window) -> tuple:
+    t0, t1 = (float(x) for x in fit_window)
+    if not (0 <= t0 < t1):
+        raise ValueError(f"fit_window must satisfy 0 <= T0 < T1 (s), got {fit_window}")
+    return t0, t1
+
+
+def masked_slope(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """OLS slope of y (..., L) against t (L,) over finite entries; NaN with fewer than 2 points."""
+    m = np.isfinite(y)
+    w = m.astype(np.float64)
+    n = w.sum(-1)
+    yz = np.where(m, y, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tb = (w * t).sum(-1) / n
+        yb = yz.sum(-1) / n
+        dt = (t - tb[..., None]) * w
+        num = (dt * (yz - yb[..., None])).sum(-1)
+        den = (dt * dt).sum(-1)
+        s = num / den
+    return np.where((n >= 2) & (den > 0), s, np.nan)
+
+
+def _window(t, fit_window):
+    t0, t1 = check_fit_window(fit_window)
+    return (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+
+
+def diffusivity_from_msd(msd: pd.DataFrame, fit_window=(5.0, 30.0), profile: pd.DataFrame | None = None,
+                         min_grains: int = 3) -> pd.DataFrame:
+    """D_rr, D_tt, D_rt (d^2/s) per bin from a tidy MSD table (msd.csv: r_lo, r_hi, n, t, msd_rr, msd_tt, msd_rt).
+
+    Half the OLS slope over fit_window (s). CIs (*_lo, *_hi) are NaN here (no per-grain data; see
+    diffusivity_bootstrap). shear_rate comes from `profile` (matched on r_lo) when given, else NaN.
+    alpha_rr, alpha_tt: log-log MSD exponents over the same window. Bins with n < min_grains are NaN.
+    """
+    need = {"r_lo", "r_hi", "t", "msd_rr", "msd_tt", "msd_rt"}
+    if missing := need - set(msd.columns):
+        raise ValueError(f"msd table lacks columns {sorted(missing)}")
+    win = msd[_window(msd["t"].to_numpy(), fit_window)]
+    rows = []
+    for (lo, hi), g in msd.groupby(["r_lo", "r_hi"], sort=True):
+        n = int(g["n"].iloc[0]) if "n" in g else -1
+        w = win[(win["r_lo"] == lo) & (win["r_hi"] == hi)]
+        t = w["t"].to_numpy()
+        row = dict(r_lo=lo, r_hi=hi, n=n, n_lags=int(w["msd_rr"].notna().sum()))
+        for c in COMPONENTS:
+            y = w[f"msd_{c}"].to_numpy(np.float64)
+            row[f"D_{c}"] = 0.5 * masked_slope(t, y) if (n < 0 or n >= min_grains) else np.nan
+            row[f"D_{c}_lo"] = row[f"D_{c}_hi"] = np.nan
+        for c in ("rr", "tt"):
+            y = w[f"msd_{c}"].to_numpy(np.float64)
+            ok = np.isfinite(y) & (y > 0) & (t > 0)
+            row[f"alpha_{c}"] = masked_slope(np.log(t[ok]), np.log(y[ok])) if ok.sum() >= 2 else np.nan
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    out.insert(3, "shear_rate", _shear(out, profile))
+    return out[DIFF_COLUMNS + [c for c in out.columns if c not in DIFF_COLUMNS]]
+
+
+def _shear(tab, profile):
+    if profile is None or "shear_rate" not in profile:
+        return np.full(len(tab), np.nan)
+    m = dict(zip(np.round(profile["r_lo"].to_numpy(), 9), profile["shear_rate"].to_numpy()))
+    return np.array([m.get(round(x, 9), np.nan) for x in tab["r_lo"].to_numpy()])
+
+
+def _tensor_from_moments(res: MSDResult, mom: dict, fit_window) -> np.ndarray:
+    """(..., n_bins, 3) D_rr, D_tt, D_rt (d^2/s) from moments over the fit window."""
+    L = mom["msd_rr"].shape[-1]
+    t = res.t[:L]
+    win = _window(t, fit_window)
+    return np.stack([0.5 * masked_slope(t[win], mom[f"msd_{c}"][..., win]) for c in COMPONENTS], axis=-1)
+
+
+def bootstrap_tensors(res: MSDResult, fit_window=(5.0, 30.0), n_boot: int = 200, seed: int = 0) -> np.ndarray:
+    """Bootstrap over grains: (n_boot, n_bins, 3) tensors (d^2/s) from resampling the random grain groups.
+
+    Each resample draws the groups with replacement (multinomial weights) and refits the slopes.
+    Bins present in fewer than 2 groups give NaN.
+    """
+    G = res.group_sums.shape[0]
+    L = res.group_sums.shape[-1]
+    if n_boot <= 0 or G < 2:
+        return np.full((max(n_boot, 0), len(res.n), 3), np.nan)
+    if res.t[L - 1] < check_fit_window(fit_window)[1] - 1e-9 and res.t[-1] > res.t[L - 1]:
+        raise ValueError(f"fit_window end {fit_window[1]} s exceeds the lags kept for the bootstrap "
+                         f"({res.t[L - 1]} s); recompute the MSD with a larger keep_lag")
+    rng = np.random.default_rng(seed)
+    k = rng.multinomial(G, np.full(G, 1.0 / G), size=n_boot).astype(np.float64)
+    out = np.empty((n_boot, len(res.n), 3))
+    present = (res.group_sums[:, :, 0, 1:].sum(-1) > 0).sum(0) if L > 1 else np.zeros(len(res.n))
+    step = max(1, int(2e8 // max(res.group_sums[0].nbytes, 1)))
+    for b0 in range(0, n_boot, step):
+        S = np.einsum("kg,g...->k...", k[b0:b0 + step], res.group_sums)
+        out[b0:b0 + step] = _tensor_from_moments(res, res.moments(S), fit_window)
+    out[:, present < 2, :] = np.nan
+    return out
+
+
+def _ci(samples: np.ndarray, ci: float):
+    q = (1 - ci) / 2
+    with np.errstate(invalid="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            lo = np.nanquantile(samples, q, axis=0)
+            hi = np.nanquantile(samples, 1 - q, axis=0)
+    return lo, hi
+
+
+def diffusivity_table(res: MSDResult, fit_window=(5.0, 30.0), profile: pd.DataFrame | None = None,
+                      n_boot: int = 200, seed: int = 0, ci: float = 0.95, min_grains: int = 3,
+                      samples: np.ndarray | None = None) -> pd.DataFrame:
+    """Diffusivity table (DIFF_COLUMNS + alpha_rr, alpha_tt, n_lags) with bootstrap-over-grains CIs (level ci).
+
+    D in d^2/s from the MSDResult's full sums; *_lo/*_hi the bootstrap percentiles; bins with
+    n < min_grains are NaN (with their n).
+    """
+    tab = diffusivity_from_msd(res.table(), fit_window, profile, min_grains=1)
+    if samples is None:
+        samples = bootstrap_tensors(res, fit_window, n_boot, seed)
+    lo, hi = _ci(samples, ci) if samples.shape[0] else (np.full((len(res.n), 3), np.nan),) * 2
+    sparse = res.n < min_grains
+    for i, c in enumerate(COMPONENTS):
+        tab[f"D_{c}_lo"] = lo[:, i]
+        tab[f"D_{c}_hi"] = hi[:, i]
+        for col in (f"D_{c}", f"D_{c}_lo", f"D_{c}_hi"):
+            tab.loc[sparse, col] = np.nan
+    tab.loc[sparse, ["alpha_rr", "alpha_tt"]] = np.nan
+    return tab
+
+
+def diffusivity_bootstrap(tracks: Tracks, fit_window=(5.0, 30.0), bin_width: float = 1.0,
+                          flow_removal: str = "current", n_boot: int = 200, seed: int = 0, ci: float = 0.95,
+                          profile: pd.DataFrame | None = None, **msd_kw) -> pd.DataFrame:
+    """D tensor per bin (d^2/s) with bootstrap-over-grains CIs, straight from Tracks (see diffusivity_table)."""
+    from .profile import bin_edges, velocity_profile
+
+    edges = bin_edges(tracks.r, bin_width)
+    if profile is None:
+        profile = velocity_profile(tracks, edges=edges)
+    keep = int(np.ceil(check_fit_window(fit_window)[1] / tracks.frame_dt)) + 1
+    res = compute_msd(tracks, edges=edges, flow_removal=flow_removal, profile=profile, keep_lag=keep,
+                      seed=seed, **msd_kw)
+    return diffusivity_table(res, fit_window, profile, n_boot, seed, ci)
+
+
+def fit_shear_scaling(diff: pd.DataFrame, r_min: float = 2.0, shear_col: str = "shear_rate") -> pd.DataFrame:
+    """D = k * shear_rate through the origin, per component (paper: D_tt = 0.223, D_rr = 0.108 d^2 * shear rate).
+
+    Uses bins with r_lo >= r_min (d), finite D and shear_rate > 0. k (d^2) is the least-squares slope
+    sum(D g)/sum(g^2); ratio_mean / ratio_median are the mean / median of D/shear_rate (d^2).
+    One row per component: component, k, k_err (standard error), ratio_mean, ratio_median, n_bins.
+    """
+    rows = []
+    g_all = diff[shear_col].to_numpy(np.float64)
+    for c in COMPONENTS:
+        D = diff[f"D_{c}"].to_numpy(np.float64)
+        ok = (diff["r_lo"].to_numpy() >= r_min - 1e-9) & np.isfinite(D) & np.isfinite(g_all) & (g_all > 0)
+        g, y = g_all[ok], D[ok]
+        row = dict(component=c, k=np.nan, k_err=np.nan, ratio_mean=np.nan, ratio_median=np.nan, n_bins=int(ok.sum()))
+        if ok.sum() >= 1:
+            k = (g * y).sum() / (g * g).sum()
+            row.update(k=k, ratio_mean=np.mean(y / g), ratio_median=np.median(y / g))
+            if ok.sum() >= 2:
+                row["k_err"] = np.sqrt(((y - k * g) ** 2).sum() / (ok.sum() - 1) / (g * g).sum())
+        rows.append(row)
+    return pd.DataFrame(rows)
