@@ -166,28 +166,38 @@ def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.
     quad = h * np.vstack([np.ones(N), r, r * r])  # (3, N): integrals of 1, r, r^2 times a field
     outputs = []
 
+    src = np.zeros((N, 2 * nb + nc), order="F")
+    src2 = np.empty((N, 2 * nb), order="F")
+    scaled = {}
+
     def step_once(S, P, beta, M, dt):
         """One implicit step: backward Euler (P None, beta 1) or BDF2 (beta 2/3) with LU M."""
         comb = S if P is None else (4 * S - P) / 3
         bdt = beta * dt
+        if bdt not in scaled:  # bdt-scaled source coefficients
+            scaled[bdt] = (bdt * Vsh, bdt * Dtt2, 2 * bdt * Vsh[:, :nb])
+        bV, bD, bV2 = scaled[bdt]
         new = np.empty_like(S, order="F")
         new[:, :nc] = M.solve(comb[:, :nc])
         m0 = new[:, :nc]
-        src = np.zeros((N, 2 * nb + nc), order="F")
-        src[:, :nc] = Vsh * m0
+        np.multiply(bV, m0, out=src[:, :nc])  # src[:, nc:] stays 0 without D_rt
         if D_rt is not None:
-            c1 = cross(m0, 1)
+            c1 = bdt * cross(m0, 1)
             src[:, :nc] += c1
-            src[:, nc:] += c1[:, :2 * nb]
-        new[:, o1:o2] = M.solve(np.asfortranarray(comb[:, o1:o2] + bdt * src))
+            src[:, nc:] = c1[:, :2 * nb]
+        np.add(src, comb[:, o1:o2], out=src)
+        new[:, o1:o2] = M.solve(src)
         m1w, m1cw = new[:, o1:o1 + nb], new[:, oc:oc + nb]
-        src2 = np.empty((N, 2 * nb), order="F")
-        src2[:, :nb] = 2 * Vsh[:, :nb] * m1w + Dtt2 * m0[:, :nb]
-        src2[:, nb:] = Dtt2 * m0[:, :nb]
+        np.multiply(bD, m0[:, :nb], out=src2[:, nb:])
+        np.multiply(bV2, m1w, out=src2[:, :nb])
+        src2[:, :nb] += src2[:, nb:]
         if D_rt is not None:
-            src2[:, :nb] += cross(m1w, 2)
-            src2[:, nb:] += cross(m1cw, 2)
-        new[:, o2:] = M.solve(np.asfortranarray(comb[:, o2:] + bdt * src2))
+            src2[:, :nb] += bdt * cross(m1w, 2)
+            src2[:, nb:] += bdt * cross(m1cw, 2)
+        np.add(src2, comb[:, o2:], out=src2)
+        new[:, o2:] = M.solve(src2)
+        if D_rt is None:
+            src[:, nc:] = 0.0
         return new
 
     def lu(beta, dt):
@@ -246,12 +256,15 @@ def _table(Q, t, edges, nb, nc, o1, oc, o2, o2c, IC, r, v, vbar, h, walker):
         mt_none = mt1 + T * vb
     n_out = t.size
     lag = np.arange(1, n_out + 1)
-    parts = []
-    for mode, tt, rt, mt in (("current", tt_cur, rt_cur, mt_cur), ("initial", tt_init, rt_init, mt_init),
-                             ("none", tt_none, rt_none, mt_none)):
-        parts.append(pd.DataFrame({
-            "r_lo": np.repeat(edges[:-1], n_out), "r_hi": np.repeat(edges[1:], n_out), "n": 0,
-            "lag": np.tile(lag, nb), "t": np.tile(t, nb), "msd_rr": msd_rr.T.ravel(), "msd_tt": tt.T.ravel(),
-            "msd_rt": rt.T.ravel(), "flow_removal": mode, "msd_rr_se": np.nan, "msd_tt_se": np.nan,
-            "msd_rt_se": np.nan, "mean_r": mean_r.T.ravel(), "mean_t": mt.T.ravel(), "source": "moments"}))
-    return pd.concat(parts, ignore_index=True)[MSD_COLUMNS]
+    modes = (("current", tt_cur, rt_cur, mt_cur), ("initial", tt_init, rt_init, mt_init),
+             ("none", tt_none, rt_none, mt_none))
+    nrow = n_out * nb
+    cat = lambda k: np.concatenate([m[k].T.ravel() for m in modes])  # noqa: E731
+    nan = np.full(3 * nrow, np.nan)
+    cols = {"r_lo": np.tile(np.repeat(edges[:-1], n_out), 3), "r_hi": np.tile(np.repeat(edges[1:], n_out), 3),
+            "n": np.zeros(3 * nrow, int), "lag": np.tile(lag, 3 * nb), "t": np.tile(t, 3 * nb),
+            "msd_rr": np.tile(msd_rr.T.ravel(), 3), "msd_tt": cat(1), "msd_rt": cat(2),
+            "flow_removal": np.repeat(np.array([m[0] for m in modes], dtype=object), nrow),
+            "msd_rr_se": nan, "msd_tt_se": nan, "msd_rt_se": nan, "mean_r": np.tile(mean_r.T.ravel(), 3),
+            "mean_t": cat(3), "source": np.full(3 * nrow, "moments", dtype=object)}
+    return pd.DataFrame(cols, columns=MSD_COLUMNS, copy=False)
