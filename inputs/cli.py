@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .engine import LAUNCHERS, STAGE_OUTPUTS, run_stage
+from .engine import LAUNCHERS, STAGE_OUTPUTS, LammpsError, run_stage, steady_state
 from .render import STAGES, write_run_dir
 from .scene import PRESETS, Scene, load_config, validate
 
@@ -23,6 +23,40 @@ def _render(args) -> int:
     return 0
 
 
+def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
+    """Run one stage and check it: steps reached, no grain lost; for shear also the steady-state
+    verdict and the inertial number at the wheel, I = (V_w / d) d sqrt(rho / P) (fails past drive.max_inertial_number)."""
+    run_dir = Path(run_dir)
+    expect = None if stage == "shear" else scene.stage_end_step(stage)
+    result = run_stage(run_dir, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
+                       expect_atoms=scene.n_atoms, echo=echo)
+    record = {"stage": stage, "ranks": ranks, "wall_s": result.wall_s, "steps": result.steps,
+              "atoms": result.atoms, "atom_steps_per_s": result.atom_steps_per_s, "result": result}
+    if stage == "shear":
+        text = result.log.read_text()
+        verdict = steady_state(text)
+        record["steady_state"] = verdict
+        if not verdict["steady"]:
+            raise LammpsError(f"shear stage not steady after {verdict['step']} steps "
+                              f"(protocol.max_shear_revolutions = {scene.config['protocol']['max_shear_revolutions']}); "
+                              f"see {result.log} and torque_shear.dat")
+        from .engine import parse_log
+        last = parse_log(text)["last_step"]
+        if last != verdict["step"]:
+            raise LammpsError(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
+        rho = scene.config["grains"]["density"]
+        inertial = scene.config["drive"]["wheel_speed"] * (rho / verdict["pressure"]) ** 0.5
+        record["pressure"] = verdict["pressure"]
+        record["inertial_number_wheel"] = inertial
+        record["revolutions"] = verdict["step"] * scene.dt / scene.wheel_period
+        if inertial > scene.config["drive"]["max_inertial_number"]:
+            raise LammpsError(f"inertial number at the wheel I = {inertial:.3g} exceeds drive.max_inertial_number = "
+                              f"{scene.config['drive']['max_inertial_number']}: lower drive.wheel_speed or raise contact.kn")
+        if inertial > 1e-2:
+            print(f"couette run: warning: inertial number at the wheel I = {inertial:.3g} > 1e-2: not quasi-static")
+    return record
+
+
 def _run(args) -> int:
     run_dir = Path(args.run_dir)
     meta = run_dir / "scene.json"
@@ -35,12 +69,13 @@ def _run(args) -> int:
         done = [f for f in STAGE_OUTPUTS[stage] if (run_dir / f).exists()]
         if done and not args.force:
             raise FileExistsError(f"{run_dir}: stage {stage} already wrote {', '.join(done)}; pass --force to run it again")
-        result = run_stage(run_dir, stage, ranks=ranks, launcher=args.launcher,
-                           expect_steps=scene.stage_end_step(stage), expect_atoms=scene.n_atoms, echo=not args.quiet)
-        record = {"stage": stage, "ranks": ranks, "wall_s": result.wall_s, "steps": result.steps,
-                  "atoms": result.atoms, "atom_steps_per_s": result.atom_steps_per_s}
+        record = run_checked_stage(scene, run_dir, stage, ranks=ranks, launcher=args.launcher, echo=not args.quiet)
+        result = record["result"]
+        record = {k: v for k, v in record.items() if k != "result"}
         (run_dir / f"timing.{stage}.json").write_text(json.dumps(record, indent=2) + "\n")
-        print(f"couette run: {stage} done in {result.wall_s:.1f} s ({result.steps} steps, {result.atoms} atoms, "
+        extra = (f"; steady after {record['revolutions']:.3f} revolutions, P = {record['pressure']:.4g}, "
+                 f"I(wheel) = {record['inertial_number_wheel']:.3g}") if stage == "shear" else ""
+        print(f"couette run: {stage} done in {result.wall_s:.1f} s{extra} ({result.steps} steps, {result.atoms} atoms, "
               f"{(result.atom_steps_per_s or 0) / 1e6:.2f} M atom-steps/s on {ranks} rank(s)); log {result.log}")
     return 0
 

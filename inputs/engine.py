@@ -129,6 +129,22 @@ def parse_log(text: str) -> dict:
             "finished": "Total wall time" in text}
 
 
+_STEADY = re.compile(r"^COUETTE STEADY at step (\d+): chunk-mean torque (\S+) vs (\S+), pressure (\S+)", re.M)
+_NOT_STEADY = re.compile(r"^COUETTE NOT STEADY after (\d+) steps", re.M)
+
+
+def steady_state(log_text: str) -> dict:
+    """The shear stage's verdict: {'steady': bool, 'step': int, 'torque': float, 'pressure': float}."""
+    m = _STEADY.search(log_text)
+    if m:
+        return {"steady": True, "step": int(m.group(1)), "torque": float(m.group(2)),
+                "torque_previous_chunk": float(m.group(3)), "pressure": float(m.group(4))}
+    m = _NOT_STEADY.search(log_text)
+    if m:
+        return {"steady": False, "step": int(m.group(1))}
+    raise LammpsError("the shear log holds no steady-state verdict (COUETTE STEADY / NOT STEADY line)")
+
+
 def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "mpirun",
               expect_steps: int | None = None, expect_atoms: int | None = None, echo: bool = True) -> StageResult:
     """Run in.<stage>.lmp in run_dir, writing log.<stage>.lammps; raise LammpsError unless it completed.

@@ -16,7 +16,7 @@ import yaml
 from .scene import FLOW_TYPES, RING_TYPE, WHEEL_TYPE, Scene
 
 STAGES = ("prepare", "shear", "produce")
-ALLOWED_NAMES = {"contact_model": {"hooke", "hertz"}}
+ALLOWED_NAMES = {"contact_model": {"hooke", "hertz"}, "pair_style": {"granular", "classic"}}
 
 
 def deck_values(scene: Scene) -> dict:
@@ -46,7 +46,12 @@ def deck_values(scene: Scene) -> dict:
         "grow_steps": c["protocol"]["grow_steps"], "relax_steps": c["protocol"]["relax_steps"],
         "thermo_every": c["output"]["thermo_every"],
         "wheel_speed": c["drive"]["wheel_speed"], "wheel_period": scene.wheel_period,
-        "shear_steps": scene.shear_steps,
+        "shear_min_steps": scene.shear_min_steps, "chunk_steps": scene.steady_chunk_steps,
+        "max_chunks": scene.shear_max_chunks, "steady_tolerance": c["protocol"]["steady_tolerance"],
+        "pair_style": c["contact"]["pair_style"], "gamma_n": scene.normal_damping_classic,
+        "base_friction": c["contact"]["base_friction"], "gravity": c["contact"]["gravity"],
+        "base_v_reg": 0.01 * c["drive"]["wheel_speed"],
+        "contact_every": scene.contact_every, "restart_every": scene.restart_every,
         "frame_every": scene.frame_every, "frame_dt_s": scene.frame_dt,
         "production_steps": scene.production_steps,
         "annulus_area": scene.annulus_area,
@@ -79,6 +84,8 @@ def _env() -> jinja2.Environment:
 
 def render_decks(scene: Scene) -> dict[str, str]:
     """Deck text per stage."""
+    if scene.config["contact"]["pair_style"] == "classic" and scene.config["contact"]["model"] != "hooke":
+        raise ValueError("contact.pair_style = classic: needs contact.model = hooke (gran/hooke/history is linear)")
     values = _checked(deck_values(scene))
     values["name"] = scene.config["name"]  # validated by the schema: ^[A-Za-z0-9_-]{1,40}$, used only in a comment
     env = _env()

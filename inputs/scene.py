@@ -189,8 +189,18 @@ class Scene:
         m_eff = m / 2
         ln_e = math.log(c["restitution"])
         zeta2 = ln_e ** 2 / (math.pi ** 2 + ln_e ** 2)
-        omega0 = math.sqrt(c["kn"] / m_eff)
+        omega0 = math.sqrt(self.contact_stiffness / m_eff)
         return math.pi / (omega0 * math.sqrt(1.0 - zeta2))
+
+    @property
+    def contact_stiffness(self) -> float:
+        """Linear-equivalent normal stiffness (force per d): kn for hooke; for hertz, the tangent
+        stiffness at a reference overlap of 1% of d between two small grains."""
+        c = self.config["contact"]
+        if c["model"] == "hooke":
+            return c["kn"]
+        r_eff = self.d_small / 4  # R_i R_j / (R_i + R_j) for two small grains
+        return 1.5 * c["kn"] * math.sqrt(r_eff * 0.01)
 
     @property
     def dt(self) -> float:
@@ -229,14 +239,63 @@ class Scene:
         return self.production_frames * self.frame_every
 
     @property
+    def normal_damping_classic(self) -> float:
+        """gamma_n (1/time) of gran/hooke/history giving the configured restitution for two small grains."""
+        c, g = self.config["contact"], self.config["grains"]
+        m_eff = g["density"] * math.pi / 4 * self.d_small ** 2 / 2
+        ln_e = math.log(c["restitution"])
+        zeta = -ln_e / math.sqrt(math.pi ** 2 + ln_e ** 2)
+        return 2 * zeta * math.sqrt(c["kn"] / m_eff)
+
+    def _steps(self, revolutions: float) -> int:
+        return int(round(revolutions * self.wheel_period / self.dt))
+
+    @property
+    def steady_chunk_steps(self) -> int:
+        """Steps per steady-state chunk (its mean torque is compared with the previous chunk's)."""
+        return max(100, int(round(self._steps(self.config["protocol"]["steady_chunk_revolutions"]) / 10)) * 10)
+
+    @property
+    def shear_min_steps(self) -> int:
+        """Steps sheared before the first steady-state check (a whole number of chunks)."""
+        chunk = self.steady_chunk_steps
+        return max(1, int(math.ceil(self._steps(self.config["protocol"]["shear_revolutions"]) / chunk))) * chunk
+
+    @property
+    def shear_max_chunks(self) -> int:
+        """Chunks after the minimum before giving up."""
+        extra = self._steps(self.config["protocol"]["max_shear_revolutions"]) - self.shear_min_steps
+        return max(2, int(math.ceil(extra / self.steady_chunk_steps)))
+
+    @property
     def shear_steps(self) -> int:
-        return int(round(self.config["protocol"]["shear_revolutions"] * self.wheel_period / self.dt))
+        """Minimum shear steps (the stage stops between this and shear_max_steps, when steady)."""
+        return self.shear_min_steps
+
+    @property
+    def shear_max_steps(self) -> int:
+        return self.shear_min_steps + self.shear_max_chunks * self.steady_chunk_steps
+
+    def _every(self, seconds: float) -> int:
+        """Steps between outputs every `seconds` paper seconds, as a multiple of the frame interval (0 = off)."""
+        if seconds <= 0:
+            return 0
+        return max(1, int(round(seconds / self.frame_dt))) * self.frame_every
+
+    @property
+    def contact_every(self) -> int:
+        return self._every(self.config["output"]["contact_dt_s"])
+
+    @property
+    def restart_every(self) -> int:
+        return self._every(self.config["output"]["restart_dt_s"])
 
     def stage_end_step(self, stage: str) -> int:
-        """The timestep at which each stage's last run ends (production restarts its clock at 0)."""
+        """The timestep at which each stage's last run ends; shear and production start their clocks at 0,
+        and shear ends anywhere from this minimum to shear_max_steps (when steady)."""
         p = self.config["protocol"]
         prepared = p["grow_steps"] + p["relax_steps"]
-        return {"prepare": prepared, "shear": prepared + self.shear_steps, "produce": self.production_steps}[stage]
+        return {"prepare": prepared, "shear": self.shear_min_steps, "produce": self.production_steps}[stage]
 
     def summary(self) -> dict:
         """Numbers worth reporting, JSON-ready."""
@@ -250,6 +309,8 @@ class Scene:
             "paper_v0_d_per_s": self.paper_v0, "paper_seconds_per_sim_time": self.paper_seconds_per_sim_time,
             "frame_every": self.frame_every, "frame_dt_s": self.frame_dt,
             "production_frames": self.production_frames, "production_steps": self.production_steps,
-            "shear_steps": self.shear_steps,
+            "shear_min_steps": self.shear_min_steps, "shear_max_steps": self.shear_max_steps,
+            "steady_chunk_steps": self.steady_chunk_steps,
+            "contact_every": self.contact_every, "restart_every": self.restart_every,
             "stage_end_step": {st: self.stage_end_step(st) for st in ("prepare", "shear", "produce")},
         }

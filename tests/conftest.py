@@ -6,8 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from inputs.cli import _run  # noqa: F401  (import check: the scene CLI must import)
-from inputs.engine import run_stage
+from inputs.cli import run_checked_stage
 from inputs.render import STAGES, write_run_dir
 from inputs.scene import Scene, load_config
 
@@ -19,6 +18,7 @@ def tiny_run(tmp_path_factory) -> Path:
     scene = Scene(load_config("tiny"))
     write_run_dir(scene, out)
     for stage in STAGES:
-        result = run_stage(out, stage, expect_steps=scene.stage_end_step(stage), expect_atoms=scene.n_atoms, echo=False)
-        (out / f"timing.{stage}.json").write_text(json.dumps({"wall_s": result.wall_s, "steps": result.steps}))
+        record = run_checked_stage(scene, out, stage, echo=False)
+        record.pop("result")
+        (out / f"timing.{stage}.json").write_text(json.dumps(record))
     return out

@@ -71,3 +71,20 @@ def test_rendered_decks_hold_only_the_scene_numbers():
     assert f"create_atoms    1 random {scene.n_flow} " in decks["prepare"]
     assert "wheel move rotate" in decks["shear"] and "units box" in decks["shear"]
     assert "coeff_restitution" in decks["prepare"] and "tsuji" not in decks["prepare"]
+    assert "wall/gran" not in "".join(decks.values())  # it injects energy at grazing impacts in this LAMMPS
+
+
+def test_classic_fast_path_and_hertz_render():
+    classic = Scene(load_config("tiny", overrides={"contact": {"pair_style": "classic"}}))
+    deck = render_decks(classic)["shear"]
+    assert "pair_style      gran/hooke/history" in deck
+    hertz = Scene(load_config("tiny", overrides={"contact": {"model": "hertz", "kn": 200000.0}}))
+    assert "hertz 200000.0" in render_decks(hertz)["shear"]
+    with pytest.raises(ValueError, match="pair_style = classic"):
+        render_decks(Scene(load_config("tiny", overrides={"contact": {"model": "hertz", "pair_style": "classic"}})))
+
+
+def test_base_friction_only_when_asked():
+    assert "addforce" not in render_decks(Scene(load_config("tiny")))["shear"]
+    on = render_decks(Scene(load_config("tiny", overrides={"contact": {"base_friction": 0.3}})))["shear"]
+    assert "fix             base flow addforce" in on

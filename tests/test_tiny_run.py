@@ -108,3 +108,55 @@ def test_flowing_grains_are_dragged_and_slow_down_with_r(tiny_run):
     means = [v[(r >= lo) & (r < lo + 1)].mean() for lo in range(4)]
     assert all(a > b for a, b in zip(means, means[1:])), means
     assert 0.2 * scene.paper_v0 < means[0] < scene.paper_v0  # dragged by the wheel, slower than it
+
+
+def test_steady_state_detection_fires(tiny_run):
+    scene = _scene(tiny_run)
+    record = json.loads((tiny_run / "timing.shear.json").read_text())
+    verdict = record["steady_state"]
+    assert verdict["steady"]
+    assert scene.shear_min_steps <= verdict["step"] <= scene.shear_max_steps
+    # the verdict is the stated criterion applied to the chunk means LAMMPS wrote
+    rows = np.loadtxt(tiny_run / "torque_shear.dat")
+    assert rows[-1, 0] == verdict["step"]
+    tol = scene.config["protocol"]["steady_tolerance"]
+    assert abs(rows[-1, 1] - rows[-2, 1]) < tol * abs(rows[-1, 1])
+    for (_, a, _), (_, b, _) in zip(rows[scene.shear_min_steps // scene.steady_chunk_steps - 1:-2],
+                                    rows[scene.shear_min_steps // scene.steady_chunk_steps:-1]):
+        assert abs(b - a) >= tol * abs(b)  # it did not fire earlier than it should have
+    assert rows[-1, 1] < 0  # the grains resist the wheel
+    assert 0 < record["inertial_number_wheel"] < scene.config["drive"]["max_inertial_number"]
+
+
+def _contacts(path):
+    """Frames of a LAMMPS local dump: list of (step, array of rows)."""
+    lines = path.read_text().splitlines()
+    frames, i = [], 0
+    while i < len(lines):
+        step = int(lines[i + 1]); n = int(lines[i + 3])
+        rows = np.array([l.split() for l in lines[i + 9:i + 9 + n]], dtype=float).reshape(n, -1)
+        frames.append((step, rows))
+        i += 9 + n
+    return frames
+
+
+def test_contact_forces_dumped_and_consistent_with_pressure(tiny_run):
+    scene = _scene(tiny_run)
+    frames = _contacts(tiny_run / "contacts.dump")
+    assert [s for s, _ in frames] == list(range(0, scene.production_steps + 1, scene.contact_every))
+    pressures = np.loadtxt(tiny_run / "torque_produce.dat")[:, 2]
+    data_types = {}
+    for line in (tiny_run / "system.data").read_text().split("Atoms")[1].splitlines()[2:2 + scene.n_atoms]:
+        f = line.split(); data_types[int(f[0])] = int(f[1])
+    virial = []
+    for _, rows in frames:
+        i, j = rows[:, 1].astype(int), rows[:, 2].astype(int)
+        dist, dx, dy, fx, fy = rows[:, 3:8].T
+        # touching pairs only: separation below the sum of radii (cutoff radius)
+        assert (dist < 1.1).all() and np.allclose(np.hypot(dx, dy), dist, rtol=1e-6)
+        # contact virial of pairs with at least one flowing grain: P = sum f.r / (2 A)
+        ti = np.array([data_types[k] for k in i]); tj = np.array([data_types[k] for k in j])
+        flow_i, flow_j = ti <= 2, tj <= 2
+        w = 0.5 * flow_i + 0.5 * flow_j  # stress/atom gives each flowing atom half of its pair virial
+        virial.append(np.sum(w * (fx * dx + fy * dy)) / (2 * scene.annulus_area))
+    assert np.mean(virial) == pytest.approx(pressures.mean(), rel=0.25)

@@ -1,0 +1,72 @@
+"""The LAMMPS runner: contact-model variants run, LAMMPS errors surface with LAMMPS's own line,
+early stops with exit code 0 and lost grains are failures, MPI ranks give the same scene."""
+import json
+
+import pytest
+
+from inputs.cli import run_checked_stage
+from inputs.engine import LammpsError, run_stage
+from inputs.render import write_run_dir
+from inputs.scene import Scene, load_config
+
+QUICK = {"protocol": {"grow_steps": 3000, "relax_steps": 1000, "shear_revolutions": 0.004,
+                      "steady_chunk_revolutions": 0.002, "steady_tolerance": 1.0, "production_s": 2.0},
+         "output": {"contact_dt_s": 1.0, "restart_dt_s": 0.0, "frame_dt_s": 1.0}}
+
+
+def _quick(tmp_path, **contact):
+    over = json.loads(json.dumps(QUICK))
+    over["contact"] = contact
+    scene = Scene(load_config("tiny", overrides=over))
+    write_run_dir(scene, tmp_path)
+    return scene
+
+
+@pytest.mark.parametrize("contact", [
+    {"pair_style": "classic"},
+    {"model": "hertz", "kn": 200000.0},
+    {"base_friction": 0.3, "gravity": 1.0},
+], ids=["classic-gran-hooke-history", "hertz", "base-friction"])
+def test_contact_variants_run(tmp_path, contact):
+    scene = _quick(tmp_path, **contact)
+    for stage in ("prepare", "shear", "produce"):
+        record = run_checked_stage(scene, tmp_path, stage, echo=False)
+        assert record["atoms"] == scene.n_atoms
+    assert (tmp_path / "traj.dcd").stat().st_size > 0
+
+
+def test_lammps_error_line_surfaces(tmp_path):
+    scene = _quick(tmp_path)
+    with pytest.raises(LammpsError, match=r"ERROR.*prepared\.restart"):
+        run_stage(tmp_path, "shear", echo=False)  # no prepared.restart yet: LAMMPS's own ERROR line
+
+
+def test_early_stop_with_exit_zero_is_a_failure(tmp_path):
+    scene = _quick(tmp_path)
+    deck = tmp_path / "in.prepare.lmp"
+    # a run that LAMMPS ends early and cleanly, as `fix halt ... error soft` does
+    deck.write_text(deck.read_text().replace("fix             damp flow viscous",
+                                             "fix             stop all halt 500 v_nflow > 0 error soft\nfix             damp flow viscous"))
+    with pytest.raises(LammpsError, match="stopped at step"):
+        run_stage(tmp_path, "prepare", expect_steps=scene.stage_end_step("prepare"), echo=False)
+
+
+def test_lost_grains_are_a_failure_even_when_lammps_exits_zero(tmp_path):
+    scene = _quick(tmp_path)
+    deck = tmp_path / "in.prepare.lmp"
+    # let LAMMPS ignore lost atoms and throw one grain out of the box
+    text = deck.read_text().replace("norm no lost error", "norm no lost ignore")
+    run = "run             {}".format(scene.config["protocol"]["grow_steps"])
+    grain = scene.n_wheel + scene.n_ring + 1  # the first flowing grain (teeth come first)
+    text = text.replace(run, f"set             atom {grain} vx 1000.0\n{run}", 1)
+    deck.write_text(text)
+    with pytest.raises(LammpsError, match="lost grains"):
+        run_stage(tmp_path, "prepare", expect_steps=scene.stage_end_step("prepare"),
+                  expect_atoms=scene.n_atoms, echo=False)
+
+
+def test_two_mpi_ranks_run_the_same_deck(tmp_path):
+    scene = _quick(tmp_path)
+    record = run_checked_stage(scene, tmp_path, "prepare", ranks=2, echo=False)
+    assert record["atoms"] == scene.n_atoms
+    assert "2 by 1 by 1 MPI processor grid" in (tmp_path / "log.prepare.lammps").read_text()
