@@ -29,7 +29,7 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     run_dir = Path(run_dir)
     expect = None if stage == "shear" else scene.stage_end_step(stage)
     result = run_stage(run_dir, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
-                       expect_atoms=scene.n_atoms, echo=echo)
+                       expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"])
     record = {"stage": stage, "ranks": ranks, "wall_s": result.wall_s, "steps": result.steps,
               "atoms": result.atoms, "atom_steps_per_s": result.atom_steps_per_s, "result": result}
     if stage == "shear":

@@ -66,13 +66,28 @@ def _bin(name: str) -> str:
     return found
 
 
-def lammps_command(ranks: int = 1, launcher: str = "mpirun") -> list[str]:
-    """The command line that starts LAMMPS on `ranks` MPI ranks."""
+ENGINES = ("lammps", "liggghts")
+
+
+def engine_binary(engine: str = "lammps") -> str:
+    """The executable of an engine: the lammps wheel's `lmp`, or Debian's /usr/bin/liggghts."""
+    if engine == "lammps":
+        return _bin("lmp")
+    if engine == "liggghts":
+        found = shutil.which("liggghts") or ("/usr/bin/liggghts" if Path("/usr/bin/liggghts").exists() else None)
+        if not found:
+            raise LammpsError("engine liggghts: /usr/bin/liggghts not found; install it with apt-get install liggghts")
+        return found
+    raise ValueError(f"engine = {engine!r}: must be one of {', '.join(ENGINES)}")
+
+
+def lammps_command(ranks: int = 1, launcher: str = "mpirun", engine: str = "lammps") -> list[str]:
+    """The command line that starts the engine (LAMMPS by default) on `ranks` MPI ranks."""
     if not isinstance(ranks, int) or ranks < 1:
         raise ValueError(f"ranks = {ranks!r}: must be an integer >= 1")
     if launcher not in LAUNCHERS:
         raise ValueError(f"launcher = {launcher!r}: must be one of {', '.join(LAUNCHERS)}")
-    lmp = _bin("lmp")
+    lmp = engine_binary(engine)
     if ranks == 1:
         return [lmp]
     if launcher == "srun":
@@ -146,7 +161,8 @@ def steady_state(log_text: str) -> dict:
 
 
 def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "mpirun",
-              expect_steps: int | None = None, expect_atoms: int | None = None, echo: bool = True) -> StageResult:
+              expect_steps: int | None = None, expect_atoms: int | None = None, echo: bool = True,
+              engine: str = "lammps") -> StageResult:
     """Run in.<stage>.lmp in run_dir, writing log.<stage>.lammps; raise LammpsError unless it completed.
 
     expect_steps: the stage's final timestep (checked against the last thermo line);
@@ -157,7 +173,9 @@ def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "
     if not deck.is_file():
         raise FileNotFoundError(f"{deck} does not exist; render the scene first (couette render)")
     log = run_dir / f"log.{stage}.lammps"
-    cmd = lammps_command(ranks, launcher) + ["-in", deck.name, "-log", log.name, "-nocite"]
+    cmd = lammps_command(ranks, launcher, engine) + ["-in", deck.name, "-log", log.name]
+    if engine == "lammps":
+        cmd.append("-nocite")
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     screen = []

@@ -125,8 +125,14 @@ def write_run_dir(scene: Scene, out: str | Path, force: bool = False) -> Path:
     existing = [p.name for p in out.glob("in.*.lmp")]
     if existing and not force:
         raise FileExistsError(f"{out} already holds decks ({', '.join(sorted(existing))}); pass --force to overwrite")
-    for stage, text in render_decks(scene).items():
+    if scene.config["run"]["engine"] == "liggghts":
+        from . import liggghts  # the second engine renders the same scene in its own dialect
+
+        decks, meta = liggghts.render_decks(scene), liggghts.run_metadata(scene)
+    else:
+        decks, meta = render_decks(scene), run_metadata(scene)
+    for stage, text in decks.items():
         (out / f"in.{stage}.lmp").write_text(text)
     (out / "scene.json").write_text(json.dumps({"config": scene.config, "derived": scene.summary()}, indent=2) + "\n")
-    (out / "run.yaml").write_text(yaml.safe_dump(run_metadata(scene), sort_keys=False))
+    (out / "run.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
     return out

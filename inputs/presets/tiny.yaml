@@ -8,4 +8,4 @@ time: {dt_over_tc: 0.05}
 drive: {wheel_speed: 0.15, paper_frequency_mhz: 1.0, max_inertial_number: 0.1}
 protocol: {seed: 12345, grow_from: 0.5, grow_steps: 20000, relax_steps: 10000, shear_revolutions: 0.05, steady_chunk_revolutions: 0.02, steady_tolerance: 0.15, max_shear_revolutions: 0.5, production_s: 40.0}
 output: {frame_dt_s: 1.0, contact_dt_s: 10.0, restart_dt_s: 20.0, thermo_every: 2000}
-run: {ranks: 1}
+run: {engine: lammps, ranks: 1}

@@ -26,7 +26,7 @@ rule prepare:
     log:
         "results/{run}/logs/prepare.log",
     shell:
-        "{COUETTE} run results/{wildcards.run} --stage prepare --ranks {resources.tasks} --force > {log} 2>&1"
+        "{COUETTE} run results/{wildcards.run} --stage prepare --ranks {resources.tasks} --launcher {resources.mpi} --force > {log} 2>&1"
 
 
 rule shear:
@@ -42,7 +42,7 @@ rule shear:
     log:
         "results/{run}/logs/shear.log",
     shell:
-        "{COUETTE} run results/{wildcards.run} --stage shear --ranks {resources.tasks} --force > {log} 2>&1"
+        "{COUETTE} run results/{wildcards.run} --stage shear --ranks {resources.tasks} --launcher {resources.mpi} --force > {log} 2>&1"
 
 
 rule produce:
@@ -59,4 +59,4 @@ rule produce:
     log:
         "results/{run}/logs/produce.log",
     shell:
-        "{COUETTE} run results/{wildcards.run} --stage produce --ranks {resources.tasks} --force > {log} 2>&1"
+        "{COUETTE} run results/{wildcards.run} --stage produce --ranks {resources.tasks} --launcher {resources.mpi} --force > {log} 2>&1"
