@@ -15,8 +15,11 @@ def test_paper_defaults():
     # tau = 1 s: D = c^2 gamma_dot / 2 -> 0.115 and 0.218 gamma_dot (paper Fig. 9: 0.108, 0.223); ratio 1.9
     np.testing.assert_allclose(f.D_rr(r) / f.shear_rate(r), 0.48**2 / 2)
     np.testing.assert_allclose(f.D_tt(r) / f.D_rr(r), (0.66 / 0.48) ** 2)
-    v, Drr, Dtt = f.evaluate(r)  # fused fast path equals the separate callables
-    np.testing.assert_allclose([v, Drr, Dtt], [f.v(r), f.D_rr(r), f.D_tt(r)], rtol=1e-14)
+    v, Lr, Lt = f.step_fields(r, 0.25)  # fused fast path equals the separate callables
+    np.testing.assert_allclose([v, Lr**2 / 0.5, Lt**2 / 0.5], [f.v(r), f.D_rr(r), f.D_tt(r)], rtol=1e-13)
+    # tau = 1 s, dt = tau: the paper's step lengths L = c gamma_dot^(1/2)
+    _, Lr, Lt = f.step_fields(r, 1.0)
+    np.testing.assert_allclose([Lr, Lt], [0.48 * np.sqrt(f.shear_rate(r)), 0.66 * np.sqrt(f.shear_rate(r))])
 
 
 def test_measured_tables_roundtrip(tmp_path):

@@ -49,13 +49,18 @@ class Fields:
     D_tt: Callable[[Array], Array]
     D_rt: Callable[[Array], Array] | None = None
     label: str = ""
-    fused: Callable[[Array], tuple] | None = None  # optional r -> (v, D_rr, D_tt) sharing work (speed only)
+    fused: Callable[[Array, float], tuple] | None = None  # optional (r, dt) -> (v, L_r, L_t), speed only
 
-    def evaluate(self, r):
-        """(v, D_rr, D_tt) at r, as float arrays; uses `fused` when given (one exp for the paper's walk)."""
+    def step_fields(self, r, dt: float):
+        """(v in d/s, L_r, L_t in d) at r for a walk step dt (s): L = sqrt(2 D dt).
+
+        Uses `fused` when given (the paper's exponential walk needs a single exp per step).
+        """
         if self.fused is not None:
-            return self.fused(r)
-        return (np.asarray(self.v(r), float), np.asarray(self.D_rr(r), float), np.asarray(self.D_tt(r), float))
+            return self.fused(r, dt)
+        Lr = np.sqrt(np.clip(2 * dt * np.asarray(self.D_rr(r), float), 0, None))
+        Lt = np.sqrt(np.clip(2 * dt * np.asarray(self.D_tt(r), float), 0, None))
+        return np.asarray(self.v(r), float), Lr, Lt
 
     def with_diffusivity(self, D_rr, D_tt, D_rt=None, label: str | None = None) -> "Fields":
         """Same flow, new diffusivity callables."""
@@ -162,11 +167,14 @@ def paper_walk_fields(profile: str = "exponential", V0: float = PAPER_V0, c1: fl
     if profile == "exponential" and frozen_shear_rate is None:
         A, k = PAPER_EXP
 
-        def fused(r):
-            vv = np.multiply(np.asarray(r, float), -k)
-            np.exp(vv, out=vv)
-            vv *= V0 * A
-            return vv, (a_r * k) * vv, (a_t * k) * vv
+        def fused(r, dt):  # e = exp(-k r/2): L = sqrt(2 dt a k V0 A) e, v = V0 A e^2
+            e = np.multiply(np.asarray(r, float), -0.5 * k)
+            np.exp(e, out=e)
+            Lr = e * np.sqrt(2 * dt * a_r * k * V0 * A)
+            Lt = e * np.sqrt(2 * dt * a_t * k * V0 * A)
+            np.multiply(e, e, out=e)
+            e *= V0 * A
+            return e, Lr, Lt
 
     return Fields(v=v, shear_rate=g, D_rr=lambda r: a_r * gd(r), D_tt=lambda r: a_t * gd(r), D_rt=None, fused=fused,
                   label=f"paper walk: {profile} v, c1={c1}, c2={c2}, tau={tau} s"

@@ -127,20 +127,14 @@ def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000
     R = r0.copy()
     X = np.zeros(n)  # raw tangential displacement
     Xc = np.zeros(n)  # random tangential steps only ("current" flow removal)
-    v0, Drr, Dtt = fields.evaluate(r0)
+    v0, Lr, Lt = fields.step_fields(r0, dt)
     v0 = np.array(v0, float)
     v_old = v0.copy()
     v0_removed = v0 if initial_velocity == "walker" else np.repeat(v0.reshape(nb, npb).mean(1), npb)
     signs_r, signs_t = _Signs(rng, n), _Signs(rng, n)
-    Lr, Lt, rho = np.empty(n), np.empty(n), None
 
-    def lengths(r, Drr, Dtt):
-        np.multiply(Drr, 2 * dt, out=Lr)
-        np.maximum(Lr, 0, out=Lr)
-        np.sqrt(Lr, out=Lr)
-        np.multiply(Dtt, 2 * dt, out=Lt)
-        np.maximum(Lt, 0, out=Lt)
-        np.sqrt(Lt, out=Lt)
+    def correlation(r, Lr, Lt):
+        """Sign correlation rho = 2 dt D_rt/(L_r L_t) so that <dr dx> = 2 D_rt dt (None if D_rt is None)."""
         if fields.D_rt is None:
             return None
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -149,7 +143,7 @@ def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000
             raise ValueError("D_rt must satisfy D_rt^2 <= D_rr D_tt everywhere")
         return np.clip(c, -1, 1)
 
-    rho = lengths(r0, Drr, Dtt)
+    rho = correlation(r0, Lr, Lt)
     Rn = np.empty(n)
     tmp = np.empty(n)
     rows = []
@@ -167,14 +161,16 @@ def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000
             np.multiply(Lt, st, out=tmp)
         Xc += tmp
         X += tmp
-        v_new, Drr, Dtt = fields.evaluate(Rn)
+        if steps_at == "current":
+            v_new, Lr, Lt = fields.step_fields(Rn, dt)
+            rho = correlation(Rn, Lr, Lt)
+        else:
+            v_new = np.asarray(fields.v(Rn), float)
         np.add(v_old, v_new, out=tmp)
         tmp *= 0.5 * dt
         X += tmp
         R, Rn = Rn, R
         v_old = v_new
-        if steps_at == "current":
-            rho = lengths(R, Drr, Dtt)
         if step % substeps == 0 and record[step // substeps]:
             lag = step // substeps
             rows.extend(_stats(R - r0, X, Xc, v0_removed, lag, lag * tau, edges, nb, npb))
