@@ -3,7 +3,9 @@
 Problem: the paper's walk fields (exponential v, V0 = 0.28 d/s, c1 = 0.48, c2 = 0.66, tau = 1 s),
 walkers starting uniformly in 0-6 d (bins of 1 d), lags 5, 10, ..., 60 s. Error: RMS relative
 error of msd_rr, msd_tt ("current" and "initial" flow removal) against a fine solver reference
-(h = 0.0125 d, dt = 1/16 s; itself converged to ~1e-5). The walk's error is its Monte-Carlo error
+(h = 0.0125 d, dt = 1/16 s; itself converged to ~1e-5). The solver's first output interval always
+uses 4x finer steps (start-up); at dt = 5 s its space and time errors partly cancel, so the
+dt = 1 s rows are the conservative ones. The walk's error is its Monte-Carlo error
 plus its time-step bias (dt = tau/substeps). CPU seconds from time.process_time (best of `repeat`
 for the fast solver runs). Prints a table; never asserts on time.
 
@@ -27,7 +29,7 @@ QUANT = [("current", "msd_rr"), ("current", "msd_tt"), ("initial", "msd_tt")]
 
 
 def _vector(df):
-    d = df[df.lag.isin(LAGS)].sort_values(["flow_removal", "r_lo", "lag"])
+    d = df[np.isin(np.round(df.t, 9), LAGS)].sort_values(["flow_removal", "r_lo", "t"])
     return np.concatenate([d[d.flow_removal == m][c].to_numpy() for m, c in QUANT])
 
 
@@ -36,11 +38,11 @@ def _err(df, ref):
     return float(np.sqrt(np.mean((x / ref - 1) ** 2)))
 
 
-def _solver(f, h, sub, repeat=3):
+def _solver(f, h, sub, repeat=3, dt_out=1.0):
     best, df = np.inf, None
     for _ in range(repeat):
         df, cpu = solve_moments(f, r0_range=R0, bin_width=BW, t_max=TMAX, h=h, substeps=sub, r_max=RMAX,
-                                return_timing=True)
+                                dt_out=dt_out, return_timing=True)
         best = min(best, cpu)
     return df, best
 
@@ -62,21 +64,26 @@ def main(argv=None) -> int:
     df, cpu = random_walk(f, n_walkers=100_000, n_steps=TMAX, substeps=1, r0_range=R0, bin_width=BW,
                           lags=LAGS, seed=1, return_timing=True)
     rows.append(("walk", "1e+05 walkers, dt=tau (paper)", cpu, _err(df, ref)))
-    for h, sub in ((0.5, 1), (0.25, 1), (0.25, 2), (0.125, 2), (0.125, 4), (0.0625, 4), (0.03125, 8)):
-        df, cpu = _solver(f, h, sub)
-        rows.append(("moments", f"h={h} d, dt=1/{sub} s ({int(RMAX / h)} cells)", cpu, _err(df, ref)))
+    # (h in d, output interval in s, time steps per output): the solver needs output only at the 5 s lags
+    grids = [(0.5, 1, 1), (0.5, 5, 1), (1 / 3, 1, 1), (1 / 3, 5, 1), (0.25, 1, 1), (0.25, 5, 2), (0.25, 5, 1),
+             (0.125, 1, 2), (0.125, 5, 5), (0.0625, 1, 4), (0.03125, 1, 8)]
+    for h, dto, sub in grids:
+        df, cpu = _solver(f, h, sub, dt_out=dto)
+        rows.append(("moments", f"h={h:.4g} d, dt={dto / sub:.4g} s ({round(RMAX / h)} cells)", cpu, _err(df, ref)))
     print(f"reference: moments h=0.0125 d, dt=1/16 s, {ref_cpu:.2f} CPU s; error = RMS relative error of "
           f"msd_rr, msd_tt (current, initial), bins 0-6 d, lags 5-60 s")
     print(f"{'method':8s} | {'walkers or grid':38s} | {'CPU s':>8s} | {'error':>9s}")
     print("-" * 74)
     for m, g, c, e in rows:
         print(f"{m:8s} | {g:38s} | {c:8.3f} | {e:9.2e}")
-    walk_1e5 = next(r for r in rows if r[1].startswith("1e+05 walkers, dt=tau/8"))
-    cheaper = [r for r in rows if r[0] == "moments" and r[3] <= walk_1e5[3]]
-    if cheaper:
-        best = min(cheaper, key=lambda r: r[2])
-        print(f"\nsolver reaches the 1e5-walker walk's error ({walk_1e5[3]:.1e}) with {best[1]} in "
-              f"{best[2]:.4f} CPU s: {walk_1e5[2] / max(best[2], 1e-9):.0f}x less time")
+    print("\nsolver vs walk at equal error (cheapest grid with error <= the walk's):")
+    solver_rows = [r for r in rows if r[0] == "moments"]
+    for w in (r for r in rows if r[0] == "walk"):
+        ok = [r for r in solver_rows if r[3] <= w[3]]
+        if ok:
+            best = min(ok, key=lambda r: r[2])
+            print(f"  walk {w[1]:32s} err {w[3]:.1e} {w[2]:7.3f} s | moments {best[1]:30s} err {best[3]:.1e} "
+                  f"{best[2]:.4f} s | {w[2] / max(best[2], 1e-9):6.0f}x less time")
     return 0
 
 
