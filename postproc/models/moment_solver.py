@@ -120,7 +120,7 @@ def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.
     v = np.asarray(fields.v(r), float)
     A = _diffusion_operator(D_rr, h, D_rr_f, convention)
 
-    # initial conditions: per bin, density w (unit mass), r0 w and v(r0) w  -> columns [w | r w | v w]
+    # initial conditions: per bin, density w (unit mass), r0 w and v(r0) w -> columns [w | r w (| v w)]
     nb = edges.size - 1
     W = np.zeros((N, nb))
     for b in range(nb):
@@ -128,7 +128,6 @@ def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.
     # the v(r0)-weighted columns are needed only for the per-walker "initial" removal
     ncol = 3 if initial_velocity == "walker" else 2
     IC = np.hstack([W, r[:, None] * W, v[:, None] * W][:ncol])
-    cw, crw, cvw = slice(0, nb), slice(nb, 2 * nb), slice(2 * nb, 3 * nb)
 
     def cross(q, k):
         """-2k d(D_rt m_{k-1})/dr in FV form: flux part (zero at walls) + volume part (faces extrapolated)."""
