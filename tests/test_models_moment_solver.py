@@ -67,7 +67,7 @@ def test_solver_convergence_order_with_wall(paper_runs):
     hs = sorted(u, reverse=True)
     diffs = [np.abs(u[a] - u[b]).max(axis=0) for a, b in zip(hs[:-1], hs[1:])]
     order = np.log2(np.array(diffs[:-1]) / np.array(diffs[1:]))  # Richardson, per quantity
-    assert np.all((order > 1.7) & (order < 2.3)), order  # measured 1.86-2.00
+    assert np.all((order > 1.7) & (order < 2.3)), order  # measured 1.99-2.01
 
 
 def test_solver_space_order_with_wall(paper_runs):
