@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from .engine import LAUNCHERS, STAGE_OUTPUTS, LammpsError, run_stage, steady_state
@@ -27,11 +28,13 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     """Run one stage and check it: steps reached, no grain lost; for shear also the steady-state
     verdict and the inertial number at the wheel, I = (V_w / d) d sqrt(rho / P) (fails past drive.max_inertial_number)."""
     run_dir = Path(run_dir)
-    expect = None if stage == "shear" else scene.stage_end_step(stage)
+    expect = None if stage == "shear" else scene.stage_end_step("produce" if stage == "resume" else stage)
     result = run_stage(run_dir, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
                        expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"])
     record = {"stage": stage, "ranks": ranks, "wall_s": result.wall_s, "steps": result.steps,
               "atoms": result.atoms, "atom_steps_per_s": result.atom_steps_per_s, "result": result}
+    if stage == "produce":
+        os.replace(run_dir / "traj.partial.dcd", run_dir / "traj.dcd")  # complete: only now the rule's output
     if stage == "shear":
         text = result.log.read_text()
         verdict = steady_state(text)
@@ -65,6 +68,15 @@ def _run(args) -> int:
     scene = Scene(validate(json.loads(meta.read_text())["config"]))
     stages = STAGES if args.stage == "all" else (args.stage,)
     ranks = args.ranks or scene.config["run"]["ranks"]
+    from .resume import can_resume, resume_production
+
+    if args.resume or (args.resume_if_stopped and args.stage in ("produce", "all") and can_resume(run_dir)):
+        record = resume_production(scene, run_dir, ranks=ranks, launcher=args.launcher, echo=not args.quiet)
+        (run_dir / "timing.resume.json").write_text(json.dumps(record, indent=2) + "\n")
+        print(f"couette run: production resumed from {record['resumed_from']} at step {record['resumed_at_step']}: "
+              f"kept {record['frames_kept']} frames, re-ran {record['frames_discarded']} cut by the stop; "
+              f"{record['frames_total']} frames in traj.dcd")
+        return 0
     for stage in stages:
         done = [f for f in STAGE_OUTPUTS[stage] if (run_dir / f).exists()]
         if done and not args.force:
@@ -96,4 +108,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--launcher", choices=LAUNCHERS, default="mpirun", help="MPI launcher when ranks > 1")
     p.add_argument("--force", action="store_true", help="run a stage again even if its outputs exist")
     p.add_argument("--quiet", action="store_true", help="do not echo LAMMPS's screen output")
+    p.add_argument("--resume", action="store_true",
+                   help="continue a stopped production run from its newest restart (no frame lost or duplicated)")
+    p.add_argument("--resume-if-stopped", action="store_true",
+                   help="resume production if a stopped run left traj.partial.dcd and a restart; else run it afresh")
     p.set_defaults(func=_run)

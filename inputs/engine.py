@@ -22,7 +22,7 @@ LAUNCHERS = ("mpirun", "srun")
 STAGE_OUTPUTS = {
     "prepare": ("prepared.restart", "system.data"),
     "shear": ("steady.restart",),
-    "produce": ("traj.dcd", "produced.restart"),
+    "produce": ("traj.dcd", "produced.restart"),  # traj.partial.dcd until complete
 }
 
 

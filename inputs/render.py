@@ -16,7 +16,9 @@ import yaml
 from .scene import FLOW_TYPES, RING_TYPE, WHEEL_TYPE, Scene
 
 STAGES = ("prepare", "shear", "produce")
-ALLOWED_NAMES = {"contact_model": {"hooke", "hertz"}, "pair_style": {"granular", "classic"}}
+RESUME_FILES = ("produce.a.restart", "produce.b.restart")
+ALLOWED_NAMES = {"contact_model": {"hooke", "hertz"}, "pair_style": {"granular", "classic"},
+                 "resume_from": {"none", *RESUME_FILES}}
 
 
 def deck_values(scene: Scene) -> dict:
@@ -55,6 +57,7 @@ def deck_values(scene: Scene) -> dict:
         "frame_every": scene.frame_every, "frame_dt_s": scene.frame_dt,
         "production_steps": scene.production_steps,
         "annulus_area": scene.annulus_area,
+        "resume_from": "none",
     }
     return values
 
@@ -80,6 +83,13 @@ def _env() -> jinja2.Environment:
     return jinja2.Environment(
         loader=jinja2.PackageLoader("inputs", "templates"),
         undefined=jinja2.StrictUndefined, keep_trailing_newline=True, autoescape=False)
+
+
+def render_resume_deck(scene: Scene, restart: str) -> str:
+    """The production deck continuing from one of its own restart files (a name from RESUME_FILES)."""
+    values = _checked({**deck_values(scene), "resume_from": restart})
+    values["name"] = scene.config["name"]
+    return _env().get_template("produce.in").render(**values)
 
 
 def render_decks(scene: Scene) -> dict[str, str]:

@@ -1,6 +1,8 @@
 # Scene stages: render decks, then prepare -> shear -> produce in LAMMPS.
 # `couette run` fails the job with LAMMPS's own ERROR line, and also when a stage ends early
-# with exit code 0 (fewer steps than asked) or loses grains.
+# with exit code 0 (fewer steps than asked) or loses grains. Production writes traj.partial.dcd
+# and restarts; a stopped production resumes from its newest restart (`run N upto`) when the
+# rule runs again, and traj.dcd appears only once it is complete (no --keep-incomplete needed).
 
 rule render:
     output:
@@ -59,4 +61,5 @@ rule produce:
     log:
         "results/{run}/logs/produce.log",
     shell:
-        "{COUETTE} run results/{wildcards.run} --stage produce --ranks {resources.tasks} --launcher {resources.mpi} --force > {log} 2>&1"
+        "{COUETTE} run results/{wildcards.run} --stage produce --ranks {resources.tasks} --launcher {resources.mpi} "
+        "--force --resume-if-stopped > {log} 2>&1"

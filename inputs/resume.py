@@ -1,0 +1,174 @@
+"""Resume a production run killed mid-way from its last restart, with no lost or duplicated frame.
+
+Production writes restart files alternately to produce.a.restart / produce.b.restart every
+`restart_every` steps (a multiple of the frame interval). To resume: take the newest readable
+restart (step S), keep the trajectory's frames before S and the contact/torque records up to S,
+run the production deck from the restart `upto` the same final step, and splice the new frames
+(from S on) behind the kept ones.
+
+The DCD splice is done on bytes, by hand: MDAnalysis can read and re-write DCD but only by
+re-encoding every frame, and LAMMPS's `append` would duplicate frames written after S. LAMMPS
+DCD files are Fortran-record files: a fixed header, then frames of fixed size, so cutting and
+joining them is exact.
+"""
+from __future__ import annotations
+
+import os
+import struct
+from pathlib import Path
+
+from .engine import LammpsError, lammps_library
+from .render import RESUME_FILES, render_resume_deck
+from .scene import Scene
+
+
+PARTIAL = "traj.partial.dcd"  # production writes here; renamed traj.dcd once complete
+
+
+def can_resume(run_dir: Path) -> bool:
+    """A stopped production left a partial trajectory and at least one restart file."""
+    return (run_dir / PARTIAL).is_file() and any((run_dir / n).is_file() for n in RESUME_FILES)
+
+
+def restart_step(path: Path) -> int:
+    """The timestep stored in a LAMMPS restart file (read in-process; raises if it is unreadable)."""
+    lmp = lammps_library("-log", "none", "-screen", "none")
+    try:
+        lmp.command(f"read_restart {path}")
+        return int(lmp.extract_global("ntimestep"))
+    finally:
+        lmp.close()
+
+
+def latest_restart(run_dir: Path) -> tuple[str, int]:
+    """(file name, step) of the newest production restart that LAMMPS can read."""
+    found = []
+    for name in RESUME_FILES:
+        p = run_dir / name
+        if p.is_file() and p.stat().st_size > 0:
+            try:
+                found.append((restart_step(p), name))
+            except Exception:  # a restart cut short by the kill: fall back to the other one
+                continue
+    if not found:
+        raise LammpsError(f"{run_dir}: no readable production restart ({', '.join(RESUME_FILES)}) to resume from")
+    step, name = max(found)
+    return name, step
+
+
+# ---- DCD layout (LAMMPS writes: header record, title record, natoms record; frames of fixed size) ----
+
+def _dcd_layout(path: Path) -> tuple[int, int, int]:
+    """(header bytes, frame bytes, natoms) of a LAMMPS DCD file."""
+    with open(path, "rb") as f:
+        head = f.read(4 + 84 + 4)
+        if len(head) < 92 or struct.unpack("<i", head[:4])[0] != 84 or head[4:8] != b"CORD":
+            raise LammpsError(f"{path}: not a little-endian DCD file (no CORD header)")
+        icntrl = struct.unpack("<20i", head[8:88])
+        has_cell = icntrl[10] == 1
+        (n_title_bytes,) = struct.unpack("<i", f.read(4))
+        f.seek(n_title_bytes + 4, os.SEEK_CUR)
+        rec = f.read(12)
+        natoms = struct.unpack("<3i", rec)[1]
+        header = 92 + 4 + n_title_bytes + 4 + 12
+    frame = (56 if has_cell else 0) + 3 * (4 + 4 * natoms + 4)
+    return header, frame, natoms
+
+
+def dcd_frames(path: Path) -> int:
+    """Number of complete frames in a DCD file (a frame cut short by a kill is not counted)."""
+    header, frame, _ = _dcd_layout(path)
+    return max(0, (path.stat().st_size - header) // frame)
+
+
+def _set_frame_count(f, n: int, first_step: int, every: int) -> None:
+    f.seek(8)
+    f.write(struct.pack("<3i", n, first_step, every))
+    f.seek(8 + 12)
+    f.write(struct.pack("<i", first_step + every * (n - 1)))
+
+
+def splice_dcd(kept: Path, keep_frames: int, tail: Path, out: Path, every: int) -> int:
+    """Write `out` = the first keep_frames frames of `kept` + every frame of `tail`; return its frame count."""
+    h1, fr1, n1 = _dcd_layout(kept)
+    h2, fr2, n2 = _dcd_layout(tail)
+    if (fr1, n1) != (fr2, n2):
+        raise LammpsError(f"cannot splice {tail} onto {kept}: {n2} atoms per frame vs {n1}")
+    n_tail = dcd_frames(tail)
+    tmp = out.with_suffix(".splice.tmp")
+    with open(kept, "rb") as a, open(tail, "rb") as b, open(tmp, "wb") as o:
+        o.write(a.read(h1))
+        o.write(a.read(keep_frames * fr1))
+        b.seek(h2)
+        o.write(b.read(n_tail * fr2))
+        total = keep_frames + n_tail
+        _set_frame_count(o, total, 0, every)
+    os.replace(tmp, out)
+    return total
+
+
+def _truncate_local_dump(path: Path, last_step: int) -> None:
+    """Keep the blocks of a LAMMPS text dump whose timestep is <= last_step."""
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    out, i = [], 0
+    while i + 3 < len(lines) and lines[i].startswith("ITEM: TIMESTEP"):
+        step, n = int(lines[i + 1]), int(lines[i + 3])
+        block = lines[i:i + 9 + n]
+        if step > last_step or len(block) < 9 + n:
+            break
+        out.extend(block)
+        i += 9 + n
+    path.write_text("".join(out))
+
+
+def _append_text(dst: Path, src: Path, skip_steps_upto: int | None = None, comment: str = "#") -> None:
+    if not src.exists():
+        return
+    rows = [l for l in src.read_text().splitlines(keepends=True) if not l.startswith(comment)]
+    if skip_steps_upto is not None:
+        rows = [l for l in rows if int(l.split()[0]) > skip_steps_upto]
+    with open(dst, "a") as f:
+        f.writelines(rows)
+    src.unlink()
+
+
+def resume_production(scene: Scene, run_dir: str | Path, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
+    """Continue a killed production run from its newest restart; return what was kept and re-run."""
+    from .cli import run_checked_stage  # noqa: PLC0415
+
+    run_dir = Path(run_dir)
+    traj = run_dir / PARTIAL
+    if not traj.is_file():
+        raise FileNotFoundError(f"{traj} does not exist: nothing to resume (run the produce stage)")
+    name, step = latest_restart(run_dir)
+    fe = scene.frame_every
+    keep = step // fe  # frames 0 .. keep-1 are before S; the resumed run writes S on
+    have = dcd_frames(traj)
+    if have < keep:
+        raise LammpsError(f"{traj} holds {have} complete frames but the restart {name} is at frame {keep}")
+    # contacts and torque up to S stay; the resumed run rewrites what came after
+    _truncate_local_dump(run_dir / "contacts.dump", step - 1)
+    torque = run_dir / "torque_produce.dat"
+    if torque.exists():
+        rows = torque.read_text().splitlines(keepends=True)
+        torque.write_text("".join(l for l in rows if l.startswith("#") or int(l.split()[0]) <= step))
+    (run_dir / "in.resume.lmp").write_text(render_resume_deck(scene, name))
+    record = run_checked_stage(scene, run_dir, "resume", ranks=ranks, launcher=launcher, echo=echo)
+    total = splice_dcd(traj, keep, run_dir / "traj.resume.dcd", traj, fe)
+    (run_dir / "traj.resume.dcd").unlink()
+    if total == scene.production_frames + 1:
+        os.replace(traj, run_dir / "traj.dcd")
+    contacts_tail = run_dir / "contacts.resume.dump"
+    if contacts_tail.exists():
+        with open(run_dir / "contacts.dump", "a") as f:
+            f.write(contacts_tail.read_text())
+        contacts_tail.unlink()
+    _append_text(torque, run_dir / "torque_resume.dat", skip_steps_upto=step)
+    if total != scene.production_frames + 1:
+        raise LammpsError(f"resumed trajectory has {total} frames, expected {scene.production_frames + 1}")
+    record.pop("result", None)
+    record.update({"resumed_from": name, "resumed_at_step": step, "frames_kept": keep,
+                   "frames_discarded": have - keep, "frames_total": total})
+    return record

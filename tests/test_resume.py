@@ -1,0 +1,75 @@
+"""A production run killed mid-way resumes from its last restart with no lost or duplicated frame."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import warnings
+
+import MDAnalysis as mda
+import numpy as np
+import pytest
+
+from inputs.resume import dcd_frames, restart_step
+from inputs.scene import Scene, validate
+
+
+def _positions(run_dir, name="traj.dcd"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(run_dir / "system.data"), str(run_dir / name), atom_style="id type diameter density x y z")
+        return u.trajectory.timeseries(order="fac")[:, :, :2].astype(np.float64), u.atoms.types.astype(int)
+
+
+def test_killed_production_resumes_without_lost_or_duplicated_frames(tiny_run, tmp_path):
+    scene = Scene(validate(json.loads((tiny_run / "scene.json").read_text())["config"]))
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("in.prepare.lmp", "in.shear.lmp", "in.produce.lmp", "scene.json", "run.yaml", "system.data",
+                 "prepared.restart", "steady.restart"):
+        shutil.copy(tiny_run / name, run / name)
+    restart_frame = scene.restart_every // scene.frame_every
+    assert 0 < restart_frame < scene.production_frames
+    proc = subprocess.Popen([sys.executable, "-m", "postproc.cli", "run", str(run), "--stage", "produce", "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if (run / "traj.partial.dcd").exists() and dcd_frames(run / "traj.partial.dcd") >= restart_frame + 3:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the kill: no clean end, frames past the restart on disk
+    proc.wait()
+    assert not (run / "traj.dcd").exists()  # the workflow's output appears only when production is complete
+    killed_frames = dcd_frames(run / "traj.partial.dcd")
+    assert restart_frame + 3 <= killed_frames < scene.production_frames + 1
+    assert restart_step(run / "produce.a.restart") == scene.restart_every
+
+    out = subprocess.run([sys.executable, "-m", "postproc.cli", "run", str(run), "--stage", "produce", "--resume-if-stopped",
+                          "--quiet"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    record = json.loads((run / "timing.resume.json").read_text())
+    assert record["resumed_at_step"] == scene.restart_every and record["frames_kept"] == restart_frame
+
+    full, types = _positions(tiny_run)
+    resumed, _ = _positions(run)
+    assert resumed.shape == full.shape  # every frame once: none lost, none duplicated
+    # before the restart: the same deterministic run, frame for frame
+    np.testing.assert_allclose(resumed[:restart_frame], full[:restart_frame], atol=1e-5)
+    # at the restart step the state is the restart's: continuous
+    np.testing.assert_allclose(resumed[restart_frame], full[restart_frame], atol=1e-4)
+    # afterwards granular restarts are not bit-exact: the flow continues with the same statistics
+    flow = types <= 2
+    steps = np.linalg.norm(np.diff(resumed[:, flow], axis=0), axis=2)
+    assert steps.max() < 1.0  # no jump between consecutive frames anywhere (a splice error would show)
+    def v_profile(pos):
+        R = np.hypot(pos[..., 0], pos[..., 1]); th = np.unwrap(np.arctan2(pos[..., 1], pos[..., 0]), axis=0)
+        v = np.diff(th, axis=0) * R[:-1]; r = R[:-1] - scene.config["geometry"]["wheel_radius"]
+        return np.array([v[(r >= lo) & (r < lo + 1)].mean() for lo in range(3)])
+    tail = slice(restart_frame, None)
+    np.testing.assert_allclose(v_profile(resumed[tail][:, flow]), v_profile(full[tail][:, flow]), rtol=0.25)
+    # contacts: one block per contact step, in order, none twice
+    steps_c = [int(l) for i, l in enumerate((run / "contacts.dump").read_text().splitlines())
+               if i > 0 and (run / "contacts.dump").read_text().splitlines()[i - 1].startswith("ITEM: TIMESTEP")]
+    assert steps_c == list(range(0, scene.production_steps + 1, scene.contact_every))
