@@ -7,11 +7,11 @@ from pathlib import Path
 
 from .engine import LAUNCHERS, STAGE_OUTPUTS, LammpsError, run_stage, steady_state
 from .render import STAGES, write_run_dir
-from .scene import PRESETS, Scene, load_config, validate
+from .scene import PRESETS, Scene, load_config, parse_set, validate
 
 
 def _render(args) -> int:
-    config = load_config(preset=args.preset, config_path=args.config)
+    config = load_config(preset=args.preset, config_path=args.config, overrides=parse_set(args.set))
     if args.ranks is not None:
         config["run"]["ranks"] = args.ranks
     scene = Scene(config)
@@ -30,7 +30,8 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     run_dir = Path(run_dir)
     expect = None if stage == "shear" else scene.stage_end_step("produce" if stage == "resume" else stage)
     result = run_stage(run_dir, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
-                       expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"])
+                       expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"],
+                       total_steps=scene.shear_max_steps if stage == "shear" else None)
     record = {"stage": stage, "ranks": ranks, "wall_s": result.wall_s, "steps": result.steps,
               "atoms": result.atoms, "atom_steps_per_s": result.atom_steps_per_s, "result": result}
     if stage == "produce":
@@ -96,6 +97,8 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("render", help="render a scene preset/config into LAMMPS decks")
     p.add_argument("--preset", choices=PRESETS, help="a built-in preset (default: the config's `base`, else tiny)")
     p.add_argument("--config", help="a YAML scene config; its keys override the preset's")
+    p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE",
+                   help="override one config value (repeatable), e.g. --set drive.wheel_speed=0.075; validated like the rest")
     p.add_argument("--ranks", type=int, help="MPI ranks to record in the run (overrides run.ranks)")
     p.add_argument("--out", required=True, help="run directory to write decks, scene.json and run.yaml into")
     p.add_argument("--force", action="store_true", help="overwrite decks already in --out")

@@ -108,6 +108,32 @@ class StageResult:
 
 
 _THERMO_HEADER = re.compile(r"^\s*Step\s")
+
+
+class Progress:
+    """Turns LAMMPS thermo lines into 'couette: <stage> step S/N (p%), ETA t s' lines, at most every 10%."""
+
+    def __init__(self, stage: str, total: int | None, t0: float):
+        self.stage, self.total, self.t0 = stage, total, t0
+        self.first: int | None = None
+        self.next_pct = 10
+
+    def update(self, line: str) -> str | None:
+        parts = line.split()
+        if not self.total or len(parts) < 2 or not parts[0].isdigit():
+            return None
+        step = int(parts[0])
+        if self.first is None:
+            self.first = step
+            return None
+        pct = 100.0 * step / self.total
+        if pct + 1e-9 < self.next_pct:
+            return None
+        self.next_pct = (int(pct) // 10 + 1) * 10
+        elapsed = time.perf_counter() - self.t0
+        done = max(step - self.first, 1)
+        eta = elapsed * (self.total - step) / done
+        return f"couette: {self.stage} step {step}/{self.total} ({pct:.0f}%), {elapsed:.0f} s elapsed, ETA {eta:.0f} s"
 _LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 
 
@@ -162,11 +188,12 @@ def steady_state(log_text: str) -> dict:
 
 def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "mpirun",
               expect_steps: int | None = None, expect_atoms: int | None = None, echo: bool = True,
-              engine: str = "lammps") -> StageResult:
+              engine: str = "lammps", total_steps: int | None = None) -> StageResult:
     """Run in.<stage>.lmp in run_dir, writing log.<stage>.lammps; raise LammpsError unless it completed.
 
     expect_steps: the stage's final timestep (checked against the last thermo line);
-    expect_atoms: the atom count every thermo line must show (no grain lost).
+    expect_atoms: the atom count every thermo line must show (no grain lost);
+    total_steps: the final timestep for progress lines when it is not checked (shear: at most this).
     """
     run_dir = Path(run_dir)
     deck = run_dir / f"in.{stage}.lmp"
@@ -180,10 +207,15 @@ def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "
     proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     screen = []
     assert proc.stdout is not None
+    progress = Progress(stage, total_steps or expect_steps, t0)
     for line in proc.stdout:
         screen.append(line)
         if echo:
             sys.stdout.write(line)
+        note = progress.update(line)
+        if note:
+            sys.stdout.write(note + "\n")
+            sys.stdout.flush()
     rc = proc.wait()
     wall = time.perf_counter() - t0
     screen_text = "".join(screen)

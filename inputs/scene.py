@@ -89,6 +89,21 @@ def validate(config: dict) -> dict:
     return config
 
 
+def parse_set(items: list[str] | None) -> dict:
+    """`section.key=value` strings (values read as YAML scalars: numbers, names) -> a nested overrides dict."""
+    out: dict = {}
+    for item in items or []:
+        key, sep, raw = item.partition("=")
+        parts = key.strip().split(".")
+        if not sep or len(parts) != 2 or not all(p.isidentifier() for p in parts):
+            raise SceneError(f"--set {item!r}: must be section.key=value, e.g. drive.wheel_speed=0.1")
+        value = yaml.safe_load(raw)
+        if isinstance(value, (dict, list)):
+            raise SceneError(f"--set {item!r}: the value must be a single number or name")
+        out.setdefault(parts[0], {})[parts[1]] = value
+    return out
+
+
 def load_config(preset: str | None = None, config_path: str | Path | None = None, overrides: dict | None = None) -> dict:
     """Merge preset <- config file (its `base` key names the preset) <- overrides, then validate."""
     user = {}

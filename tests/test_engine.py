@@ -70,3 +70,14 @@ def test_two_mpi_ranks_run_the_same_deck(tmp_path):
     record = run_checked_stage(scene, tmp_path, "prepare", ranks=2, echo=False)
     assert record["atoms"] == scene.n_atoms
     assert "2 by 1 by 1 MPI processor grid" in (tmp_path / "log.prepare.lammps").read_text()
+
+
+def test_progress_lines_give_percent_and_eta():
+    import time
+    from inputs.engine import Progress
+    p = Progress("produce", 1000, time.perf_counter())
+    assert p.update("Step Atoms KinEng") is None  # header
+    assert p.update("   0   610  0.1") is None  # the first step sets the origin
+    note = p.update("   500   610  0.1")
+    assert note.startswith("couette: produce step 500/1000 (50%)") and "ETA" in note
+    assert p.update("   520   610  0.1") is None  # at most one line per 10%

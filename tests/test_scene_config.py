@@ -88,3 +88,15 @@ def test_base_friction_only_when_asked():
     assert "addforce" not in render_decks(Scene(load_config("tiny")))["shear"]
     on = render_decks(Scene(load_config("tiny", overrides={"contact": {"base_friction": 0.3}})))["shear"]
     assert "fix             base flow addforce" in on
+
+
+def test_set_overrides_are_validated():
+    from inputs.scene import parse_set
+    cfg = load_config("tiny", overrides=parse_set(["drive.wheel_speed=0.075", "protocol.seed=7"]))
+    assert cfg["drive"]["wheel_speed"] == 0.075 and cfg["protocol"]["seed"] == 7
+    with pytest.raises(SceneError, match="drive.wheel_speed"):
+        load_config("tiny", overrides=parse_set(["drive.wheel_speed=fast"]))
+    with pytest.raises(SceneError, match="section.key=value"):
+        parse_set(["wheel_speed"])
+    with pytest.raises(SceneError, match="section.key=value"):
+        parse_set(["drive.wheel_speed.x=1"])
