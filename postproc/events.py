@@ -1,0 +1,468 @@
+"""Correlated motion (§VII): Lévy-like flights and transient vortices.
+
+Units: lengths in d, times in paper seconds, angles in rad unless named *_deg. r is the distance
+from the wheel surface; s the arc length along theta-hat (the wheel's motion).
+
+Lévy flights. Displacements over non-overlapping windows of `window_s` seconds, with the mean flow
+at the grain's current r removed step by step (postproc.msd.polar_coordinates, "current"): radial
+|dr|, tangential |ds| and total |d|. A power-law tail P(L) ~ L^-alpha for L >= L_min is fitted by
+maximum likelihood (Clauset, Shalizi & Newman 2009): alpha = 1 + n / sum ln(L/L_min), L_min chosen
+to minimise the Kolmogorov-Smirnov distance; goodness of fit by a parametric bootstrap of the KS
+distance at that L_min (optimistic: L_min is not re-chosen per resample); the power law is compared
+with an exponential tail (shifted exponential above L_min) and a gaussian tail (zero-mean normal
+truncated at L_min) by Vuong's normalised log-likelihood ratio (z > 0 favours the power law,
+two-sided p). Called a power law when the KS p >= 0.1 and both ratios favour it with p < 0.1.
+A Lévy flight in the paper's sense needs alpha < 3 (infinite variance).
+
+Vortices. For a window [t0, t0 + W] (paper: 25 s) each grain's fluctuating displacement u (mean
+flow removed as above) is placed at its mid-window position in the sense-normalised lab frame
+(X, Y) = R (cos theta, sin theta) (so the wheel turns counter-clockwise in it), gridded with a
+gaussian kernel (sigma `smooth` d, spacing `h` d), and its vorticity omega = dUy/dX - dUx/dY
+(dimensionless per window: a patch rotating rigidly by beta rad has omega = 2 beta; omega > 0
+co-rotating with the wheel) and Okubo-Weiss Q = omega^2 - s_n^2 - s_s^2 are computed. A vortex
+is a connected region with |omega| > max(n_sigma * robust std, omega_min), rotation dominating
+strain (Q > q_ratio * omega^2: excludes simple shear, where Q = 0) and area >= min_area, whose
+grains within its radius + 1 d swirl coherently: with the patch's mean displacement removed, at
+least `coherence` of them (and at least `min_grains`) move within 45 deg of the azimuthal direction
+in the region's sense (u_phi > `azimuthal` |u|; a rigid rotation gives all of them, a simple shear
+about the same point about half). Detections in successive
+sliding windows (step `step_s`) with the same sense and centres closer than `link_d` d form one
+vortex; its lifetime is (last - first window start) + step_s.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy import ndimage, optimize, special
+
+from .tracks import Tracks
+
+TAIL_COLUMNS = ["window_s", "component", "n", "n_tail", "L_min", "alpha", "alpha_se", "ks_D", "ks_p",
+                "z_exp", "p_exp", "z_gauss", "p_gauss", "lambda_exp", "sigma_gauss", "power_law", "levy"]
+VORTEX_COLUMNS = ["window", "t0", "t1", "x", "y", "r", "theta", "omega_peak", "rotation_deg", "sense", "area",
+                  "radius", "n_grains", "coherence", "circulation"]
+TRACK_COLUMNS = ["vortex", "first_t", "last_t", "n_windows", "lifetime_s", "sense", "r_mean", "radius_max",
+                 "n_grains_max", "rotation_max_deg"]
+
+
+def _profile(tracks, profile):
+    if profile is None:
+        from .profile import velocity_profile
+
+        profile = velocity_profile(tracks)
+    return profile
+
+
+def fluctuating_coordinates(tracks: Tracks, profile: pd.DataFrame | None = None, flow_removal: str = "current"):
+    """r (d), s (d, flow-removed arc length), theta (rad) and valid, frames x grains (postproc.msd)."""
+    from .msd import polar_coordinates
+
+    pc = polar_coordinates(tracks, _profile(tracks, profile) if flow_removal == "current" else profile, flow_removal)
+    th = np.nan_to_num(tracks.theta)
+    return dict(r=pc["r"], s=pc["s"], theta=th, valid=pc["valid"])
+
+
+# ----------------------------------------------------------------------------- Lévy flights
+
+
+def window_displacements(tracks: Tracks, window_s: float, profile: pd.DataFrame | None = None,
+                         r_range=None, flow_removal: str = "current", coords: dict | None = None) -> pd.DataFrame:
+    """Displacements over non-overlapping windows of window_s seconds: columns grain, t0, r0, dr, ds, d (d).
+
+    r_range: (lo, hi) d of the window's starting r (default all). Windows with either end missing are dropped.
+    """
+    k = int(round(window_s / tracks.frame_dt))
+    if k < 1 or k >= tracks.n_frames:
+        raise ValueError(f"window_s must be in [{tracks.frame_dt:g}, {(tracks.n_frames - 1) * tracks.frame_dt}] s "
+                         f"(one frame to the run), got {window_s}")
+    c = coords or fluctuating_coordinates(tracks, profile, flow_removal)
+    a = np.arange(0, tracks.n_frames - k, k)
+    r0, r1 = c["r"][a], c["r"][a + k]
+    ds = c["s"][a + k] - c["s"][a]
+    ok = c["valid"][a] & c["valid"][a + k]
+    if r_range is not None:
+        ok &= (r0 >= r_range[0]) & (r0 < r_range[1])
+    g = np.broadcast_to(np.arange(tracks.n_grains), r0.shape)
+    t0 = np.broadcast_to((a * tracks.frame_dt)[:, None], r0.shape)
+    dr = r1 - r0
+    return pd.DataFrame(dict(grain=g[ok], t0=t0[ok], r0=r0[ok], dr=dr[ok], ds=ds[ok], d=np.hypot(dr, ds)[ok]))
+
+
+def _pl_alpha(x, xmin):
+    return 1.0 + x.shape[-1] / np.log(x / xmin).sum(-1)
+
+
+def _ks_pl(xs, xmin, alpha):
+    """KS distance of sorted samples xs (..., n) to the Pareto(alpha, xmin) CDF."""
+    n = xs.shape[-1]
+    cdf = 1.0 - (xs / xmin) ** (1.0 - np.asarray(alpha)[..., None])
+    i = np.arange(1, n + 1)
+    return np.maximum((i / n - cdf).max(-1), (cdf - (i - 1) / n).max(-1))
+
+
+def _gauss_tail_ll(x, xmin):
+    """MLE sigma of a zero-mean normal truncated to x >= xmin, and the per-sample log-likelihoods."""
+    def nll(ls):
+        s = np.exp(ls)
+        return -np.sum(-0.5 * (x / s) ** 2 - ls - 0.5 * np.log(2 * np.pi) - special.log_ndtr(-xmin / s))
+
+    scale = np.sqrt(np.mean(x * x))
+    res = optimize.minimize_scalar(nll, bounds=(np.log(scale) - 8, np.log(scale) + 4), method="bounded")
+    s = float(np.exp(res.x))
+    ll = -0.5 * (x / s) ** 2 - np.log(s) - 0.5 * np.log(2 * np.pi) - special.log_ndtr(-xmin / s)
+    return s, ll
+
+
+def _vuong(l1, l2):
+    d = l1 - l2
+    n = d.size
+    sd = d.std(ddof=1) if n > 1 else np.nan
+    if not (sd > 0):
+        return 0.0, 1.0
+    z = d.sum() / (sd * np.sqrt(n))
+    return float(z), float(special.erfc(abs(z) / np.sqrt(2)))
+
+
+def fit_power_law_tail(x, L_min: float | None = None, min_tail: int = 50, n_candidates: int = 60,
+                       n_boot: int = 200, seed: int = 0) -> dict:
+    """Power-law tail fit with goodness of fit and comparison to exponential and gaussian tails (module docstring).
+
+    x: positive samples (d; NaN and <= 0 dropped). L_min: fixed lower cut-off (d) or None to choose it
+    among `n_candidates` quantiles keeping >= min_tail samples. n_boot: bootstrap resamples for the KS p.
+    Returns dict with TAIL_COLUMNS' fit fields (n, n_tail, L_min, alpha, alpha_se, ks_D, ks_p, z_exp,
+    p_exp, z_gauss, p_gauss, lambda_exp, sigma_gauss, power_law, levy).
+    """
+    x = np.asarray(x, np.float64).ravel()
+    x = np.sort(x[np.isfinite(x) & (x > 0)])
+    n = x.size
+    nan = dict(n=n, n_tail=0, L_min=np.nan, alpha=np.nan, alpha_se=np.nan, ks_D=np.nan, ks_p=np.nan, z_exp=np.nan,
+               p_exp=np.nan, z_gauss=np.nan, p_gauss=np.nan, lambda_exp=np.nan, sigma_gauss=np.nan, power_law=False,
+               levy=False)
+    if n < max(min_tail, 10):
+        return nan
+    if L_min is None:
+        hi_q = 1.0 - min_tail / n
+        cands = np.unique(np.quantile(x, np.linspace(0.0, max(hi_q, 0.0), n_candidates)))
+        best = (np.inf, None, None)
+        for c in cands:
+            t = x[x >= c]
+            if t.size < min_tail or c <= 0:
+                continue
+            a = _pl_alpha(t, c)
+            D = _ks_pl(t, c, a)
+            if D < best[0]:
+                best = (D, c, a)
+        D, xmin, alpha = best
+        if xmin is None:
+            return nan
+    else:
+        if not (L_min > 0):
+            raise ValueError(f"L_min must be > 0 d, got {L_min}")
+        xmin = float(L_min)
+        t = x[x >= xmin]
+        if t.size < 2:
+            return nan
+        alpha = _pl_alpha(t, xmin)
+        D = _ks_pl(t, xmin, alpha)
+    tail = x[x >= xmin]
+    m = tail.size
+    ll_pl = np.log((alpha - 1) / xmin) - alpha * np.log(tail / xmin)
+    lam = 1.0 / max(np.mean(tail - xmin), 1e-300)
+    ll_exp = np.log(lam) - lam * (tail - xmin)
+    sig, ll_g = _gauss_tail_ll(tail, xmin)
+    z_e, p_e = _vuong(ll_pl, ll_exp)
+    z_g, p_g = _vuong(ll_pl, ll_g)
+    ks_p = np.nan
+    if n_boot > 0:
+        rng = np.random.default_rng(seed)
+        u = rng.random((n_boot, m))
+        xb = np.sort(xmin * u ** (-1.0 / (alpha - 1.0)), axis=1)
+        ab = _pl_alpha(xb, xmin)
+        ks_p = float(np.mean(_ks_pl(xb, xmin, ab) >= D))
+    pl = bool((ks_p >= 0.1 if np.isfinite(ks_p) else True) and z_e > 0 and p_e < 0.1 and z_g > 0 and p_g < 0.1)
+    return dict(n=n, n_tail=m, L_min=float(xmin), alpha=float(alpha), alpha_se=float((alpha - 1) / np.sqrt(m)),
+                ks_D=float(D), ks_p=ks_p, z_exp=z_e, p_exp=p_e, z_gauss=z_g, p_gauss=p_g, lambda_exp=float(lam),
+                sigma_gauss=sig, power_law=pl, levy=bool(pl and alpha < 3.0))
+
+
+def levy_tail_table(tracks: Tracks, windows_s=(1.0, 5.0, 25.0), r_range=(2.5, 6.5), profile=None,
+                    n_boot: int = 200, seed: int = 0, min_tail: int = 50) -> pd.DataFrame:
+    """Tail fits (TAIL_COLUMNS) of |dr|, |ds|, |d| over each window length (s) for grains starting in r_range (d).
+
+    Windows longer than the run are skipped.
+    """
+    coords = fluctuating_coordinates(tracks, profile)
+    rows = []
+    for w in windows_s:
+        k = int(round(w / tracks.frame_dt))
+        if k < 1 or k >= tracks.n_frames:
+            continue
+        disp = window_displacements(tracks, w, r_range=r_range, coords=coords)
+        for comp, col in (("r", "dr"), ("theta", "ds"), ("total", "d")):
+            res = fit_power_law_tail(np.abs(disp[col].to_numpy()), n_boot=n_boot, seed=seed, min_tail=min_tail)
+            rows.append(dict(window_s=float(w), component=comp, **res))
+    return pd.DataFrame(rows, columns=TAIL_COLUMNS)
+
+
+def tangential_displacement(tracks: Tracks) -> np.ndarray:
+    """Raw tangential displacement (arc length, d) from frame 0, frames x grains: cumulative R_mid dtheta."""
+    from .profile import steps
+
+    st = steps(tracks)
+    ds = np.where(st["valid"], st["R_mid"] * st["dtheta"], 0.0)
+    out = np.zeros((tracks.n_frames, tracks.n_grains))
+    np.cumsum(ds, axis=0, out=out[1:])
+    return out
+
+
+def levy_trajectories(tracks: Tracks, targets=(2.5, 3.0, 3.5, 4.0, 4.5, 5.5, 6.5), smooth_s: float = 5.0,
+                      tolerance: float = 0.25, t_range=None) -> pd.DataFrame:
+    """Fig. 19C data: one grain per target r (d) and its tangential displacement vs time, 5 s running mean.
+
+    Candidates: grains with no gaps in t_range (s; default the whole run) whose mean r is within
+    `tolerance` d of the target (the nearest grain if none). Among them the one with the largest
+    excess kurtosis of its smoothed 1-frame increments is chosen (flight-like: long flat stretches
+    and jumps), mirroring the paper's choice "to elucidate Lévy-like behaviour".
+    Columns: target_r, grain, id, r_mean, t (s), s (d, raw arc length from the window start), s_smooth (d).
+    """
+    from scipy.stats import kurtosis
+
+    if not (smooth_s >= 0):
+        raise ValueError(f"smooth_s must be >= 0 s, got {smooth_s}")
+    f0, f1 = 0, tracks.n_frames
+    if t_range is not None:
+        f0 = max(0, int(np.floor(t_range[0] / tracks.frame_dt)))
+        f1 = min(tracks.n_frames, int(np.floor(t_range[1] / tracks.frame_dt)) + 1)
+    S = tangential_displacement(tracks)[f0:f1]
+    S = S - S[0]
+    r = tracks.r[f0:f1]
+    full = np.all(np.isfinite(r) & np.isfinite(tracks.theta[f0:f1]), axis=0)
+    rm = np.where(full, np.nanmean(np.where(np.isfinite(r), r, np.nan), axis=0), np.nan)
+    k = max(1, int(round(smooth_s / tracks.frame_dt)))
+    Ss = ndimage.uniform_filter1d(S, size=k, axis=0, mode="nearest") if k > 1 else S
+    inc = np.diff(Ss, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            kurt = kurtosis(inc, axis=0, nan_policy="omit") if inc.shape[0] > 3 else np.zeros(tracks.n_grains)
+    kurt = np.nan_to_num(np.asarray(kurt, float), nan=-np.inf)
+    t = np.arange(f0, f1) * tracks.frame_dt
+    rows = []
+    used = set()
+    for tr in targets:
+        dist = np.abs(rm - tr)
+        cand = np.where((dist <= tolerance) & np.isfinite(dist))[0]
+        cand = np.array([c for c in cand if c not in used], int)
+        if cand.size:
+            g = int(cand[np.argmax(kurt[cand])])
+        else:
+            dd = np.where(np.isfinite(dist), dist, np.inf)
+            dd[list(used)] = np.inf
+            if not np.isfinite(dd.min()):
+                continue
+            g = int(np.argmin(dd))
+        used.add(g)
+        rows.append(pd.DataFrame(dict(target_r=tr, grain=g, id=tracks.ids[g], r_mean=rm[g], t=t, s=S[:, g],
+                                      s_smooth=Ss[:, g])))
+    cols = ["target_r", "grain", "id", "r_mean", "t", "s", "s_smooth"]
+    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(columns=cols)
+
+
+def band_trajectories(tracks: Tracks, duration_s: float | None = None, r_max: float = 8.0, t0: float = 0.0,
+                      sector_d: float | None = None) -> dict:
+    """Fig. 19A data: unwrapped trajectories x = R_i (theta - theta_ref) (d, along the wheel), y = r (d).
+
+    Grains whose starting r < r_max and (if sector_d) whose starting x lies in [0, sector_d) d, followed
+    for duration_s (default the rest of the run) from t0 (s). Returns dict(x, y: frames x selected
+    grains, t (s), grains (indices)).
+    """
+    f0 = int(round(t0 / tracks.frame_dt))
+    if not (0 <= f0 < tracks.n_frames - 1):
+        raise ValueError(f"t0 must be in [0, {(tracks.n_frames - 2) * tracks.frame_dt}] s, got {t0}")
+    f1 = tracks.n_frames if duration_s is None else min(tracks.n_frames, f0 + int(round(duration_s / tracks.frame_dt)) + 1)
+    th = tracks.theta[f0:f1]
+    th_ref = np.nanmin(th[0])
+    x = tracks.wheel_radius * (th - th_ref)
+    y = tracks.r[f0:f1]
+    sel = np.isfinite(y[0]) & (y[0] < r_max)
+    if sector_d is not None:
+        x0 = np.mod(x[0], 2 * np.pi * tracks.wheel_radius)
+        x = x - (x[0] - x0)[None, :]
+        sel &= x0 < sector_d
+    g = np.nonzero(sel)[0]
+    return dict(x=x[:, g], y=y[:, g], t=np.arange(f0, f1) * tracks.frame_dt, grains=g)
+
+
+# ----------------------------------------------------------------------------- vortices
+
+
+def window_field(tracks: Tracks, f0: int, frames: int, coords: dict) -> dict:
+    """Grains' mid-window positions (X, Y, d; sense-normalised lab frame) and fluctuating displacement (ux, uy, d).
+
+    Also r0, the starting r; only grains valid at both ends.
+    """
+    f1 = f0 + frames
+    c = coords
+    ok = c["valid"][f0] & c["valid"][f1]
+    dr = c["r"][f1] - c["r"][f0]
+    ds = c["s"][f1] - c["s"][f0]
+    thm = 0.5 * (c["theta"][f0] + c["theta"][f1])
+    Rm = 0.5 * (c["r"][f0] + c["r"][f1]) + tracks.wheel_radius
+    ca, sa = np.cos(thm), np.sin(thm)
+    return dict(X=(Rm * ca)[ok], Y=(Rm * sa)[ok], ux=(dr * ca - ds * sa)[ok], uy=(dr * sa + ds * ca)[ok],
+                r0=c["r"][f0][ok], grain=np.nonzero(ok)[0])
+
+
+def grid_field(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, min_density: float = 0.3, pad: float = 3.0) -> dict:
+    """Gaussian-kernel gridding of scattered displacements (d) and their vorticity and Okubo-Weiss Q.
+
+    h: grid spacing (d); smooth: kernel sigma (d); cells where the kernel density is below
+    min_density x its median over occupied cells are masked (NaN). Returns dict(x, y: cell centres (d),
+    ux, uy, omega, Q (ny, nx), mask, h).
+    """
+    if not (h > 0 and smooth > 0):
+        raise ValueError(f"h and smooth must be > 0 d, got {h}, {smooth}")
+    X, Y, ux, uy = (np.asarray(v, np.float64) for v in (X, Y, ux, uy))
+    x0, x1 = X.min() - pad, X.max() + pad
+    y0, y1 = Y.min() - pad, Y.max() + pad
+    ex = np.arange(x0, x1 + h, h)
+    ey = np.arange(y0, y1 + h, h)
+    cnt, _, _ = np.histogram2d(Y, X, bins=(ey, ex))
+    sx, _, _ = np.histogram2d(Y, X, bins=(ey, ex), weights=ux)
+    sy, _, _ = np.histogram2d(Y, X, bins=(ey, ex), weights=uy)
+    s = smooth / h
+    den = ndimage.gaussian_filter(cnt, s, mode="constant")
+    Ux = ndimage.gaussian_filter(sx, s, mode="constant")
+    Uy = ndimage.gaussian_filter(sy, s, mode="constant")
+    occ = den[cnt > 0]
+    ref = np.median(occ) if occ.size else 1.0
+    mask = den > min_density * ref
+    with np.errstate(invalid="ignore", divide="ignore"):
+        Ux = np.where(mask, Ux / den, np.nan)
+        Uy = np.where(mask, Uy / den, np.nan)
+    dUx_dy, dUx_dx = np.gradient(Ux, h)
+    dUy_dy, dUy_dx = np.gradient(Uy, h)
+    omega = dUy_dx - dUx_dy
+    sn = dUx_dx - dUy_dy
+    ss = dUy_dx + dUx_dy
+    Q = omega ** 2 - sn ** 2 - ss ** 2
+    return dict(x=0.5 * (ex[:-1] + ex[1:]), y=0.5 * (ey[:-1] + ey[1:]), ux=Ux, uy=Uy, omega=omega, Q=Q,
+                mask=mask & np.isfinite(omega), h=h)
+
+
+def detect_vortices(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, n_sigma: float = 3.0,
+                    omega_min: float = 0.2, q_ratio: float = 0.25, min_area: float = 3.0, min_grains: int = 5,
+                    coherence: float = 0.7, azimuthal: float = 0.7, grid: dict | None = None) -> tuple[pd.DataFrame, dict]:
+    """Vortices in one displacement field (module docstring): (table, grid).
+
+    X, Y, ux, uy: grain positions and displacements (d), right-handed frame. Table columns: x, y
+    (centre, d), omega_peak, rotation_deg (= omega_peak/2 in degrees), sense (+1 counter-clockwise),
+    area (d^2), radius (sqrt(area/pi), d), n_grains, coherence, circulation (sum omega dA, d^2).
+    """
+    for name, v, lo in (("n_sigma", n_sigma, 0), ("omega_min", omega_min, 0), ("min_area", min_area, 0)):
+        if not (v >= lo):
+            raise ValueError(f"{name} must be >= {lo}, got {v}")
+    if not (0 <= coherence <= 1):
+        raise ValueError(f"coherence must be in [0, 1], got {coherence}")
+    X, Y, ux, uy = (np.asarray(v, np.float64) for v in (X, Y, ux, uy))
+    cols = ["x", "y", "omega_peak", "rotation_deg", "sense", "area", "radius", "n_grains", "coherence", "circulation"]
+    G = grid or grid_field(X, Y, ux, uy, h, smooth)
+    om, Q, m = G["omega"], G["Q"], G["mask"]
+    vals = om[m]
+    if vals.size == 0:
+        return pd.DataFrame(columns=cols), G
+    robust = 1.4826 * np.median(np.abs(vals - np.median(vals)))
+    thr = max(n_sigma * robust, omega_min)
+    G["threshold"] = thr
+    rows = []
+    hh = G["h"] ** 2
+    for sgn in (1, -1):
+        cand = m & (sgn * np.nan_to_num(om) > thr) & (np.nan_to_num(Q) > q_ratio * np.nan_to_num(om) ** 2)
+        lab, nlab = ndimage.label(cand, structure=np.ones((3, 3)))
+        if nlab == 0:
+            continue
+        idx = np.arange(1, nlab + 1)
+        npx = ndimage.sum_labels(np.ones_like(om), lab, idx)
+        w = np.where(cand, np.abs(np.nan_to_num(om)), 0.0)
+        wsum = ndimage.sum_labels(w, lab, idx)
+        yy, xx = np.meshgrid(G["y"], G["x"], indexing="ij")
+        cx = ndimage.sum_labels(w * xx, lab, idx) / wsum
+        cy = ndimage.sum_labels(w * yy, lab, idx) / wsum
+        peak = ndimage.maximum(w, lab, idx)
+        circ = sgn * wsum * hh
+        for k in range(nlab):
+            area = npx[k] * hh
+            if area < min_area:
+                continue
+            rad = np.sqrt(area / np.pi)
+            dxg, dyg = X - cx[k], Y - cy[k]
+            rho = np.hypot(dxg, dyg)
+            near = (rho <= rad + 1.0) & (rho > 1e-9)
+            nn = int(near.sum())
+            if nn < min_grains:
+                continue
+            vx, vy = ux[near] - ux[near].mean(), uy[near] - uy[near].mean()  # patch translation removed
+            u_phi = (dxg[near] * vy - dyg[near] * vx) / rho[near]
+            coh = float(np.mean(sgn * u_phi > azimuthal * np.hypot(vx, vy)))
+            if coh < coherence:
+                continue
+            rows.append(dict(x=float(cx[k]), y=float(cy[k]), omega_peak=float(sgn * peak[k]),
+                             rotation_deg=float(np.degrees(sgn * peak[k] / 2)), sense=sgn, area=float(area),
+                             radius=float(rad), n_grains=nn, coherence=coh, circulation=float(circ[k])))
+    return pd.DataFrame(rows, columns=cols), G
+
+
+def vortex_census(tracks: Tracks, window_s: float = 25.0, step_s: float = 5.0, profile=None, link_d: float = 2.0,
+                  **detect_kw) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Vortices in sliding windows of window_s seconds every step_s seconds: (detections, tracks) tables.
+
+    detections: VORTEX_COLUMNS plus ``vortex`` (linked track id); r (d) and theta (rad) of the centre.
+    tracks: TRACK_COLUMNS, one row per linked vortex (module docstring for the linking and lifetime).
+    detect_kw go to detect_vortices.
+    """
+    W = int(round(window_s / tracks.frame_dt))
+    st = max(1, int(round(step_s / tracks.frame_dt)))
+    if W < 1 or W >= tracks.n_frames:
+        raise ValueError(f"window_s must be in [{tracks.frame_dt}, {(tracks.n_frames - 1) * tracks.frame_dt}] s, "
+                         f"got {window_s}")
+    if not (step_s > 0):
+        raise ValueError(f"step_s must be > 0 s, got {step_s}")
+    coords = fluctuating_coordinates(tracks, profile)
+    dets = []
+    for wi, f0 in enumerate(range(0, tracks.n_frames - W, st)):
+        fld = window_field(tracks, f0, W, coords)
+        tab, _ = detect_vortices(fld["X"], fld["Y"], fld["ux"], fld["uy"], **detect_kw)
+        if len(tab):
+            tab.insert(0, "window", wi)
+            tab.insert(1, "t0", f0 * tracks.frame_dt)
+            tab.insert(2, "t1", (f0 + W) * tracks.frame_dt)
+            dets.append(tab)
+    cols = VORTEX_COLUMNS + ["vortex"]
+    if not dets:
+        return pd.DataFrame(columns=cols), pd.DataFrame(columns=TRACK_COLUMNS)
+    d = pd.concat(dets, ignore_index=True)
+    d["r"] = np.hypot(d["x"], d["y"]) - tracks.wheel_radius
+    d["theta"] = np.arctan2(d["y"], d["x"])
+    vid = np.full(len(d), -1)
+    nxt = 0
+    last = {}  # vortex id -> (window, x, y, sense)
+    for i, row in enumerate(d.itertuples()):
+        best, bd = None, link_d
+        for v, (w, x, y, s) in last.items():
+            if w == row.window - 1 and s == row.sense:
+                dist = np.hypot(row.x - x, row.y - y)
+                if dist <= bd:
+                    best, bd = v, dist
+        if best is None:
+            best, nxt = nxt, nxt + 1
+        vid[i] = best
+        last[best] = (row.window, row.x, row.y, row.sense)
+    d["vortex"] = vid
+    trk = d.groupby("vortex").agg(first_t=("t0", "min"), last_t=("t0", "max"), n_windows=("window", "count"),
+                                  sense=("sense", "first"), r_mean=("r", "mean"), radius_max=("radius", "max"),
+                                  n_grains_max=("n_grains", "max"),
+                                  rotation_max_deg=("rotation_deg", lambda v: v.abs().max())).reset_index()
+    trk["lifetime_s"] = trk["last_t"] - trk["first_t"] + step_s
+    return d[cols], trk[TRACK_COLUMNS]
