@@ -20,6 +20,7 @@ chunked so that memory stays bounded.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -73,52 +74,159 @@ def _groups(n_grains: int, n_groups: int, seed: int) -> np.ndarray:
     return g
 
 
+def _workers() -> int:
+    return max(1, os.cpu_count() or 1)
+
+
 def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators: list, n_bins: int,
                         max_lag: int, keep_lag: int, groups: np.ndarray, n_groups: int,
-                        mem_bytes: float = 4e8):
+                        mem_bytes: float = 4e8, block: int | None = None):
     """Sum over grains g and origins t (with bins[t, g] == b) of sum_k coef_k * L_ik[t, g] * R_jk[t + tau, g].
 
     bins: (T, G) int, bin of each origin, -1 to exclude. left / right: lists of (T, G) float arrays
-    (zero where invalid). accumulators: list of lists of (coef, i, j). Returns (total, per_group,
-    visits): total (n_bins, n_acc, max_lag + 1); per_group (n_groups, n_bins, n_acc, keep_lag + 1);
-    visits (n_bins,) distinct grains with an origin in each bin. FFT over time, float64 throughout.
+    (zero where invalid; pass the same array object in both lists where a left field equals a right
+    field). accumulators: list of lists of (coef, i, j). Returns (total, per_group, visits): total
+    (n_bins, n_acc, max_lag + 1); per_group (n_groups, n_bins, n_acc, keep_lag + 1); visits (n_bins,)
+    distinct grains with an origin in each bin.
+
+    Method (exact, float64): time is cut into blocks of B >= max_lag frames (default max(max_lag, 64)).
+    Every field's blocks are Fourier transformed once (zero-padded to >= 2B); the right operand over
+    two consecutive blocks follows by a phase shift, so correlations up to lag B need no wrap-around.
+    Within a block, a grain's origins in its most-visited bin take the whole block's transform minus
+    the other bins' rows, so a grain costs extra FFTs only for blocks in which it changes bin. Spectra
+    are summed over rows (grains x blocks) per bin with one batched matrix product per bin and
+    inverted once per (group, bin). Grains are chunked so the working set stays near mem_bytes.
     """
     T, G = bins.shape
-    nfft = sfft.next_fast_len(2 * T - 1, real=True)
+    L = int(max_lag)
+    B = int(block) if block else max(L, 64)
+    B = int(min(max(B, L, 1), T))
+    nblk = -(-T // B)
+    nfft = sfft.next_fast_len(2 * B, real=True)
     nf = nfft // 2 + 1
     n_acc = len(accumulators)
-    pairs = sorted({(i, j) for acc in accumulators for _, i, j in acc})
-    total = np.zeros((n_bins, n_acc, max_lag + 1))
+    excl = bins < 0
+    if excl.any():  # left fields must vanish outside every bin (the block sum is split over bins)
+        left = [np.where(excl, 0.0, x) if np.any(x[excl] != 0) else x for x in left]
+    fields: list = []
+
+    def fid(x):
+        for k, f in enumerate(fields):
+            if f is x:
+                return k
+        fields.append(x)
+        return len(fields) - 1
+
+    lidx = [fid(x) for x in left]
+    ridx = [fid(x) for x in right]
+    li_used = sorted({i for acc in accumulators for _, i, _ in acc})
+    rj_used = sorted({j for acc in accumulators for _, _, j in acc})
+    lpos = {i: k for k, i in enumerate(li_used)}
+    rpos = {j: k for k, j in enumerate(rj_used)}
+    nL, nR, nF = len(li_used), len(rj_used), len(fields)
+    phase = np.exp(-2j * np.pi * np.arange(nf) * B / nfft)
+    total = np.zeros((n_bins, n_acc, L + 1))
     per_group = np.zeros((n_groups, n_bins, n_acc, keep_lag + 1))
     visits = np.zeros(n_bins, dtype=np.int64)
-    per_grain = nf * 16 * (len(right) + len(left) + 2)
-    chunk = int(max(8, mem_bytes // per_grain))
-    li_used = sorted({i for i, _ in pairs})
+    per_grain = 3 * nblk * nf * 16 * (nR + nL + 4) + nblk * B * 8 * 6
+    chunk = int(max(4, mem_bytes // per_grain))
+    W = _workers()
     for grp in range(n_groups):
-        members = np.nonzero(groups == grp)[0]
-        spec = {}
+        members = np.sort(np.nonzero(groups == grp)[0])
+        spec = np.zeros((n_bins, n_acc, nf), dtype=np.complex128)
+        used = np.zeros(n_bins, dtype=bool)
         for c0 in range(0, members.size, chunk):
             gsel = members[c0:c0 + chunk]
-            bc = bins[:, gsel].T  # (g, T)
-            Rs = [sfft.rfft(np.ascontiguousarray(a[:, gsel].T), n=nfft, axis=1) for a in right]
-            pres = np.zeros((gsel.size, n_bins), dtype=bool)
-            gi, ti = np.nonzero(bc >= 0)
-            pres[gi, bc[gi, ti]] = True
-            visits += pres.sum(0)
-            for b in np.nonzero(pres.any(0))[0]:
-                gm = np.nonzero(pres[:, b])[0]
-                ind = bc[gm] == b
-                Ls = {i: np.conj(sfft.rfft(np.where(ind, left[i][:, gsel[gm]].T, 0.0), n=nfft, axis=1))
-                      for i in li_used}
-                prod = {(i, j): np.einsum("gf,gf->f", Ls[i], Rs[j][gm]) for i, j in pairs}
-                acc = spec.setdefault(b, np.zeros((n_acc, nf), dtype=np.complex128))
-                for a, terms in enumerate(accumulators):
+            g = gsel.size
+            nr = g * nblk  # rows = (block k, grain i) -> k * g + i
+
+            def blocks(x, fill=0.0, dtype=np.float64):
+                xp = np.full((g, nblk * B), fill, dtype=dtype)
+                xp[:, :T] = x[:, gsel].T
+                return xp.reshape(nr, B)  # row = grain * nblk + block
+
+            bb = blocks(bins, -1, np.int64)
+            ok = bb >= 0
+            if not ok.any():
+                continue
+            # rows = (grain-block, bin) pairs with origins, sorted by grain-block then by count
+            rowid = np.broadcast_to(np.arange(nr)[:, None], bb.shape)
+            cnt_all = np.bincount(rowid[ok] * n_bins + bb[ok], minlength=nr * n_bins)
+            keys = np.nonzero(cnt_all)[0]
+            cnt = cnt_all[keys]
+            del cnt_all, rowid
+            row_gk, row_b = keys // n_bins, keys % n_bins
+            gb = np.unique((row_gk // nblk) * n_bins + row_b)
+            visits += np.bincount(gb % n_bins, minlength=n_bins)
+            order = np.lexsort((-cnt, row_gk))
+            row_gk, row_b = row_gk[order], row_b[order]
+            first = np.r_[True, row_gk[1:] != row_gk[:-1]]
+            dom, minor = np.nonzero(first)[0], np.nonzero(~first)[0]
+            mg, mb = row_gk[minor], row_b[minor]
+            dg, db = row_gk[dom], row_b[dom]
+            # bin of each grain-block's dominant row, for the minor rows (subtracted there)
+            dom_of = np.full(nr, -1, dtype=np.int64)
+            dom_of[dg] = db
+            md = dom_of[mg]
+            # sort orders: dominant rows by their bin; minor rows by their bin and by their dominant bin
+            od = np.argsort(db, kind="stable")
+            om = np.argsort(mb, kind="stable")
+            omd = np.argsort(md[om], kind="stable")  # applied on top of om
+            used[db] = True
+            used[mb] = True
+
+            def seg_sum(prod, bins_sorted):
+                u, st = np.unique(bins_sorted, return_index=True)
+                return u, np.add.reduceat(prod, st, axis=0)
+
+            mmask = bb[mg[om]] == mb[om][:, None]
+            LD, LM, RD, RM = {}, {}, {}, {}
+            for f, x in enumerate(fields):
+                tb = blocks(x)
+                A = sfft.rfft(tb, n=nfft, axis=-1, workers=W)  # (nr, nf)
+                for j in rj_used:
+                    if ridx[j] == f:  # right operand over blocks k and k+1 of the same grain
+                        Rt = A.copy()
+                        Rt.reshape(g, nblk, nf)[:, :-1] += phase * A.reshape(g, nblk, nf)[:, 1:]
+                        RD[j] = Rt[dg[od]]
+                        RM[j] = Rt[mg[om]]
+                        del Rt
+                for i in li_used:
+                    if lidx[i] == f:
+                        # whole-block transform for the dominant rows; minor bins' rows by their own FFT,
+                        # added to their bin and subtracted from the block's dominant bin
+                        LD[i] = np.conj(A[dg[od]])
+                        if minor.size:
+                            LM[i] = np.conj(sfft.rfft(tb[mg[om]] * mmask, n=nfft, axis=-1, workers=W))
+                del A, tb
+            for a_idx, terms in enumerate(accumulators):
+                for LL, RR, sign, order_bins in ((LD, RD, 1.0, None), (LM, RM, 1.0, "own"), (LM, RM, -1.0, "dom")):
+                    if order_bins is not None and not minor.size:
+                        continue
+                    acc = None
+                    if not terms:
+                        continue
                     for coef, i, j in terms:
-                        acc[a] += coef * prod[(i, j)]
-        for b, acc in spec.items():
-            tdom = sfft.irfft(acc, n=nfft, axis=1)
-            total[b] += tdom[:, :max_lag + 1]
-            per_group[grp, b] = tdom[:, :keep_lag + 1]
+                        term = LL[i] * RR[j]
+                        if coef != 1:
+                            term *= coef
+                        if acc is None:
+                            acc = term
+                        else:
+                            acc += term
+                    if order_bins is None:
+                        u, sums = seg_sum(acc, db[od])
+                    elif order_bins == "own":
+                        u, sums = seg_sum(acc, mb[om])
+                    else:
+                        u, sums = seg_sum(acc[omd], md[om][omd])
+                    spec[u, a_idx] += sign * sums
+                    del acc
+            del LD, LM, RD, RM
+        if used.any():
+            tdom = sfft.irfft(spec[used], n=nfft, axis=-1, workers=W)
+            total[used] += tdom[..., :L + 1]
+            per_group[grp, used] = tdom[..., :keep_lag + 1]
     return total, per_group, visits
 
 
@@ -159,6 +267,7 @@ class MSDResult:
     omega_bin: np.ndarray
     wheel_radius: float
     meta: dict = field(default_factory=dict)
+    has_means: bool = True
 
     @property
     def t(self) -> np.ndarray:
@@ -184,14 +293,15 @@ class MSDResult:
                 rs = rs - c * S[..., _QRr, :]
                 ms = ms - c * S[..., _QR, :]
             out = dict(n_pairs=N, msd_rr=np.maximum(rr, 0.0), msd_tt=np.maximum(ss * inv, 0.0), msd_rt=rs * inv,
-                       mean_dr=mr, mean_dt=ms * inv)
+                       mean_dr=mr if self.has_means else np.full_like(rr, np.nan),
+                       mean_dt=ms * inv if self.has_means else np.full_like(rr, np.nan))
         if self.lags[0] == 0:  # zero lag: exactly zero where defined (round-off otherwise)
             for k in ("msd_rr", "msd_tt", "msd_rt", "mean_dr", "mean_dt"):
                 out[k][..., 0] = np.where(N[..., 0] > 0, 0.0, np.nan)
         return out
 
     def table(self) -> pd.DataFrame:
-        """Tidy MSD table: one row per (bin, lag); columns MSD_COLUMNS + n_pairs, mean_dr, mean_dt."""
+        """Tidy MSD table: one row per (bin, lag); columns MSD_COLUMNS + n_pairs (+ mean_dr, mean_dt in d when computed)."""
         m = self.moments()
         nb, L = m["msd_rr"].shape
         rep = lambda a: np.repeat(a, L)
@@ -201,19 +311,25 @@ class MSDResult:
             msd_rr=m["msd_rr"].ravel(), msd_tt=m["msd_tt"].ravel(), msd_rt=m["msd_rt"].ravel(),
             flow_removal=self.flow_removal, n_pairs=m["n_pairs"].ravel().astype(np.int64),
             mean_dr=m["mean_dr"].ravel(), mean_dt=m["mean_dt"].ravel()))
+        if not self.has_means:
+            df = df.drop(columns=["mean_dr", "mean_dt"])
         return df
 
 
 def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
                 flow_removal: str = "current", profile: pd.DataFrame | None = None,
                 max_lag: int | None = None, keep_lag: int | None = None, bin_by: str = "origin",
-                n_groups: int = 32, seed: int = 0, mem_bytes: float = 4e8) -> MSDResult:
+                n_groups: int = 32, seed: int = 0, mem_bytes: float = 4e8, block: int | None = None,
+                means: bool = False) -> MSDResult:
     """MSDs <dr^2>, <(R dtheta)^2>, <dr R dtheta> (d^2) per bin of initial r, over grains and time origins.
 
     bin_width (d) or explicit edges (d); flow_removal in FLOW_REMOVAL; profile: velocity_profile table
     (computed on the same edges if None); max_lag (frames, default all: n_frames - 1); keep_lag (frames)
     how many lags per grain group to keep for the bootstrap (default: lags up to 30 s); bin_by
-    "origin" (r at each time origin) or "first" (r at the grain's first valid frame).
+    "origin" (r at each time origin) or "first" (r at the grain's first valid frame). n_groups random
+    grain groups carry the bootstrap; mem_bytes bounds the working memory; block (frames) is the FFT
+    origin-block length (default max(max_lag, 64)); means=True also sums the mean displacements
+    <dr>, <R dtheta> (columns mean_dr, mean_dt; ~25% more work).
     """
     check_flow_removal(flow_removal)
     if bin_by not in ("origin", "first"):
@@ -247,7 +363,7 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     s *= m
     right = [m, r, s, r * r, s * s, r * s]
     left = right[:6]
-    accs = list(_MSD_ACC)
+    accs = list(_MSD_ACC) if means else [a if k not in (_SR, _SS) else [] for k, a in enumerate(_MSD_ACC)]
     omega_bin = np.zeros(nb)
     if flow_removal == "initial":
         R = pc["R"] * m
@@ -258,10 +374,10 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     groups = _groups(tracks.n_grains, n_groups, seed)
     ng = int(groups.max()) + 1 if groups.size else 1
     total, per_group, visits = binned_correlations(bins, left, right, accs, nb, max_lag, keep_lag,
-                                                   groups, ng, mem_bytes)
+                                                   groups, ng, mem_bytes, block)
     return MSDResult(edges=edges, lags=np.arange(max_lag + 1), frame_dt=tracks.frame_dt, sums=total,
                      group_sums=per_group, n=visits, flow_removal=flow_removal, omega_bin=omega_bin,
-                     wheel_radius=tracks.wheel_radius, meta=dict(bin_by=bin_by, groups=groups))
+                     wheel_radius=tracks.wheel_radius, meta=dict(bin_by=bin_by, groups=groups), has_means=means)
 
 
 def msd(tracks: Tracks, bin_width: float = 1.0, flow_removal: str = "current", **kw) -> pd.DataFrame:

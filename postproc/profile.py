@@ -37,8 +37,10 @@ def bin_edges(r: np.ndarray, width: float = 1.0, origin: float = 0.0) -> np.ndar
 def digitize(r: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Bin index of every value of r (in d) for `edges`; -1 where r is NaN or outside."""
     r = np.asarray(r, dtype=np.float64)
+    edges = np.asarray(edges, dtype=np.float64)
+    nb = len(edges) - 1
     idx = np.searchsorted(edges, r, side="right") - 1
-    bad = ~np.isfinite(r) | (idx < 0) | (idx >= len(edges) - 1)
+    bad = ~np.isfinite(r) | (idx < 0) | (idx >= nb)
     idx[bad] = -1
     return idx
 

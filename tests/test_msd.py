@@ -30,23 +30,26 @@ def brute_force(tr, res, mode):
         ok = valid[lag:] & valid[:-lag] & (bins[:-lag] >= 0)
         for b in range(len(res.edges) - 1):
             sel = ok & (bins[:-lag] == b)
-            out[b, lag] = (sel.sum(), (dr * dr)[sel].mean() if sel.any() else np.nan,
-                           (ds * ds)[sel].mean() if sel.any() else np.nan,
-                           (dr * ds)[sel].mean() if sel.any() else np.nan)
+            mean = (lambda a: a[sel].mean()) if sel.any() else (lambda a: np.nan)
+            out[b, lag] = (sel.sum(), mean(dr * dr), mean(ds * ds), mean(dr * ds), mean(dr), mean(ds))
     return out
 
 
-@pytest.mark.parametrize("mode", pm.FLOW_REMOVAL)
-def test_fft_equals_brute_force_with_gaps(mode):
+@pytest.mark.parametrize("mode,max_lag,block", [(m, None, None) for m in pm.FLOW_REMOVAL] +
+                         [("current", 40, 16), ("initial", 40, 7), ("none", 149, 50)])
+def test_fft_equals_brute_force_with_gaps(mode, max_lag, block):
     tr = sheared_walk()
     tr.r[10:20, 3] = np.nan
     tr.theta[10:20, 3] = np.nan
     tr.r[:5, 7] = np.nan
     tr.theta[:5, 7] = np.nan
-    res = pm.compute_msd(tr, bin_width=1.0, flow_removal=mode, n_groups=7)
+    res = pm.compute_msd(tr, bin_width=1.0, flow_removal=mode, n_groups=7, max_lag=max_lag, block=block,
+                         means=block is not None)
     mom = res.moments()
     checked = 0
-    for (b, lag), (n, rr, tt, rt) in brute_force(tr, res, mode).items():
+    for (b, lag), (n, rr, tt, rt, mr, mt) in brute_force(tr, res, mode).items():
+        if lag > res.lags[-1]:
+            continue
         assert mom["n_pairs"][b, lag] == n
         if n == 0:
             assert np.isnan(mom["msd_rr"][b, lag]) and np.isnan(mom["msd_tt"][b, lag])
@@ -55,6 +58,11 @@ def test_fft_equals_brute_force_with_gaps(mode):
         assert abs(mom["msd_rr"][b, lag] - rr) <= 1e-9 * rr
         assert abs(mom["msd_tt"][b, lag] - tt) <= 1e-9 * tt
         assert abs(mom["msd_rt"][b, lag] - rt) <= 1e-9 * scale
+        if res.has_means:
+            assert abs(mom["mean_dr"][b, lag] - mr) <= 1e-9 * np.sqrt(rr)
+            assert abs(mom["mean_dt"][b, lag] - mt) <= 1e-9 * np.sqrt(tt)
+        else:
+            assert np.isnan(mom["mean_dr"][b, lag])
         checked += 1
     assert checked > 20
 
