@@ -49,7 +49,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="Green-Kubo plateau window in s (default 85 185; detected when the run is shorter)")
     p.add_argument("--flow-removal", choices=pmsd.FLOW_REMOVAL, default="current",
                    help="mean-flow removal for MSDs (default current)")
-    p.add_argument("--max-lag-time", type=float, metavar="T", help="longest MSD lag written, s (default: whole run)")
+    p.add_argument("--max-lag-time", type=float, default=100.0, metavar="T",
+                   help="longest MSD lag, s (default 100, at least twice the fit window end; "
+                        "give the run length for all lags)")
     p.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples for CIs (default 200)")
     p.add_argument("--seed", type=int, default=0, help="random seed for the bootstrap")
     p.add_argument("--engine", choices=("fast", "mdanalysis"), default="fast", help="dump text parser")
@@ -123,6 +125,9 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
     timings["profile"] = time.perf_counter() - t
     t = time.perf_counter()
     keep = int(np.ceil(fit_window[1] / tracks.frame_dt)) + 1
+    if max_lag is None:
+        max_lag = int(np.ceil(max(100.0, 2 * fit_window[1]) / tracks.frame_dt))
+    max_lag = max(max_lag, keep)
     res = pmsd.compute_msd(tracks, edges=edges, flow_removal=flow_removal, profile=prof, max_lag=max_lag,
                            keep_lag=keep, seed=seed)
     msd_tab = res.table()
@@ -158,7 +163,8 @@ def _later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal,
     timings["diffusivity"] = time.perf_counter() - t
     t = time.perf_counter()
     keep = int(np.ceil(gk_window[1] / tracks.frame_dt)) + 1
-    vac = pgk.compute_vacf(tracks, edges=edges, profile=prof, flow_removal=flow_removal, keep_lag=keep, seed=seed)
+    vac = pgk.compute_vacf(tracks, edges=edges, profile=prof, flow_removal=flow_removal, max_lag=keep, keep_lag=keep,
+                           seed=seed)
     out["diffusivity_gk"] = pgk.green_kubo_table(vac, gk_window, prof, n_boot, seed)
     out["vacf"] = vac.table()
     timings["green_kubo"] = time.perf_counter() - t
@@ -184,7 +190,9 @@ def run_analyze(args) -> int:
                              frame_dt=g["frame_dt"], diameter=g["diameter"], sense=g["sense"], types=g["types"],
                              engine=args.engine)
     t_read = time.perf_counter() - t
-    max_lag = None if args.max_lag_time is None else int(round(args.max_lag_time / g["frame_dt"]))
+    if not (args.max_lag_time > 0):
+        raise ValueError(f"max_lag_time must be > 0 s, got {args.max_lag_time}")
+    max_lag = int(round(args.max_lag_time / g["frame_dt"]))
     analyze(tracks, args.out, bin_width=args.bin_width, fit_window=tuple(args.fit_window),
             gk_window=tuple(args.gk_window), flow_removal=args.flow_removal, max_lag=max_lag,
             n_boot=args.n_boot, seed=args.seed)

@@ -383,3 +383,34 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
 def msd(tracks: Tracks, bin_width: float = 1.0, flow_removal: str = "current", **kw) -> pd.DataFrame:
     """Tidy MSD table (see MSDResult.table): r_lo, r_hi, n, lag, t (s), msd_rr, msd_tt, msd_rt (d^2), flow_removal, ..."""
     return compute_msd(tracks, bin_width=bin_width, flow_removal=flow_removal, **kw).table()
+
+
+def msd_cartesian(tracks: Tracks, max_lag: int | None = None, mem_bytes: float = 4e8) -> pd.DataFrame:
+    """Plain Einstein MSD <|r(t + tau) - r(t)|^2> (d^2) in the x-y plane over all grains and origins.
+
+    No bins, no flow removal: the quantity MDAnalysis's EinsteinMSD(msd_type="xy") computes, from
+    the same FFT engine (float64). Columns: lag, t (s), n_pairs, msd_xy, msd_x, msd_y (d^2).
+    Cartesian axes are the wheel's frame (x along theta = 0), so msd_xy is frame independent.
+    """
+    T = tracks.n_frames
+    max_lag = T - 1 if max_lag is None else int(min(max(max_lag, 1), T - 1))
+    valid = np.isfinite(tracks.r) & np.isfinite(tracks.theta)
+    m = valid.astype(np.float64)
+    R = np.where(valid, tracks.R, 0.0)
+    th = np.where(valid, tracks.theta, 0.0)
+    x, y = R * np.cos(th), R * np.sin(th)
+    cnt = np.maximum(m.sum(0), 1)
+    x = (x - (x * m).sum(0) / cnt) * m
+    y = (y - (y * m).sum(0) / cnt) * m
+    fields = [m, x, y, x * x, y * y]
+    accs = [[(1, 0, 0)], [(1, 0, 3), (1, 3, 0), (-2, 1, 1)], [(1, 0, 4), (1, 4, 0), (-2, 2, 2)]]
+    bins = np.where(valid, 0, -1)
+    total, _, _ = binned_correlations(bins, fields, fields, accs, 1, max_lag, 1, np.zeros(tracks.n_grains, np.int64),
+                                      1, mem_bytes)
+    N = np.rint(total[0, 0])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mx, my = total[0, 1] / N, total[0, 2] / N
+    mx[0] = my[0] = 0.0
+    lags = np.arange(max_lag + 1)
+    return pd.DataFrame(dict(lag=lags, t=lags * tracks.frame_dt, n_pairs=N.astype(np.int64), msd_xy=mx + my,
+                             msd_x=mx, msd_y=my))

@@ -53,7 +53,7 @@ def test_flags_override_config_and_dump_input(run_dir, tmp_path):
     write_dump(tmp_path / "t.dump", x, y)
     out = tmp_path / "o2"
     args = parse([str(tmp_path / "t.dump"), "--center", str(CENTER[0]), str(CENTER[1]), "--wheel-radius", str(R_I),
-                  "--frame-dt", "0.5", "--bin-width", "0.5", "--flow-removal", "none", "--max-lag-time", "10",
+                  "--frame-dt", "0.5", "--bin-width", "0.5", "--flow-removal", "none", "--max-lag-time", "10", "--fit-window", "2", "8",
                   "--out", str(out), "--n-boot", "10"])
     assert analyze.run_analyze(args) == 0
     msd = pd.read_csv(out / "msd.csv")

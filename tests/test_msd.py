@@ -149,3 +149,31 @@ def test_bin_by_first_frame_and_bad_mode():
         pm.compute_msd(tr, flow_removal="bogus")
     with pytest.raises(ValueError, match="bin_by"):
         pm.compute_msd(tr, bin_by="last")
+
+
+def test_cartesian_msd_equals_brute_force_and_mdanalysis(tmp_path):
+    tr = sheared_walk(n_grains=25, n_frames=60)
+    tab = pm.msd_cartesian(tr)
+    x, y = tr.R * np.cos(tr.theta), tr.R * np.sin(tr.theta)
+    for lag in (1, 13, 59):
+        bf = np.mean((x[lag:] - x[:-lag]) ** 2 + (y[lag:] - y[:-lag]) ** 2)
+        assert tab["msd_xy"].iloc[lag] == pytest.approx(bf, rel=1e-10)
+    pytest.importorskip("tidynamics")  # MDAnalysis's FFT path needs it
+    import warnings
+
+    import MDAnalysis as mda
+    from MDAnalysis.analysis.msd import EinsteinMSD
+
+    u = mda.Universe.empty(tr.n_grains, trajectory=True)
+    pos = np.zeros((tr.n_frames, tr.n_grains, 3), dtype=np.float32)
+    pos[..., 0], pos[..., 1] = x, y
+    u.load_new(pos, order="fac")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = EinsteinMSD(u, select="all", msd_type="xy", fft=True).run().results.timeseries
+    x32, y32 = pos[..., 0].astype(np.float64), pos[..., 1].astype(np.float64)
+    from postproc.tracks import Tracks
+
+    t32 = Tracks(r=np.hypot(x32, y32) - tr.wheel_radius, theta=np.unwrap(np.arctan2(y32, x32), axis=0),
+                 wheel_radius=tr.wheel_radius, frame_dt=tr.frame_dt, ids=tr.ids, diameter=tr.diameter)
+    np.testing.assert_allclose(pm.msd_cartesian(t32)["msd_xy"].to_numpy()[1:], ref[1:], rtol=1e-9)
