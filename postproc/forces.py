@@ -476,7 +476,7 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
     95% CIs). Returns a dict with per-bin rows ("bins"), pooled phi_min and chain angle (deg, 95% CI),
     D_rt of data and walk (d^2/s, 95% CI), and:
       phi_min_positive: pooled phi_min's CI lies above 0 (paper: yes, rising to the chain angle);
-      phi_min_at_chain: the chain angle lies within the pooled phi_min's CI;
+      phi_min_at_chain: phi_min - chain angle is compatible with 0 (its CI, from both SEs, holds 0);
       drt_negative: the data's pooled D_rt CI lies below 0 (paper: yes, far from the wheel);
       walk_drt_positive: the walk's pooled D_rt CI above 0 (paper: yes);
       verdict: "reproduced" (phi_min > 0 and D_rt < 0), "contradicted" (phi_min CI below or D_rt CI
@@ -513,7 +513,10 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
     plo, phi_ = out["phi_min_ci"]
     dlo, dhi = out["D_rt_ci"]
     out["phi_min_positive"] = bool(plo > 0)
-    out["phi_min_at_chain"] = bool(plo <= c_mean <= phi_) if np.isfinite(c_mean) else False
+    gap, gse = p_mean - c_mean, np.hypot(p_se, c_se)
+    out["phi_min_minus_chain_deg"] = gap
+    out["phi_min_minus_chain_ci"] = ci(gap, gse)
+    out["phi_min_at_chain"] = bool(abs(gap) <= z * gse) if np.isfinite(gap) and np.isfinite(gse) else False
     out["drt_negative"] = bool(dhi < 0)
     out["walk_D_rt"] = np.nan
     out["walk_D_rt_ci"] = [np.nan, np.nan]

@@ -1,0 +1,192 @@
+"""Contact reading, strong network, fabric orientation, item-3 verdict, `couette forces` CLI."""
+import argparse
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from postproc import forces as F
+
+
+def _write_dump(path, blocks):
+    """blocks: list of (step, rows (n, 7): id_i id_j dist dx dy fx fy)."""
+    with open(path, "w") as fh:
+        for step, rows in blocks:
+            fh.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{len(rows)}\nITEM: BOX BOUNDS ff ff pp\n"
+                     "-50 50\n-50 50\n-0.5 0.5\nITEM: ENTRIES index c_cprop[1] c_cprop[2] c_cpair[1] c_cpair[2] "
+                     "c_cpair[3] c_cpair[4] c_cpair[5]\n")
+            for k, r in enumerate(rows, 1):
+                fh.write(f"{k} {int(r[0])} {int(r[1])} " + " ".join(f"{v:.10g}" for v in r[2:]) + " \n")
+
+
+def synthetic_contacts(phi0=25.0, n_strong=600, n_weak=900, n_blocks=3, sense=1, wheel_radius=30.0, seed=0,
+                       spread=12.0):
+    """Disjoint pairs in an annulus: strong contacts at phi0 +- spread (deg from r-hat toward theta-hat),
+    weak ones isotropic with small forces. Returns (ContactDump, x, y, ids, radius, types)."""
+    rng = np.random.default_rng(seed)
+    n = n_strong + n_weak
+    a = 0.5
+    blocks, X, Y = [], [], []
+    for b in range(n_blocks):
+        R = wheel_radius + rng.uniform(1, 10, n)
+        al = rng.uniform(-np.pi, np.pi, n)  # lab angle of atom i
+        phi = np.where(np.arange(n) < n_strong, phi0 + spread * rng.standard_normal(n), rng.uniform(-90, 90, n))
+        f = np.where(np.arange(n) < n_strong, rng.uniform(2, 3, n), rng.uniform(0.0, 0.5, n))
+        p = np.deg2rad(phi)
+        # normal n = cos(phi) r-hat + sin(phi) theta-hat, theta-hat = sense * (-sin, cos)
+        nx = np.cos(p) * np.cos(al) - sense * np.sin(p) * np.sin(al)
+        ny = np.cos(p) * np.sin(al) + sense * np.sin(p) * np.cos(al)
+        xi, yi = R * np.cos(al), R * np.sin(al)
+        # contact point x_i - a n must sit at the angle al (approximately): place i so that it does
+        xi, yi = xi + a * nx, yi + a * ny
+        xj, yj = xi - 2 * a * nx, yi - 2 * a * ny
+        ids_i, ids_j = 1 + 2 * np.arange(n), 2 + 2 * np.arange(n)
+        rows = np.column_stack([ids_i, ids_j, np.full(n, 2 * a), 2 * a * nx, 2 * a * ny, f * nx, f * ny])
+        blocks.append((b * 100, rows))
+        xx, yy = np.empty(2 * n), np.empty(2 * n)
+        xx[0::2], xx[1::2], yy[0::2], yy[1::2] = xi, xj, yi, yj
+        X.append(xx)
+        Y.append(yy)
+    ids = np.arange(1, 2 * n + 1)
+    return blocks, np.array(X), np.array(Y), ids, np.full(2 * n, a), np.ones(2 * n, int)
+
+
+@pytest.fixture
+def synth(tmp_path):
+    def make(**kw):
+        blocks, X, Y, ids, rad, types = synthetic_contacts(**kw)
+        p = tmp_path / "contacts.dump"
+        _write_dump(p, blocks)
+        dump = F.read_contacts(str(p))
+        return F.contact_table(dump, X, Y, ids, rad, types, wheel_radius=kw.get("wheel_radius", 30.0),
+                               sense=kw.get("sense", 1), times=np.arange(dump.n_blocks) * 10.0)
+    return make
+
+
+def test_reader_round_trip(tmp_path):
+    rows = np.array([[3, 7, 0.9, 0.5, -0.7, 10.0, -14.0], [4, 9, 0.95, -0.1, 0.94, -1.0, 9.4]])
+    _write_dump(tmp_path / "c.dump", [(0, rows), (20300, rows[:1]), (40600, rows[:0])])
+    d = F.read_contacts(str(tmp_path / "c.dump"))
+    assert d.steps.tolist() == [0, 20300, 40600]
+    assert d.entries["block"].tolist() == [0, 0, 1]
+    assert d.entries["id_j"].tolist() == [7, 9, 7]
+    np.testing.assert_allclose(d.entries[["dist", "dx", "dy", "fx", "fy"]].to_numpy()[:2], rows[:, 2:])
+
+
+def test_reader_rejects_other_files(tmp_path):
+    (tmp_path / "x.dump").write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS\n0 1\n0 1\n0 1\n"
+                                     "ITEM: ATOMS id type x y\n1 1 0 0\n")
+    with pytest.raises(ValueError, match="dump local"):
+        F.read_contacts(str(tmp_path / "x.dump"))
+
+
+@pytest.mark.parametrize("phi0,sense", [(25.0, 1), (-35.0, 1), (25.0, -1), (60.0, -1)])
+def test_strong_network_orientation_within_2deg(synth, phi0, sense):
+    tab = synth(phi0=phi0, sense=sense)
+    # strong set recovered: forces 2-3 vs 0-0.5, mean in between
+    assert tab["strong"].sum() == 3 * 600
+    t = F.orientation_vs_time(tab, n_boot=50)
+    assert np.all(np.abs(F.wrap_axial(t["phi_deg"] - phi0)) < 2.0)
+    assert np.all((t["phi_lo"] <= t["phi_deg"]) & (t["phi_deg"] <= t["phi_hi"]))
+    r = F.orientation_vs_r(tab, bin_width=2.0, n_boot=50)
+    ok = r["n_strong"] > 100
+    assert ok.sum() >= 4 and np.all(np.abs(F.wrap_axial(r.loc[ok, "phi_deg"] - phi0)) < 3.0)
+    assert abs(F.summary(t)["phi_mean_deg"] - phi0) < 2.0
+    # weak isotropic contacts pull the unweighted all-contact fabric's anisotropy down, not its angle sign
+    assert np.all(t["anisotropy"] > 0.5)
+
+
+def test_contact_geometry_radial_and_tangential(synth):
+    tab = synth(phi0=0.0, spread=0.0)
+    s = tab[tab["strong"]]
+    np.testing.assert_allclose(s["n_r"].abs(), 1.0, atol=1e-6)
+    assert np.all((s["r"] > 0.5) & (s["r"] < 10.5))
+    tab = synth(phi0=90.0, spread=0.0, sense=-1)
+    np.testing.assert_allclose(tab[tab["strong"]]["n_t"].abs(), 1.0, atol=1e-6)
+
+
+def test_fabric_helpers():
+    p = np.deg2rad(np.array([30.0, 30.0, -60.0]))
+    Fm = F.fabric(np.cos(p), np.sin(p))
+    assert abs(F.fabric_angle(Fm) - 30.0) < 1e-9
+    assert abs(F.fabric_anisotropy(Fm) - 1 / 3) < 1e-9
+    assert F.wrap_axial(135.0) == -45.0 and F.wrap_axial(-90.0) == 90.0
+
+
+def _verdict_tables(phi_min, drt, chain=25.0, se_phi=3.0, se_d=1e-4):
+    r = np.arange(0.0, 8.0)
+    pm = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, phi_min_deg=phi_min, phi_min_lo=phi_min - 2 * se_phi,
+                           phi_min_hi=phi_min + 2 * se_phi))
+    ch = pd.DataFrame(dict(r_mid=r + 0.5, phi_deg=chain, phi_lo=chain - 5, phi_hi=chain + 5))
+    df = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, D_rt=drt, D_rt_lo=drt - 2 * se_d, D_rt_hi=drt + 2 * se_d))
+    return pm, ch, df
+
+
+def test_verdict_reproduced_contradicted_inconclusive():
+    v = F.chain_diffusion_verdict(*_verdict_tables(22.0, -1e-3))
+    assert v["verdict"] == "reproduced" and v["phi_min_positive"] and v["drt_negative"] and v["phi_min_at_chain"]
+    assert abs(v["phi_min_deg"] - 22.0) < 1e-9 and v["n_bins"] == 6
+    v = F.chain_diffusion_verdict(*_verdict_tables(-8.0, 1e-3))
+    assert v["verdict"] == "contradicted"
+    v = F.chain_diffusion_verdict(*_verdict_tables(1.0, 0.0, se_phi=10, se_d=1e-3))
+    assert v["verdict"] == "inconclusive"
+    walk = pd.DataFrame(dict(flow_removal="current", r_lo=np.arange(8.0), r_hi=np.arange(8.0) + 1, D_rt=2e-4,
+                             D_rt_lo=1e-4, D_rt_hi=3e-4))
+    v = F.chain_diffusion_verdict(*_verdict_tables(22.0, -1e-3), walk=walk)
+    assert v["walk_drt_positive"] is True and abs(v["walk_D_rt"] - 2e-4) < 1e-12
+
+
+def _parser():
+    from postproc import network_cli
+
+    p = argparse.ArgumentParser()
+    network_cli.add_parser(p.add_subparsers(dest="command"))
+    return p
+
+
+def test_cli_bad_input(tmp_path):
+    p = _parser()
+    a = p.parse_args(["forces", str(tmp_path), "--out", str(tmp_path / "o"), "--bin-width", "0"])
+    with pytest.raises(ValueError, match="bin_width"):
+        a.func(a)
+    a = p.parse_args(["forces", str(tmp_path), "--out", str(tmp_path / "o"), "--acf-threshold", "1.5"])
+    with pytest.raises(ValueError, match="acf_threshold"):
+        a.func(a)
+
+
+@pytest.mark.lammps
+def test_real_run_sign_convention_and_cli(tiny_run, tmp_path):
+    """On a real LAMMPS run: dx = x_i - x_j, force on i parallel to dx (repulsive), and the CLI's tables."""
+    import warnings
+
+    import MDAnalysis as mda
+    import yaml
+
+    cfg = yaml.safe_load((tiny_run / "run.yaml").read_text())
+    dump = F.read_contacts(str(tiny_run / "contacts.dump"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(tiny_run / "system.data"), str(tiny_run / "traj.dcd"), format="DCD",
+                         topology_format="DATA", atom_style="id type diameter density x y z")
+    pos = u.trajectory.timeseries(order="fac")[0]
+    e = dump.entries[dump.entries["block"] == 0]
+    assert dump.steps[0] == 0 and np.all(dump.steps % cfg["frame_every"] == 0)
+    idx = {a: k for k, a in enumerate(u.atoms.ids)}
+    pi = pos[[idx[a] for a in e["id_i"]]]
+    pj = pos[[idx[a] for a in e["id_j"]]]
+    np.testing.assert_allclose(e["dx"], pi[:, 0] - pj[:, 0], atol=1e-4)
+    np.testing.assert_allclose(e["dy"], pi[:, 1] - pj[:, 1], atol=1e-4)
+    f = e[["fx", "fy"]].to_numpy()
+    d = e[["dx", "dy"]].to_numpy()
+    cos = (f * d).sum(1) / np.linalg.norm(f, axis=1) / np.linalg.norm(d, axis=1)
+    assert np.median(cos) > 0.999 and np.mean(cos > 0.99) > 0.98
+    out = tmp_path / "forces"
+    a = _parser().parse_args(["forces", str(tiny_run), "--out", str(out), "--n-boot", "20"])
+    assert a.func(a) == 0
+    info = json.loads((out / "forces.json").read_text())
+    assert -90 < info["chain_angle"]["phi_mean_deg"] <= 90 and info["n_blocks"] == dump.n_blocks
+    im = pd.read_csv(out / "image_angles.csv")
+    assert len(im) == dump.n_blocks and im["phi_image_deg"].notna().all()
+    tr = pd.read_csv(out / "chains_r.csv")
+    assert list(tr.columns) == F.R_TABLE_COLUMNS
