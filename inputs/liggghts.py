@@ -61,6 +61,9 @@ MASS_UNIT_G = 1.0
 STAGES = render.STAGES
 N_TYPES = 4
 ALLOWED_NAMES = {"pair_model": {"hooke/stiffness"}}
+TRAJECTORY, PARTIAL_TRAJECTORY = "traj.dump", "traj.partial.dump"  # the produce deck writes the partial one
+STAGE_OUTPUTS = {"prepare": ("prepared.restart", "system.data"), "shear": ("steady.restart",),
+                 "produce": (TRAJECTORY, "produced.restart")}
 
 
 class LiggghtsError(ValueError):
@@ -256,6 +259,15 @@ def render_decks(scene: Scene) -> dict[str, str]:
     return {stage: env.get_template(f"{stage}.in").render(**values) for stage in STAGES}
 
 
+def finish_produce(run_dir) -> None:
+    """A completed production's trajectory: traj.partial.dump -> traj.dump (what `couette run` does for
+    traj.partial.dcd -> traj.dcd), so a stopped run never leaves a traj.dump that looks complete."""
+    from pathlib import Path
+
+    run_dir = Path(run_dir)
+    (run_dir / PARTIAL_TRAJECTORY).replace(run_dir / TRAJECTORY)
+
+
 def run_metadata(scene: Scene) -> dict:
     """run.yaml for a LIGGGHTS run: the text dump in cm, geometry in cm, diameter = cm per d."""
     meta = render.run_metadata(scene)
@@ -263,7 +275,7 @@ def run_metadata(scene: Scene) -> dict:
     L = u["length_cm"]
     meta.update({
         "engine": "liggghts",
-        "trajectory": "traj.dump",
+        "trajectory": TRAJECTORY,
         "topology": None,
         "wheel_radius": float(scene.config["geometry"]["wheel_radius"]) * L,
         "ring_radius": float(scene.config["geometry"]["ring_radius"]) * L,
