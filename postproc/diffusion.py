@@ -111,21 +111,37 @@ def bootstrap_tensors(res: MSDResult, fit_window=(5.0, 30.0), n_boot: int = 200,
     present = (res.group_sums[:, :, 0, 1:].sum(-1) > 0).sum(0) if L > 1 else np.zeros(len(res.n))
     step = max(1, int(2e8 // max(res.group_sums[0].nbytes, 1)))
     for b0 in range(0, n_boot, step):
-        S = np.einsum("kg,g...->k...", k[b0:b0 + step], res.group_sums)
+        S = resample_sums(k[b0:b0 + step], res.group_sums)
         out[b0:b0 + step] = _tensor_from_moments(res, res.moments(S), fit_window)
     out[:, present < 2, :] = np.nan
     return out
 
 
+def resample_sums(weights: np.ndarray, group_sums: np.ndarray) -> np.ndarray:
+    """Bootstrap sums: weights (n_boot, G) times group_sums (G, ...) -> (n_boot, ...), one BLAS product."""
+    G = group_sums.shape[0]
+    return (weights @ group_sums.reshape(G, -1)).reshape((weights.shape[0],) + group_sums.shape[1:])
+
+
+def nan_quantiles(samples: np.ndarray, qs) -> list:
+    """Quantiles (linear interpolation) along axis 0 ignoring NaN; NaN where fewer than 2 finite samples."""
+    x = np.sort(samples, axis=0)  # NaN sort last
+    n = np.isfinite(x).sum(0)
+    out = []
+    for q in qs:
+        pos = q * np.maximum(n - 1, 0)
+        lo = np.floor(pos).astype(np.int64)
+        hi = np.minimum(lo + 1, np.maximum(n - 1, 0))
+        frac = pos - lo
+        xl = np.take_along_axis(x, lo[None], axis=0)[0]
+        xh = np.take_along_axis(x, hi[None], axis=0)[0]
+        out.append(np.where(n >= 2, xl + frac * (xh - xl), np.nan))
+    return out
+
+
 def _ci(samples: np.ndarray, ci: float):
     q = (1 - ci) / 2
-    with np.errstate(invalid="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            lo = np.nanquantile(samples, q, axis=0)
-            hi = np.nanquantile(samples, 1 - q, axis=0)
+    lo, hi = nan_quantiles(samples, (q, 1 - q))
     return lo, hi
 
 

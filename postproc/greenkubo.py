@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .diffusion import DIFF_COLUMNS, _ci, _shear
+from .diffusion import DIFF_COLUMNS, _ci, _shear, resample_sums
 from .msd import _groups, binned_correlations, check_flow_removal, polar_coordinates
 from .profile import bin_edges, digitize, velocity_profile
 from .tracks import Tracks
@@ -165,7 +165,7 @@ def green_kubo_table(res: VACFResult, window=(85.0, 185.0), profile: pd.DataFram
     if n_boot > 0 and G >= 2 and res.t[Lg - 1] >= w[1] - 1e-9:
         rng = np.random.default_rng(seed)
         k = rng.multinomial(G, np.full(G, 1.0 / G), size=n_boot).astype(np.float64)
-        samples = np.concatenate([gk_tensor(res, w, np.einsum("kg,g...->k...", k[i:i + 50], res.group_sums))
+        samples = np.concatenate([gk_tensor(res, w, resample_sums(k[i:i + 50], res.group_sums))
                                   for i in range(0, n_boot, 50)])
         present = (res.group_sums[:, :, 0, :].sum(-1) > 0).sum(0)
         samples[:, present < 2] = np.nan
