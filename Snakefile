@@ -1,6 +1,7 @@
 # couette: LAMMPS 2D Couette shear -> trajectories -> the paper's diffusion measurements.
 #   snakemake --cores 2                          the small preset (the README's main job)
 #   snakemake --cores 2 --config runs='[tiny]'   any presets, by name
+#   snakemake --cores 2 --configfile workflow/sweeps.yaml   the paper's sweeps (Paramspace)
 from snakemake.utils import min_version
 
 min_version("8.0")
@@ -18,6 +19,7 @@ rule all:
     default_target: True
     input:
         expand("results/{run}/analysis/{table}.csv", run=RUNS, table=ANALYSIS_TABLES),
+        expand("results/{sweep}/aggregate/shear_scaling.csv", sweep=SWEEPS),
 
 
 onsuccess:

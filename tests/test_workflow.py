@@ -41,3 +41,40 @@ def test_workflow_rejects_unknown_preset_before_running(tmp_path):
     assert proc.returncode != 0
     assert "huge" in proc.stdout + proc.stderr
     assert not (tmp_path / "results").exists()
+
+
+def _sweep_config(tmp_path, rows):
+    import yaml
+    cfg = tmp_path / "sweep.yaml"
+    cfg.write_text(yaml.safe_dump({"runs": [], "sweeps": {"rates": {"preset": "tiny", "rows": rows}}}))
+    return cfg
+
+
+def test_sweep_is_expanded_by_paramspace_and_validated_first(tmp_path):
+    rows = [{"drive.wheel_speed": 0.1, "drive.paper_frequency_mhz": 0.5}, {"drive.wheel_speed": 50.0}]
+    proc = _snakemake(tmp_path, "-n", "--configfile", str(_sweep_config(tmp_path, rows)))
+    assert proc.returncode != 0 and "drive.wheel_speed" in proc.stdout + proc.stderr  # 50 > 10: rejected
+    rows = [{"drive.wheel_speed": 0.1, "drive.paper_frequency_mhz": 0.5},
+            {"drive.wheel_speed": 0.2, "drive.paper_frequency_mhz": 1.0}]
+    proc = _snakemake(tmp_path, "-n", "-p", "--configfile", str(_sweep_config(tmp_path, rows)))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    text = proc.stdout + proc.stderr
+    render_lines = [l for l in text.splitlines() if " render --preset tiny" in l]
+    assert len(render_lines) == 2
+    line = next(l for l in render_lines if "--set drive.wheel_speed=0.1 " in l)
+    assert "--set drive.paper_frequency_mhz=0.5 " in line and "wheel_speed~0.1" in line.split("--out ")[1]
+    assert "results/rates/aggregate/shear_scaling.csv" in text
+
+
+def test_two_rate_sweep_runs_and_aggregates(tmp_path):
+    rows = [{"drive.wheel_speed": 0.1, "drive.paper_frequency_mhz": 0.5, "protocol.production_s": 35.0},
+            {"drive.wheel_speed": 0.2, "drive.paper_frequency_mhz": 1.0, "protocol.production_s": 35.0}]
+    proc = _snakemake(tmp_path, "--configfile", str(_sweep_config(tmp_path, rows)))
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    agg = tmp_path / "results" / "rates" / "aggregate"
+    scaling = pd.read_csv(agg / "shear_scaling.csv")
+    runs = set(scaling.run) - {"all"}
+    assert len(runs) == 2 and any("wheel_speed~0.1_" in r for r in runs) and any("wheel_speed~0.2_" in r for r in runs)
+    assert (scaling[scaling.component == "rr"].k > 0).all()  # diffusion grows with shear rate
+    check = pd.read_csv(agg / "rate_independence.csv").set_index("component")
+    assert check.loc["rr", "n_runs"] == 2 and check.loc["rr", "max_pull"] >= 0

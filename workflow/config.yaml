@@ -1,6 +1,11 @@
 # Runs to make: each is a preset name (tiny, small, paper). Override on the command line:
 #   snakemake --cores 2 --config runs='[tiny]'
 runs: [small]
+# Sweeps: named sets of runs, each a preset plus rows of overrides (section.key: value), expanded
+# with Snakemake's Paramspace into results/<sweep>/<params>/. Off by default; the paper's sweeps
+# (three rates, seeds, frame intervals) are in workflow/sweeps.yaml:
+#   snakemake --cores 2 --configfile workflow/sweeps.yaml
+sweeps: {}
 # analysis options passed to `couette analyze`
 analysis:
   bin_width: 1.0          # d

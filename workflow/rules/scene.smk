@@ -9,10 +9,12 @@ rule render:
         decks=expand("results/{{run}}/in.{stage}.lmp", stage=["prepare", "shear", "produce"]),
         meta="results/{run}/run.yaml",
         scene="results/{run}/scene.json",
+    params:
+        args=render_args,
     log:
         "results/{run}/logs/render.log",
     shell:
-        "{COUETTE} render --preset {wildcards.run} --out results/{wildcards.run} --force > {log} 2>&1"
+        "{COUETTE} render {params.args} --out results/{wildcards.run} --force > {log} 2>&1"
 
 
 rule prepare:

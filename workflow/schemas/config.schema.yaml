@@ -6,9 +6,25 @@ required: [runs, analysis]
 properties:
   runs:
     type: array
-    minItems: 1
     items: {type: string, enum: [tiny, small, paper]}
-    description: presets to run
+    description: presets to run as they are
+  sweeps:
+    type: object
+    description: named sweeps, each a preset and rows of overrides
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [preset, rows]
+      properties:
+        preset: {type: string, enum: [tiny, small, paper]}
+        rows:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            minProperties: 1
+            propertyNames: {pattern: "^[a-z_]+\\.[a-z_0-9]+$"}
+            additionalProperties: {type: [number, string]}
   analysis:
     type: object
     additionalProperties: false

@@ -1,0 +1,102 @@
+"""Tables across runs: D/γ̇ per run and pooled (paper Fig. 9), and the rate-independence check.
+
+Each run directory holds run.yaml, scene.json and analysis/diffusivity.csv (from `couette analyze`).
+D in d²/s, γ̇ in 1/s, k = D/γ̇ in d². The check that justifies mapping the simulated clock onto the
+paper's: if the flow is quasi-static, k does not depend on the simulated wheel speed, so runs that
+differ only in speed give slopes that agree within their standard errors.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .diffusion import fit_shear_scaling
+
+PAPER_K = {"rr": 0.108, "tt": 0.223}  # paper Fig. 9: D_rr = 0.108 γ̇, D_θθ = 0.223 γ̇ (d²)
+
+
+def _run_info(run_dir: Path) -> dict:
+    scene = json.loads((run_dir / "scene.json").read_text())
+    cfg = scene["config"]
+    return {"run": str(run_dir), "wheel_speed_sim": cfg["drive"]["wheel_speed"],
+            "paper_frequency_mhz": cfg["drive"]["paper_frequency_mhz"], "seed": cfg["protocol"]["seed"],
+            "frame_dt_s": scene["derived"]["frame_dt_s"]}
+
+
+def collect(run_dirs: list[str | Path]) -> pd.DataFrame:
+    """All runs' diffusivity rows, tagged with the run's speed, frequency, seed and frame interval."""
+    frames = []
+    for d in map(Path, run_dirs):
+        table = d / "analysis" / "diffusivity.csv"
+        if not table.is_file():
+            raise FileNotFoundError(f"{table} does not exist; run `couette analyze --config {d}/run.yaml --out {d}/analysis`")
+        df = pd.read_csv(table)
+        for k, v in _run_info(d).items():
+            df[k] = v
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True)
+
+
+def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0) -> pd.DataFrame:
+    """k = D/γ̇ (d²) through the origin per run and pooled over all runs, per component, beside the paper's."""
+    out = []
+    for run, group in rows.groupby("run", sort=False):
+        fit = fit_shear_scaling(group, r_min=r_min)
+        for k, v in group.iloc[0][["wheel_speed_sim", "paper_frequency_mhz", "seed", "frame_dt_s"]].items():
+            fit[k] = v
+        fit["run"] = run
+        out.append(fit)
+    pooled = fit_shear_scaling(rows, r_min=r_min)
+    pooled["run"] = "all"
+    out.append(pooled)
+    table = pd.concat(out, ignore_index=True)
+    table["paper_k"] = table["component"].map(PAPER_K)
+    return table
+
+
+def rate_independence(scaling: pd.DataFrame, n_sigma: float = 2.0) -> pd.DataFrame:
+    """Per component: spread of the per-run slopes k against their errors; consistent if every run's k lies
+    within n_sigma combined standard errors of the error-weighted mean."""
+    rows = []
+    per_run = scaling[scaling.run != "all"]
+    for comp, g in per_run.groupby("component"):
+        k, e = g["k"].to_numpy(float), g["k_err"].to_numpy(float)
+        ok = np.isfinite(k) & np.isfinite(e) & (e > 0)
+        if ok.sum() < 2:
+            rows.append(dict(component=comp, n_runs=int(ok.sum()), k_mean=np.nan, chi2=np.nan, max_pull=np.nan,
+                             consistent=None, reason="fewer than two runs with a finite slope and error"))
+            continue
+        w = 1 / e[ok] ** 2
+        mean = np.sum(w * k[ok]) / w.sum()
+        pull = np.abs(k[ok] - mean) / e[ok]
+        rows.append(dict(component=comp, n_runs=int(ok.sum()), k_mean=mean, chi2=float(np.sum(pull ** 2)),
+                         max_pull=float(pull.max()), consistent=bool(pull.max() <= n_sigma),
+                         speeds=",".join(str(s) for s in g["wheel_speed_sim"][ok]), reason=""))
+    return pd.DataFrame(rows)
+
+
+def run_aggregate(args) -> int:
+    rows = collect(args.runs)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows.to_csv(out / "diffusivity_all.csv", index=False)
+    scaling = shear_scaling(rows, r_min=args.r_min)
+    scaling.to_csv(out / "shear_scaling.csv", index=False)
+    check = rate_independence(scaling)
+    check.to_csv(out / "rate_independence.csv", index=False)
+    pooled = scaling[scaling.run == "all"].set_index("component")
+    print(f"couette aggregate: {len(args.runs)} runs; D/γ̇ pooled (r >= {args.r_min} d): "
+          + ", ".join(f"{c} {pooled.loc[c, 'k']:.3g} ± {pooled.loc[c, 'k_err']:.2g} d² (paper {PAPER_K[c]})"
+                      for c in ("rr", "tt") if c in pooled.index) + f"; tables in {out}")
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("aggregate", help="D/γ̇ across runs (paper Fig. 9) and the rate-independence check")
+    p.add_argument("runs", nargs="+", help="run directories holding analysis/diffusivity.csv")
+    p.add_argument("--r-min", type=float, default=2.0, help="use bins with r >= this (d); the paper uses r > 2")
+    p.add_argument("--out", required=True, help="output directory")
+    p.set_defaults(func=run_aggregate)
