@@ -1,0 +1,177 @@
+"""Cross-validation: the same scene on LAMMPS and on LIGGGHTS, v_theta(r), D_rr(r), D_tt(r) side by side.
+
+    python benchmarks/cross_engine.py --out /tmp/xeng               # the mid scene (default), both engines
+    python benchmarks/cross_engine.py --scene small --out /tmp/xs   # the small preset (~30 CPU-min per engine)
+    python benchmarks/cross_engine.py --out /tmp/xeng --analyze-only  # re-analyse finished runs
+
+Each engine renders the same engine-neutral scene (inputs.scene) with the same material, runs
+prepare -> shear -> produce on one rank (both engines at once with --jobs 2), and is analysed by
+`couette analyze --config run.yaml`. The two runs are statistically independent (each engine packs
+its own grains from the same seed), so agreement means |a - b| <= k sigma_comb with
+sigma_comb = sqrt(sigma_a^2 + sigma_b^2): for v_theta sigma is the standard error over grains, for
+D the bootstrap-over-grains 95% interval's half-width / 1.96. Printed: both profiles, the
+differences in units of sigma_comb, the fraction within 2 sigma, and each engine's throughput
+(atom-steps per second of its stages' loops, from the logs). Nothing is asserted; timings depend
+on the machine and on what else runs on it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ENGINES = ("lammps", "liggghts")
+# mid: between tiny (R_i = 8, 610 atoms) and small (R_i = 20, 3500 atoms): ~900 atoms, 60 paper s of production
+MID = {
+    "name": "mid",
+    "geometry": {"wheel_radius": 10.0, "ring_radius": 18.0},
+    "protocol": {"grow_steps": 20000, "relax_steps": 10000, "shear_revolutions": 0.3, "steady_chunk_revolutions": 0.05,
+                 "steady_tolerance": 0.15, "max_shear_revolutions": 1.5, "production_s": 60.0},
+    "run": {"ranks": 1},
+}
+SCENES = {"mid": ("small", MID), "small": ("small", {"run": {"ranks": 1}}), "tiny": ("tiny", {})}
+
+
+def scene_for(name: str, engine: str):
+    from inputs.scene import Scene, load_config
+
+    preset, over = SCENES[name]
+    over = json.loads(json.dumps(over))
+    over.setdefault("run", {})["engine"] = engine
+    return Scene(load_config(preset, overrides=over))
+
+
+def run_engine(name: str, engine: str, out: str) -> dict:
+    """Render and run one engine's three stages; returns timings (wall s, steps, atom-steps/s per stage)."""
+    from inputs import liggghts
+    from inputs.cli import run_checked_stage
+    from inputs.engine import run_stage
+    from inputs.render import write_run_dir
+
+    scene = scene_for(name, engine)
+    run_dir = Path(out) / engine
+    write_run_dir(scene, run_dir, force=True)
+    stages = {}
+    t0 = time.perf_counter()
+    for stage in ("prepare", "shear", "produce"):
+        if engine == "liggghts" and stage == "produce":
+            # the checks run_checked_stage applies to produce, and the partial -> complete rename
+            res = run_stage(run_dir, stage, expect_steps=scene.production_steps, expect_atoms=scene.n_atoms,
+                            echo=False, engine=engine)
+            liggghts.finish_produce(run_dir)
+            rec = {"wall_s": res.wall_s, "steps": res.steps, "atoms": res.atoms, "atom_steps_per_s": res.atom_steps_per_s}
+        else:
+            rec = run_checked_stage(scene, run_dir, stage, echo=False)
+            rec.pop("result", None)
+        stages[stage] = {k: rec[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}
+        if stage == "shear":
+            stages[stage].update(pressure=rec["pressure"], revolutions=rec["revolutions"],
+                                 inertial_number_wheel=rec["inertial_number_wheel"])
+        print(f"cross_engine: {engine} {stage} done in {rec['wall_s']:.0f} s", flush=True)
+    total = {"wall_s": time.perf_counter() - t0, "n_atoms": scene.n_atoms}
+    steps = sum(s["steps"] for s in stages.values())
+    loop_s = sum(s["steps"] * s["atoms"] / s["atom_steps_per_s"] for s in stages.values() if s["atom_steps_per_s"])
+    total["atom_steps_per_s"] = steps * scene.n_atoms / loop_s if loop_s else None
+    record = {"engine": engine, "scene": scene.summary(), "stages": stages, "total": total}
+    (run_dir / "cross_engine.json").write_text(json.dumps(record, indent=2, default=float) + "\n")
+    return record
+
+
+def analyze(run_dir: Path, n_boot: int) -> tuple[pd.DataFrame, pd.DataFrame]:
+    from postproc.cli import main
+
+    out = run_dir / "analysis"
+    rc = main(["analyze", "--config", str(run_dir / "run.yaml"), "--n-boot", str(n_boot), "--out", str(out)])
+    if rc != 0:
+        raise RuntimeError(f"couette analyze failed on {run_dir}")
+    return pd.read_csv(out / "profile.csv"), pd.read_csv(out / "diffusivity.csv")
+
+
+def compare(out: Path, n_boot: int) -> dict:
+    tabs = {e: analyze(out / e, n_boot) for e in ENGINES}
+    prof = {e: tabs[e][0].set_index("r_lo") for e in ENGINES}
+    diff = {e: tabs[e][1].set_index("r_lo") for e in ENGINES}
+    rows = []
+    for r_lo in sorted(set(prof["lammps"].index) & set(prof["liggghts"].index)):
+        row = {"r_lo": r_lo}
+        for e in ENGINES:
+            p = prof[e].loc[r_lo]
+            row[f"v_{e}"], row[f"v_err_{e}"] = p["v_theta"], p["v_theta_err"]
+            for comp in ("rr", "tt"):
+                if r_lo in diff[e].index:
+                    d = diff[e].loc[r_lo]
+                    row[f"D{comp}_{e}"] = d[f"D_{comp}"]
+                    row[f"D{comp}_err_{e}"] = (d[f"D_{comp}_hi"] - d[f"D_{comp}_lo"]) / (2 * 1.96)
+                else:
+                    row[f"D{comp}_{e}"] = row[f"D{comp}_err_{e}"] = np.nan
+        for q, err in (("v", "v_err"), ("Drr", "Drr_err"), ("Dtt", "Dtt_err")):
+            comb = np.hypot(row[f"{err}_lammps"], row[f"{err}_liggghts"])
+            row[f"{q}_sigma"] = comb
+            row[f"{q}_z"] = (row[f"{q}_liggghts"] - row[f"{q}_lammps"]) / comb if comb > 0 else np.nan
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    table.to_csv(out / "cross_engine.csv", index=False)
+    summary = {}
+    for q in ("v", "Drr", "Dtt"):
+        z = table[f"{q}_z"].to_numpy(dtype=float)
+        z = z[np.isfinite(z)]
+        summary[q] = {"bins": int(len(z)), "within_1sigma": int((np.abs(z) <= 1).sum()),
+                      "within_2sigma": int((np.abs(z) <= 2).sum()), "max_abs_z": float(np.abs(z).max()) if len(z) else None,
+                      "chi2_per_bin": float(np.mean(z ** 2)) if len(z) else None}
+    return {"table": table, "summary": summary}
+
+
+def _print(out: Path, result: dict) -> None:
+    t = result["table"]
+    print("\n r (d) | v_theta (d/s) LAMMPS      LIGGGHTS         z | D_rr (d^2/s) LAMMPS        LIGGGHTS           z "
+          "| D_tt (d^2/s) LAMMPS        LIGGGHTS           z")
+    for _, r in t.iterrows():
+        print(f" {r.r_lo:4.1f}  | {r.v_lammps:.4f} +- {r.v_err_lammps:.4f}  {r.v_liggghts:.4f} +- {r.v_err_liggghts:.4f} "
+              f"{r.v_z:+5.2f} | {r.Drr_lammps:.2e} +- {r.Drr_err_lammps:.1e}  {r.Drr_liggghts:.2e} +- {r.Drr_err_liggghts:.1e} "
+              f"{r.Drr_z:+5.2f} | {r.Dtt_lammps:.2e} +- {r.Dtt_err_lammps:.1e}  {r.Dtt_liggghts:.2e} +- "
+              f"{r.Dtt_err_liggghts:.1e} {r.Dtt_z:+5.2f}")
+    print("\n z = (LIGGGHTS - LAMMPS) / sqrt(sigma_LAMMPS^2 + sigma_LIGGGHTS^2)")
+    for q, s in result["summary"].items():
+        print(f" {q:4s}: {s['within_1sigma']}/{s['bins']} bins within 1 sigma, {s['within_2sigma']}/{s['bins']} within 2 sigma, "
+              f"max |z| = {s['max_abs_z']:.2f}, mean z^2 = {s['chi2_per_bin']:.2f}")
+    print("\n throughput (loop atom-steps/s, 1 rank each):")
+    for e in ENGINES:
+        path = out / e / "cross_engine.json"
+        if path.exists():
+            rec = json.loads(path.read_text())
+            st = rec["stages"]
+            print(f" {e:9s}: {rec['total']['atom_steps_per_s'] / 1e6:.2f} M overall "
+                  + ", ".join(f"{k} {v['atom_steps_per_s'] / 1e6:.2f} M" for k, v in st.items())
+                  + f"; wall {rec['total']['wall_s']:.0f} s, {rec['total']['n_atoms']} atoms; steady after "
+                  f"{st['shear']['revolutions']:.3f} rev, P = {st['shear']['pressure']:.4g}, I = {st['shear']['inertial_number_wheel']:.3g}")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--scene", choices=sorted(SCENES), default="mid")
+    p.add_argument("--out", required=True)
+    p.add_argument("--jobs", type=int, choices=(1, 2), default=2, help="run the two engines at once (2) or one after the other")
+    p.add_argument("--n-boot", type=int, default=200)
+    p.add_argument("--analyze-only", action="store_true", help="compare finished runs in --out")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.analyze_only:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            futures = [pool.submit(run_engine, args.scene, e, str(out)) for e in ENGINES]
+            for f in futures:
+                f.result()
+    result = compare(out, args.n_boot)
+    (out / "cross_engine_summary.json").write_text(json.dumps(result["summary"], indent=2) + "\n")
+    _print(out, result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
