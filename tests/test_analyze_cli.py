@@ -78,3 +78,37 @@ def test_missing_geometry_and_files(tmp_path):
     args = parse(["--config", str(tmp_path / "none.yaml"), "--out", str(tmp_path / "o")])
     with pytest.raises(FileNotFoundError, match="config"):
         analyze.run_analyze(args)
+
+
+def test_full_cli_bad_input_exits_2_with_one_line(run_dir, capsys):
+    try:
+        from postproc import cli
+        cli.build_parser()
+    except ImportError:
+        pytest.skip("the other sub-commands' modules are not importable here")
+    d, _ = run_dir
+    code = cli.main(["analyze", "--config", str(d / "run.yaml"), "--frame-dt", "0", "--out", str(d / "x")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "frame_dt" in err[0]
+
+
+def test_all_tables_written_with_schema(run_dir):
+    d, _ = run_dir
+    out = d / "all"
+    args = parse(["--config", str(d / "run.yaml"), "--out", str(out), "--n-boot", "20", "--fit-window", "2", "10"])
+    analyze.run_analyze(args)
+    diff_cols = ["r_lo", "r_hi", "n", "shear_rate", "D_rr", "D_tt", "D_rt", "D_rr_lo", "D_rr_hi", "D_tt_lo",
+                 "D_tt_hi", "D_rt_lo", "D_rt_hi"]
+    for name, cols in {"diffusivity": diff_cols, "diffusivity_gk": diff_cols,
+                       "angles": ["r_lo", "r_hi", "n", "phi_deg", "D_phiphi"],
+                       "phi_min": ["r_lo", "r_hi", "n", "phi_min_deg", "phi_min_lo", "phi_min_hi"]}.items():
+        tab = pd.read_csv(out / f"{name}.csv")
+        assert list(tab.columns[:len(cols)]) == cols, name
+        assert not np.isinf(tab.select_dtypes(float).to_numpy()).any()
+    diff = pd.read_csv(out / "diffusivity.csv")
+    busy = diff[diff["n"] >= 10]
+    assert len(busy) and (busy["D_rr"] > 0).all()
+    # 40 grains with D_rr = 0.05, D_tt = 0.1 d^2/s (make_xy): right order of magnitude per bin
+    assert 0.02 < busy["D_rr"].median() < 0.1
+    for name in ("profile_fit", "shear_fits", "vacf"):
+        assert (out / f"{name}.csv").exists()
