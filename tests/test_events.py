@@ -171,3 +171,17 @@ def test_events_cli_on_csv(tmp_path):
     a = _parser().parse_args(args + ["--r-range", "3", "1"])
     with pytest.raises(ValueError, match="r_range"):
         a.func(a)
+
+
+def test_event_figures_render():
+    import matplotlib.pyplot as plt
+
+    from postproc import network_plots as NP
+
+    tr = _polar_tracks(patch=(10.0, 0.0, 3.0, 0.4 / 25))
+    fig = NP.fig_vortex(tr)
+    assert "1 vortices" in fig.axes[1].get_title()
+    plt.close(fig)
+    fig = NP.fig_levy(tr, duration_s=None)
+    assert len(fig.axes) == 3
+    plt.close(fig)

@@ -101,3 +101,27 @@ def test_image_method_on_run_contacts():
     res = P.image_method(rc, 0, r_max=8.0, px_per_d=10)
     assert abs(res["phi_deg"]) < 3.0
     assert res["strip"]["image"].shape[0] == 80
+
+
+def test_fig13_renders():
+    import matplotlib.pyplot as plt
+
+    from postproc import network_plots as NP
+
+    Ri = 20.0
+    th = np.linspace(0, 2 * np.pi, 60, endpoint=False)
+    R = Ri + 0.5 + np.arange(5)[None, :]
+    x, y = (R * np.cos(th[:, None])).ravel(), (R * np.sin(th[:, None])).ravel()
+    n = x.size
+    i = (np.arange(60)[:, None] * 5 + np.arange(1, 5)[None, :]).ravel()
+    j = i - 1
+    nx, ny = x[i] - x[j], y[i] - y[j]
+    nn = np.hypot(nx, ny)
+    tab = pd.DataFrame(dict(block=0, id_i=i + 1, id_j=j + 1, nx=nx / nn, ny=ny / nn, fn=10.0, f=10.0, n_r=1.0, n_t=0.0,
+                            wall=False, strong=True, step=0, t=0.0, r=np.hypot(x[i], y[i]) - Ri))
+    rc = RunContacts(table=tab, x=x[None], y=y[None], ids=np.arange(1, n + 1), radius=np.full(n, 0.5),
+                     types=np.ones(n, int), times=np.zeros(1), center=(0.0, 0.0), wheel_radius=Ri, sense=1,
+                     wall_types=(3, 4), flow_types=(1, 2))
+    fig = NP.fig_stress_chains(rc, 0, r_max=5.0)
+    assert len(fig.axes) >= 3
+    plt.close(fig)
