@@ -175,10 +175,13 @@ def fit_power_law_tail(x, L_min: float | None = None, min_tail: int = 50, n_cand
     ks_p = np.nan
     if n_boot > 0:
         rng = np.random.default_rng(seed)
-        u = rng.random((n_boot, m))
-        xb = np.sort(xmin * u ** (-1.0 / (alpha - 1.0)), axis=1)
-        ab = _pl_alpha(xb, xmin)
-        ks_p = float(np.mean(_ks_pl(xb, xmin, ab) >= D))
+        chunk = max(1, int(5e6 // m))  # bounded memory for large tails
+        hits = 0
+        for b0 in range(0, n_boot, chunk):
+            u = rng.random((min(chunk, n_boot - b0), m))
+            xb = np.sort(xmin * u ** (-1.0 / (alpha - 1.0)), axis=1)
+            hits += int(np.sum(_ks_pl(xb, xmin, _pl_alpha(xb, xmin)) >= D))
+        ks_p = hits / n_boot
     pl = bool((ks_p >= 0.1 if np.isfinite(ks_p) else True) and z_e > 0 and p_e < 0.1 and z_g > 0 and p_g < 0.1)
     return dict(n=n, n_tail=m, L_min=float(xmin), alpha=float(alpha), alpha_se=float((alpha - 1) / np.sqrt(m)),
                 ks_D=float(D), ks_p=ks_p, z_exp=z_e, p_exp=p_e, z_gauss=z_g, p_gauss=p_g, lambda_exp=float(lam),

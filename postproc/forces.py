@@ -19,7 +19,6 @@ contact angles phi. Its anisotropy is (l1 - l2)/(l1 + l2) = |<exp(2 i phi)>|.
 """
 from __future__ import annotations
 
-import io as _io
 import os
 from dataclasses import dataclass, field
 
@@ -64,41 +63,41 @@ class ContactDump:
 def read_contacts(path: str) -> ContactDump:
     """Parse a LAMMPS ``dump local`` contact file (see module docstring) into a ContactDump.
 
-    Header lines are located with one scan; all entry lines are parsed in one pandas C-parser pass.
-    Raises ValueError when the file is not a dump local with the 8 expected columns.
+    One pandas C-parser pass over the whole file ("ITEM:" lines skipped as comments; the one-value
+    lines are the step and entry count of each block, the two-value lines the box), so memory stays
+    at the size of the table. Raises ValueError when the file is not a dump local with the 8 expected
+    columns or a block's count does not match its entries.
     """
     if not os.path.exists(path):
         raise FileNotFoundError(f"contacts: no such file {path}")
     with open(path) as fh:
-        lines = fh.read().splitlines()
-    heads = [k for k, ln in enumerate(lines) if ln.startswith("ITEM: TIMESTEP")]
-    if not heads:
-        raise ValueError(f"contacts: {path} is not a LAMMPS dump local (no 'ITEM: TIMESTEP')")
-    steps, chunks, counts = [], [], []
-    for k in heads:
-        if not lines[k + 2].startswith("ITEM: NUMBER OF ENTRIES") or not lines[k + 8].startswith("ITEM: ENTRIES"):
-            raise ValueError(f"contacts: {path} line {k + 1}: expected a dump local block "
-                             "(ITEM: NUMBER OF ENTRIES ... ITEM: ENTRIES)")
-        ncol = len(lines[k + 8].split()) - 2
-        if ncol != len(ENTRY_COLUMNS):
-            raise ValueError(f"contacts: {path} has {ncol} columns, expected {len(ENTRY_COLUMNS)} "
-                             f"({' '.join(ENTRY_COLUMNS)})")
-        n = int(lines[k + 3])
-        steps.append(int(lines[k + 1]))
-        counts.append(n)
-        chunks.append("\n".join(lines[k + 9:k + 9 + n]))
-    text = "\n".join(c for c in chunks if c)
-    if text.strip():
-        df = pd.read_csv(_io.StringIO(text), sep=r"\s+", header=None, names=ENTRY_COLUMNS, engine="c")
-    else:
-        df = pd.DataFrame({c: [] for c in ENTRY_COLUMNS})
-    if len(df) != sum(counts):
-        raise ValueError(f"contacts: {path}: {len(df)} entries parsed, headers announce {sum(counts)}")
+        head = [fh.readline() for _ in range(9)]
+    if not head[0].startswith("ITEM: TIMESTEP") or not head[2].startswith("ITEM: NUMBER OF ENTRIES") \
+            or not head[8].startswith("ITEM: ENTRIES"):
+        raise ValueError(f"contacts: {path} is not a LAMMPS dump local (expected 'ITEM: TIMESTEP' ... "
+                         "'ITEM: NUMBER OF ENTRIES' ... 'ITEM: ENTRIES')")
+    ncol = len(head[8].split()) - 2
+    if ncol != len(ENTRY_COLUMNS):
+        raise ValueError(f"contacts: {path} has {ncol} columns, expected {len(ENTRY_COLUMNS)} "
+                         f"({' '.join(ENTRY_COLUMNS)})")
+    raw = pd.read_csv(path, sep=r"\s+", header=None, names=ENTRY_COLUMNS, comment="I", engine="c",
+                      skip_blank_lines=True, dtype=np.float64)
+    ncols = raw.notna().sum(axis=1).to_numpy()
+    single = np.nonzero(ncols == 1)[0]
+    if single.size % 2:
+        raise ValueError(f"contacts: {path}: truncated block header")
+    steps = raw["index"].to_numpy()[single[0::2]].astype(np.int64)
+    counts = raw["index"].to_numpy()[single[1::2]].astype(np.int64)
+    is_entry = ncols == len(ENTRY_COLUMNS)
+    block = np.cumsum(np.isin(np.arange(len(raw)), single[0::2]))[is_entry] - 1
+    df = raw[is_entry].reset_index(drop=True)
+    found = np.bincount(block, minlength=len(steps)) if len(block) else np.zeros(len(steps), int)
+    if len(df) + np.count_nonzero((ncols > 1) & ~is_entry) + single.size != len(raw) or np.any(found != counts):
+        raise ValueError(f"contacts: {path}: entries per block {found.tolist()[:5]} do not match the headers "
+                         f"{counts.tolist()[:5]} (or malformed lines)")
     for c in ("index", "id_i", "id_j"):
         df[c] = df[c].astype(np.int64)
-    steps = np.asarray(steps, dtype=np.int64)
-    block = np.repeat(np.arange(len(steps)), counts)
-    df.insert(0, "block", block)
+    df.insert(0, "block", block.astype(np.int64))
     df.insert(1, "step", steps[block])
     return ContactDump(entries=df, steps=steps, meta=dict(source=os.path.abspath(path)))
 
@@ -248,7 +247,7 @@ def load_run_contacts(path: str, config: str | None = None) -> RunContacts:
     if frames.max() >= nfr:
         raise ValueError(f"frame_every: contact step {dump.steps.max()} is frame {frames.max()}, "
                          f"but the trajectory has frames 0..{nfr - 1}")
-    pos = u.trajectory.timeseries(order="fac")[frames]  # blocks x atoms x 3
+    pos = np.stack([ts.positions.astype(np.float64) for ts in u.trajectory[list(frames)]])  # blocks x atoms x 3
     atoms = read_data_atoms(cfg["topology"]).set_index("id")
     ids = u.atoms.ids
     diam = atoms["diameter"].reindex(ids).to_numpy(np.float64) / d
