@@ -469,3 +469,28 @@ def vortex_census(tracks: Tracks, window_s: float = 25.0, step_s: float = 5.0, p
                                   rotation_max_deg=("rotation_deg", lambda v: v.abs().max())).reset_index()
     trk["lifetime_s"] = trk["last_t"] - trk["first_t"] + step_s
     return d[cols], trk[TRACK_COLUMNS]
+
+
+def vortex_null_rate(tracks: Tracks, window_s: float = 25.0, step_s: float = 5.0, profile=None, n_shuffle: int = 5,
+                     seed: int = 0, **detect_kw) -> dict:
+    """False-alarm rate of detect_vortices: detections per window after shuffling the displacement vectors
+    among the grains (same positions and displacement distribution, no spatial organisation).
+
+    Returns dict(windows, detections_per_window (data), null_per_window (mean over shuffles), null_max).
+    """
+    W = int(round(window_s / tracks.frame_dt))
+    st = max(1, int(round(step_s / tracks.frame_dt)))
+    if W < 1 or W >= tracks.n_frames:
+        raise ValueError(f"window_s must be in [{tracks.frame_dt:g}, {(tracks.n_frames - 1) * tracks.frame_dt:g}] s, "
+                         f"got {window_s}")
+    coords = fluctuating_coordinates(tracks, profile)
+    rng = np.random.default_rng(seed)
+    data, null = [], []
+    for f0 in range(0, tracks.n_frames - W, st):
+        fld = window_field(tracks, f0, W, coords)
+        data.append(len(detect_vortices(fld["X"], fld["Y"], fld["ux"], fld["uy"], **detect_kw)[0]))
+        for _ in range(n_shuffle):
+            p = rng.permutation(fld["ux"].size)
+            null.append(len(detect_vortices(fld["X"], fld["Y"], fld["ux"][p], fld["uy"][p], **detect_kw)[0]))
+    return dict(windows=len(data), detections_per_window=float(np.mean(data)) if data else np.nan,
+                null_per_window=float(np.mean(null)) if null else np.nan, null_max=int(max(null)) if null else 0)

@@ -13,7 +13,7 @@ events TRAJ_or_RUN_DIR [--topology DATA] [--config RUN.yaml] --out DIR writes:
   levy_trajectories.csv  Fig. 19C: tangential displacement vs time, raw and 5 s running mean
   vortices.csv       vortex detections per sliding window (VORTEX_COLUMNS + vortex)
   vortex_tracks.csv  linked vortices: lifetime, size, sense (TRACK_COLUMNS)
-  events.json        counts and settings
+  events.json        counts, the vortex false-alarm rate (shuffled displacements) and settings
 """
 from __future__ import annotations
 
@@ -89,6 +89,8 @@ def add_parser(subparsers) -> None:
     e.add_argument("--vortex-step", type=float, default=5.0, help="sliding step of the vortex window, s (default 5)")
     e.add_argument("--n-sigma", type=float, default=3.0, help="vorticity threshold in robust std (default 3)")
     e.add_argument("--omega-min", type=float, default=0.2, help="vorticity floor per window (default 0.2 = 5.7 deg)")
+    e.add_argument("--n-shuffle", type=int, default=5, help="shuffled-displacement fields per window for the "
+                   "vortex false-alarm rate (default 5; 0 skips)")
     e.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples for the KS p (default 200)")
     e.add_argument("--seed", type=int, default=0)
     e.set_defaults(func=run_events)
@@ -200,7 +202,9 @@ def run_events(args) -> int:
     _pos("omega_min", args.omega_min, allow_zero=True, allowed=">= 0")
     if args.n_boot < 0:
         raise ValueError(f"n_boot must be >= 0, got {args.n_boot}")
-    r_range = _range("r_range", args.r_range, lo=0.0 - 1e9)
+    if args.n_shuffle < 0:
+        raise ValueError(f"n_shuffle must be >= 0, got {args.n_shuffle}")
+    r_range = _range("r_range", args.r_range)
     tracks = load_tracks(args)
     run_s = (tracks.n_frames - 1) * tracks.frame_dt
     if args.vortex_window > run_s:
@@ -215,13 +219,17 @@ def run_events(args) -> int:
                                omega_min=args.omega_min)
     det.to_csv(os.path.join(args.out, "vortices.csv"), index=False)
     trk.to_csv(os.path.join(args.out, "vortex_tracks.csv"), index=False)
+    null = E.vortex_null_rate(tracks, args.vortex_window, args.vortex_step, prof, n_shuffle=args.n_shuffle,
+                              seed=args.seed, n_sigma=args.n_sigma, omega_min=args.omega_min) \
+        if args.n_shuffle > 0 else None
     n_win = max(0, len(range(0, tracks.n_frames - int(round(args.vortex_window / tracks.frame_dt)),
                              max(1, int(round(args.vortex_step / tracks.frame_dt))))))
     info = dict(source=tracks.meta.get("source"), n_grains=tracks.n_grains, n_frames=tracks.n_frames,
                 frame_dt=tracks.frame_dt, windows_s=list(args.windows), r_range=list(r_range),
                 n_power_law=int(tails["power_law"].sum()), n_tail_fits=len(tails), n_vortex_windows=n_win,
                 n_detections=len(det), n_vortices=len(trk),
-                vortices_per_window=(len(det) / n_win) if n_win else None)
+                vortices_per_window=(len(det) / n_win) if n_win else None,
+                null_detections_per_window=None if null is None else null["null_per_window"])
     _json(info, os.path.join(args.out, "events.json"))
     print(f"couette events: {tracks.n_grains} grains x {tracks.n_frames} frames; {info['n_power_law']}/{len(tails)} "
           f"tails called power laws; {len(trk)} vortices in {n_win} windows; tables in {args.out}")

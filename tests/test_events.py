@@ -119,6 +119,8 @@ def test_census_links_a_persistent_vortex():
     assert abs(det["r"].mean() - 10.0) < 0.7 and v["sense"] == 1
     det0, trk0 = E.vortex_census(_polar_tracks(flow=0.3), window_s=25, step_s=5)
     assert len(det0) == 0
+    null = E.vortex_null_rate(tr, window_s=25, step_s=10, n_shuffle=2)
+    assert null["detections_per_window"] == 1.0 and null["null_per_window"] == 0.0
 
 
 def test_levy_trajectories_running_mean_and_displacements():
