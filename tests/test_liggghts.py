@@ -262,3 +262,15 @@ def test_couette_analyze_reads_the_dump(lig_run, tmp_path):
         fast = pio.read_tracks(str(lig_run / "traj.dump"), **geo)
         mda = pio.read_tracks(str(lig_run / "traj.dump"), engine="mdanalysis", **geo)
     assert np.allclose(fast.r, mda.r, atol=1e-5) and fast.r.shape == (41, 460)
+
+
+def test_a_liggghts_error_fails_the_stage_with_its_own_line(tmp_path):
+    _need_binary()
+    from inputs.engine import LammpsError
+
+    scene = _scene()
+    write_run_dir(scene, tmp_path)
+    deck = tmp_path / "in.prepare.lmp"
+    deck.write_text(deck.read_text().replace("pair_coeff      * *", "pair_coeff      9 9", 1))
+    with pytest.raises(LammpsError, match=r"prepare failed \(exit 1\).*ERROR: Numeric index is out of bounds"):
+        run_stage(tmp_path, "prepare", echo=False, engine="liggghts")
