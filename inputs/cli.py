@@ -34,6 +34,11 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
                        total_steps=scene.shear_max_steps if stage == "shear" else None)
     record = {"stage": stage, "ranks": ranks, "wall_s": result.wall_s, "steps": result.steps,
               "atoms": result.atoms, "atom_steps_per_s": result.atom_steps_per_s, "result": result}
+    if stage == "prepare":
+        from .packing import check_packing, packing_report
+
+        record["packing"] = packing_report(scene, run_dir / "system.data")
+        check_packing(record["packing"])
     if stage == "produce":
         os.replace(run_dir / "traj.partial.dcd", run_dir / "traj.dcd")  # complete: only now the rule's output
     if stage == "shear":
@@ -49,6 +54,9 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
         if last != verdict["step"]:
             raise LammpsError(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
         rho = scene.config["grains"]["density"]
+        if not verdict["pressure"] > 0:
+            raise LammpsError(f"the packing carries no contact pressure under shear (P = {verdict['pressure']}): "
+                              f"too loose to shear; raise grains.area_fraction (now {scene.config['grains']['area_fraction']})")
         inertial = scene.config["drive"]["wheel_speed"] * (rho / verdict["pressure"]) ** 0.5
         record["pressure"] = verdict["pressure"]
         record["inertial_number_wheel"] = inertial

@@ -138,11 +138,22 @@ _LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps 
 
 
 def _error_line(*texts: str) -> str | None:
+    """LAMMPS's own error line ('ERROR: ...' or 'ERROR on proc N: ...'), or a couette deck check's."""
     for text in texts:
         for line in text.splitlines():
-            if "ERROR" in line and not line.lstrip().startswith(("if ", "print")):
+            if line.startswith("ERROR"):
                 return line.strip()
     return None
+
+
+def _hint(error: str) -> str:
+    """What a LAMMPS error usually means in this scene."""
+    if "Lost atoms" in error or "Fix halt condition" in error or "keflow" in error:
+        return (" -- the grains blew up: the time step is probably too large for the stiffness "
+                "(lower time.dt_over_tc or contact.kn), or the packing was created overlapping")
+    if "Out of range atoms" in error or "Non-numeric" in error or "nan" in error.lower():
+        return " -- positions became NaN or infinite: the integration is unstable (lower time.dt_over_tc)"
+    return ""
 
 
 def parse_log(text: str) -> dict:
@@ -223,7 +234,7 @@ def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "
     err = _error_line(log_text, screen_text)
     if rc != 0 or err:
         tail = "\n".join(screen_text.splitlines()[-5:])
-        raise LammpsError(f"LAMMPS stage {stage} failed (exit {rc}) in {run_dir}: {err or tail}")
+        raise LammpsError(f"LAMMPS stage {stage} failed (exit {rc}) in {run_dir}: {err or tail}{_hint(err or '')}")
     info = parse_log(log_text)
     if not info["finished"]:
         raise LammpsError(f"LAMMPS stage {stage} ended without 'Total wall time' in {log}: the run stopped early")

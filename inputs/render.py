@@ -16,6 +16,7 @@ import yaml
 from .scene import FLOW_TYPES, RING_TYPE, WHEEL_TYPE, Scene
 
 STAGES = ("prepare", "shear", "produce")
+KE_SPEED_FACTOR = 5.0  # the stability guard: rms grain speed above 5 wheel speeds means a blow-up
 RESUME_FILES = ("produce.a.restart", "produce.b.restart")
 ALLOWED_NAMES = {"contact_model": {"hooke", "hertz"}, "pair_style": {"granular", "classic"},
                  "resume_from": {"none", *RESUME_FILES}}
@@ -58,6 +59,9 @@ def deck_values(scene: Scene) -> dict:
         "production_steps": scene.production_steps,
         "annulus_area": scene.annulus_area,
         "resume_from": "none",
+        "ke_speed_factor": KE_SPEED_FACTOR,
+        "ke_limit": 0.5 * c["grains"]["density"] * math.pi / 4 * (KE_SPEED_FACTOR * c["drive"]["wheel_speed"]) ** 2
+                    * (scene.d_small ** 2 * scene.n_small + scene.d_large ** 2 * scene.n_large) / scene.n_flow,
     }
     return values
 

@@ -26,7 +26,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:  # bad input: one clear line, no traceback
+    except (ValueError, FileNotFoundError, FileExistsError, RuntimeError) as exc:  # bad input or a failed run: one clear line
         print(f"couette {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -81,3 +81,44 @@ def test_progress_lines_give_percent_and_eta():
     note = p.update("   500   610  0.1")
     assert note.startswith("couette: produce step 500/1000 (50%)") and "ETA" in note
     assert p.update("   520   610  0.1") is None  # at most one line per 10%
+
+
+def test_time_step_too_large_is_detected_and_explained(tmp_path):
+    scene = _quick(tmp_path)
+    deck = tmp_path / "in.prepare.lmp"
+    # 0.5 t_c: stable enough not to lose grains at once, unstable enough to heat the packing
+    deck.write_text(deck.read_text().replace(f"timestep        {scene.dt}", f"timestep        {0.5 * scene.contact_time}"))
+    with pytest.raises(LammpsError, match="blew up: the time step is probably too large"):
+        run_stage(tmp_path, "prepare", expect_steps=scene.stage_end_step("prepare"), echo=False)
+
+
+def test_packing_too_dense_or_too_loose_is_refused(tmp_path):
+    from inputs.packing import check_packing, packing_report
+    over = json.loads(json.dumps(QUICK))
+    over["grains"] = {"area_fraction": 0.9}
+    dense = Scene(load_config("tiny", overrides=over))
+    write_run_dir(dense, tmp_path / "dense")
+    with pytest.raises(ValueError, match="far above jamming"):
+        run_checked_stage(dense, tmp_path / "dense", "prepare", echo=False)
+    over["grains"] = {"area_fraction": 0.55}
+    loose = Scene(load_config("tiny", overrides=over))
+    write_run_dir(loose, tmp_path / "loose")
+    record = run_checked_stage(loose, tmp_path / "loose", "prepare", echo=False)
+    assert record["packing"]["contacts_per_grain"] < 1.0
+    with pytest.raises(LammpsError, match="too loose to shear|inertial number"):
+        run_checked_stage(loose, tmp_path / "loose", "shear", echo=False)
+
+
+def test_same_seed_same_preparation(tmp_path):
+    runs = []
+    for k in range(2):
+        scene = _quick(tmp_path / f"s{k}")
+        run_checked_stage(scene, tmp_path / f"s{k}", "prepare", echo=False)
+        runs.append((tmp_path / f"s{k}" / "system.data").read_text())
+    assert runs[0] == runs[1]  # one rank, same seed: bit-identical packing
+    over = json.loads(json.dumps(QUICK))
+    over["protocol"]["seed"] = 999
+    other = Scene(load_config("tiny", overrides=over))
+    write_run_dir(other, tmp_path / "s2")
+    run_checked_stage(other, tmp_path / "s2", "prepare", echo=False)
+    assert (tmp_path / "s2" / "system.data").read_text() != runs[0]

@@ -1,0 +1,53 @@
+"""The prepared packing, checked before it is sheared: area fraction, overlaps, contacts per grain.
+
+Read from LAMMPS's write_data file (atom_style sphere: id type diameter density x y z ...),
+lengths in d. Overlaps are (d_i + d_j)/2 - |x_i - x_j| for touching pairs, wall-wall pairs excluded.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .scene import FLOW_TYPES, Scene
+
+MAX_OVERLAP = 0.10  # d: beyond this the packing is compressed far above jamming (hooke forces meaningless)
+
+
+def read_sphere_atoms(path: str | Path) -> dict:
+    """ids, types, diameters, x, y from a write_data file (atom_style sphere), sorted by id."""
+    lines = Path(path).read_text().splitlines()
+    n = next(int(l.split()[0]) for l in lines if l.strip().endswith(" atoms"))
+    start = next(i for i, l in enumerate(lines) if l.startswith("Atoms")) + 2
+    rows = np.array([l.split()[:7] for l in lines[start:start + n]], dtype=np.float64)
+    rows = rows[np.argsort(rows[:, 0])]
+    return {"id": rows[:, 0].astype(int), "type": rows[:, 1].astype(int), "diameter": rows[:, 2],
+            "x": rows[:, 4], "y": rows[:, 5]}
+
+
+def packing_report(scene: Scene, data_file: str | Path) -> dict:
+    """Area fraction of the flowing grains in the annulus, overlap statistics (d) and contacts per grain."""
+    atoms = read_sphere_atoms(data_file)
+    d, t = atoms["diameter"], atoms["type"]
+    xy = np.column_stack([atoms["x"], atoms["y"]])
+    flow = np.isin(t, FLOW_TYPES)
+    pairs = cKDTree(xy).query_pairs(float(d.max()), output_type="ndarray")
+    pairs = pairs[flow[pairs[:, 0]] | flow[pairs[:, 1]]]
+    overlap = 0.5 * (d[pairs[:, 0]] + d[pairs[:, 1]]) - np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1)
+    touching = overlap > 0
+    return {
+        "n_flow": int(flow.sum()),
+        "area_fraction": float(np.sum(np.pi / 4 * d[flow] ** 2) / scene.annulus_area),
+        "overlap_mean": float(overlap[touching].mean()) if touching.any() else 0.0,
+        "overlap_max": float(overlap.max()) if len(overlap) else 0.0,
+        "contacts_per_grain": float(2 * touching.sum() / max(flow.sum(), 1)),
+    }
+
+
+def check_packing(report: dict) -> None:
+    """Fail on a packing compressed far above jamming, before it is sheared."""
+    if report["overlap_max"] > MAX_OVERLAP:
+        raise ValueError(
+            f"prepared packing overlaps by up to {report['overlap_max']:.3f} d (> {MAX_OVERLAP} d) at area fraction "
+            f"{report['area_fraction']:.3f}: far above jamming; lower grains.area_fraction")
