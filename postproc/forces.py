@@ -521,7 +521,11 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
     out["walk_D_rt_ci"] = [np.nan, np.nan]
     out["walk_drt_positive"] = None
     if walk is not None:
-        w = walk[(walk["flow_removal"] == flow_removal) & (walk["r_lo"] >= r_min - 1e-9)]
+        w = walk[walk["flow_removal"] == flow_removal] if "flow_removal" in walk else walk
+        if "flow_removal" in walk and w.empty:
+            raise ValueError(f"flow_removal: the walk table has {sorted(set(walk['flow_removal']))}, "
+                             f"not {flow_removal!r}")
+        w = w[w["r_lo"] >= r_min - 1e-9]
         if r_max is not None:
             w = w[w["r_hi"] <= r_max + 1e-9]
         wm, ws = _wmean(w["D_rt"], _se(w["D_rt_lo"], w["D_rt_hi"]))
