@@ -52,7 +52,7 @@ def deck_values(scene: Scene) -> dict:
         "shear_min_steps": scene.shear_min_steps, "chunk_steps": scene.steady_chunk_steps,
         "max_chunks": scene.shear_max_chunks, "steady_tolerance": c["protocol"]["steady_tolerance"],
         "pair_style": c["contact"]["pair_style"], "gamma_n": scene.normal_damping_classic,
-        "base_friction": c["contact"]["base_friction"], "gravity": c["contact"]["gravity"],
+        "base_friction": c["contact"]["base_friction"], "rolling_friction": c["contact"]["rolling_friction"], "gravity": c["contact"]["gravity"],
         "base_v_reg": 0.01 * c["drive"]["wheel_speed"],
         "contact_every": scene.contact_every, "restart_every": scene.restart_every,
         "frame_every": scene.frame_every, "frame_dt_s": scene.frame_dt,
@@ -100,6 +100,9 @@ def render_decks(scene: Scene) -> dict[str, str]:
     """Deck text per stage."""
     if scene.config["contact"]["pair_style"] == "classic" and scene.config["contact"]["model"] != "hooke":
         raise ValueError("contact.pair_style = classic: needs contact.model = hooke (gran/hooke/history is linear)")
+    if scene.config["contact"]["pair_style"] == "classic" and scene.config["contact"]["rolling_friction"] > 0:
+        raise ValueError("contact.pair_style = classic: has no rolling resistance; use pair_style granular "
+                         "or contact.rolling_friction = 0")
     values = _checked(deck_values(scene))
     values["name"] = scene.config["name"]  # validated by the schema: ^[A-Za-z0-9_-]{1,40}$, used only in a comment
     env = _env()

@@ -26,7 +26,8 @@ def _quick(tmp_path, **contact):
     {"pair_style": "classic"},
     {"model": "hertz", "kn": 200000.0},
     {"base_friction": 0.3, "gravity": 1.0},
-], ids=["classic-gran-hooke-history", "hertz", "base-friction"])
+    {"rolling_friction": 0.1},
+], ids=["classic-gran-hooke-history", "hertz", "base-friction", "rolling-resistance"])
 def test_contact_variants_run(tmp_path, contact):
     scene = _quick(tmp_path, **contact)
     for stage in ("prepare", "shear", "produce"):
