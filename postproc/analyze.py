@@ -20,6 +20,7 @@ import os
 import time
 
 import numpy as np
+import pandas as pd
 
 from . import io as pio
 from . import msd as pmsd
@@ -133,8 +134,6 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
     msd_tab = res.table()
     timings["msd"] = time.perf_counter() - t
     tables = dict(profile=prof, msd=msd_tab)
-    import pandas as pd
-
     tables["profile_fit"] = pd.DataFrame([fits])
     tables.update(_later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal, n_boot, seed, timings))
     t = time.perf_counter()
@@ -175,8 +174,6 @@ def _later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal,
     fits.insert(0, "method", "msd")
     fits_gk = pdiff.fit_shear_scaling(out["diffusivity_gk"])
     fits_gk.insert(0, "method", "green_kubo")
-    import pandas as pd
-
     out["shear_fits"] = pd.concat([fits, fits_gk], ignore_index=True)
     timings["angles"] = time.perf_counter() - t
     return out

@@ -92,10 +92,11 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     Method (exact, float64): time is cut into blocks of B >= max_lag frames (default max(max_lag, 64)).
     Every field's blocks are Fourier transformed once (zero-padded to >= 2B); the right operand over
     two consecutive blocks follows by a phase shift, so correlations up to lag B need no wrap-around.
-    Within a block, a grain's origins in its most-visited bin take the whole block's transform minus
-    the other bins' rows, so a grain costs extra FFTs only for blocks in which it changes bin. Spectra
-    are summed over rows (grains x blocks) per bin with one batched matrix product per bin and
-    inverted once per (group, bin). Grains are chunked so the working set stays near mem_bytes.
+    Within a block, a grain's origins in its most-visited bin use the whole block's transform, and
+    each other bin it visits in that block gets its own row (FFT), added to that bin and subtracted
+    from the dominant one; so a grain costs extra FFTs only for blocks in which it changes bin.
+    Products are summed over rows per bin (segment sums) in the spectral domain and inverted once
+    per (group, bin). Grains are chunked so the working set stays near mem_bytes.
     """
     T, G = bins.shape
     L = int(max_lag)
@@ -124,6 +125,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     lpos = {i: k for k, i in enumerate(li_used)}
     rpos = {j: k for k, j in enumerate(rj_used)}
     nL, nR, nF = len(li_used), len(rj_used), len(fields)
+    needed = {lidx[i] for i in li_used} | {ridx[j] for j in rj_used}
     phase = np.exp(-2j * np.pi * np.arange(nf) * B / nfft)
     total = np.zeros((n_bins, n_acc, L + 1))
     per_group = np.zeros((n_groups, n_bins, n_acc, keep_lag + 1))
@@ -182,6 +184,8 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             mmask = bb[mg[om]] == mb[om][:, None]
             LD, LM, RD, RM = {}, {}, {}, {}
             for f, x in enumerate(fields):
+                if f not in needed:
+                    continue
                 tb = blocks(x)
                 A = sfft.rfft(tb, n=nfft, axis=-1, workers=W)  # (nr, nf)
                 for j in rj_used:
