@@ -8,7 +8,8 @@ that they are exact in float32 and in the dump's text: both readers then hold id
 and the MSD numbers can be compared to round-off. Written once as a LAMMPS dump (id type x y z)
 and as DCD + data file, cached in --workdir.
 
-Timed paths (wall clock, this machine, whatever else runs on it; the load average is printed):
+Timed paths, wall clock and CPU time (user + sys of the process doing the work; on a shared, loaded
+machine CPU time is the fairer measure; the load average is printed):
   A  MDAnalysis: Universe(dump, format="LAMMPSDUMP") + EinsteinMSD(msd_type="xy", fft=True).run()
   B  couette analyze on the dump  (fast text parser; every table: profile, MSD per bin with flow
      removal, bootstrap D, Green-Kubo, D_phiphi, phi_min)
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -89,13 +91,13 @@ def run_mdanalysis(dump):
     import MDAnalysis as mda
     from MDAnalysis.analysis.msd import EinsteinMSD
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         u = mda.Universe(dump, format="LAMMPSDUMP", topology_format="LAMMPSDUMP")
         t_index = time.perf_counter() - t0
         m = EinsteinMSD(u, select="all", msd_type="xy", fft=True).run()
-    return time.perf_counter() - t0, t_index, m.results.timeseries
+    return time.perf_counter() - t0, time.process_time() - c0, t_index, m.results.timeseries
 
 
 def run_couette(argv, out):
@@ -103,13 +105,16 @@ def run_couette(argv, out):
     code = ("import sys, argparse; from postproc import analyze; p = argparse.ArgumentParser(); "
             "s = p.add_subparsers(dest='command'); analyze.add_parser(s); a = p.parse_args(sys.argv[1:]); "
             "sys.exit(a.func(a))")
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", code, "analyze"] + argv + ["--out", out], check=True,
                    stdout=subprocess.DEVNULL)
     total = time.perf_counter() - t0
+    ru2 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (ru2.ru_utime + ru2.ru_stime) - (ru.ru_utime + ru.ru_stime)
     with open(os.path.join(out, "analysis.json")) as fh:
         stages = json.load(fh)["timings_s"]
-    return total, stages
+    return total, cpu, stages
 
 
 def main():
@@ -128,30 +133,30 @@ def main():
     rows = []
     ref = None
     if not args.skip_mda:
-        t_mda, t_idx, ref = run_mdanalysis(dump)
-        rows.append(("A MDAnalysis LAMMPSDUMP + EinsteinMSD(fft)", t_mda, f"index {t_idx:.1f} s"))
+        t_mda, c_mda, t_idx, ref = run_mdanalysis(dump)
+        rows.append(("A MDAnalysis LAMMPSDUMP + EinsteinMSD(fft)", t_mda, c_mda, f"index {t_idx:.1f} s wall"))
     common = ["--center", "0", "0", "--wheel-radius", str(R_I), "--frame-dt", "0.5", "--n-boot", "200"]
-    t_b, st_b = run_couette([dump] + common, os.path.join(args.workdir, "out_dump"))
-    rows.append(("B couette analyze (dump)", t_b, ", ".join(f"{k} {v:.2f}" for k, v in st_b.items())))
-    t_c, st_c = run_couette(["--config", cfg], os.path.join(args.workdir, "out_dcd"))
-    rows.append(("C couette analyze (DCD + data)", t_c, ", ".join(f"{k} {v:.2f}" for k, v in st_c.items())))
+    t_b, c_b, st_b = run_couette([dump] + common, os.path.join(args.workdir, "out_dump"))
+    rows.append(("B couette analyze (dump)", t_b, c_b, ", ".join(f"{k} {v:.2f}" for k, v in st_b.items())))
+    t_c, c_c, st_c = run_couette(["--config", cfg], os.path.join(args.workdir, "out_dcd"))
+    rows.append(("C couette analyze (DCD + data)", t_c, c_c, ", ".join(f"{k} {v:.2f}" for k, v in st_c.items())))
     from postproc import io as pio
     from postproc import msd as pmsd
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     tr = pio.read_tracks(dump, center=(0.0, 0.0), wheel_radius=R_I, frame_dt=0.5)
-    t_read = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t_read, c_read = time.perf_counter() - t0, time.process_time() - c0
+    t0, c0 = time.perf_counter(), time.process_time()
     mine = pmsd.msd_cartesian(tr)["msd_xy"].to_numpy()
-    t_e = time.perf_counter() - t0
-    rows.append(("  couette dump read alone", t_read, ""))
-    rows.append(("D couette msd_cartesian (EinsteinMSD's quantity)", t_e, ""))
+    t_e, c_e = time.perf_counter() - t0, time.process_time() - c0
+    rows.append(("  couette dump read alone", t_read, c_read, ""))
+    rows.append(("D couette msd_cartesian (EinsteinMSD's quantity)", t_e, c_e, ""))
     print()
-    print("| path | wall s | M particle-frames/s | vs A | stages (s) |")
-    print("|---|---|---|---|---|")
-    base = rows[0][1] if ref is not None else np.nan
-    for name, t, note in rows:
-        print(f"| {name} | {t:.1f} | {pf / t / 1e6:.2f} | {base / t:.1f}x | {note} |")
+    print("| path | wall s | CPU s | M particle-frames per CPU s | vs A (wall) | vs A (CPU) | stages (wall s) |")
+    print("|---|---|---|---|---|---|---|")
+    bw, bc = (rows[0][1], rows[0][2]) if ref is not None else (np.nan, np.nan)
+    for name, t, c, note in rows:
+        print(f"| {name} | {t:.1f} | {c:.1f} | {pf / c / 1e6:.2f} | {bw / t:.1f}x | {bc / c:.1f}x | {note} |")
     if ref is not None:
         diff = np.max(np.abs(mine[1:] - ref[1:]) / np.abs(ref[1:]))
         print(f"\nsame MSD numbers: max relative difference couette msd_cartesian vs EinsteinMSD = {diff:.1e}")
