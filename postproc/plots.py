@@ -65,6 +65,7 @@ plt.rcParams.update({"font.size": 10.5, "axes.titlesize": 11, "legend.fontsize":
 def _fig(ncols=1, nrows=1, w=6.4, h=4.4, **kw):
     fig, ax = plt.subplots(nrows, ncols, figsize=(w * ncols if ncols > 1 else w, h * nrows), squeeze=False,
                            layout="constrained", **kw)
+    fig._couette_tight = False  # constrained layout already fits the axes; _below() asks for a tight box
     return fig, ax
 
 
@@ -81,6 +82,7 @@ def _log(ax, which="both"):
 
 def _below(fig, text):
     """A note under the axes (kept inside the saved PNG by bbox_inches='tight')."""
+    fig._couette_tight = True
     fig.text(0.5, -0.005, text, ha="center", va="top", fontsize=8.5,
              bbox=dict(boxstyle="round", fc="lightyellow", ec="0.6", alpha=0.9))
 
@@ -241,11 +243,12 @@ def fig_VvsR(run) -> plt.Figure:
         ax.errorbar(r[res], v[res], yerr=e[res], fmt="^", color="k", ms=5, capsize=2, label="simulation", zorder=5)
         if (~res).any():
             ax.plot(r[~res], v[~res], "^", mfc="none", color="k", ms=5, label="simulation, not resolvable (Eq. 9)")
+        rs = rr[rr <= (np.nanmax(r) if r.size else rr[-1]) + 0.5]
         if np.isfinite(fit["exp_a"]):
-            ax.plot(rr, fit["exp_a"] * np.exp(-fit["exp_b"] * rr), "--", color="tab:blue",
+            ax.plot(rs, fit["exp_a"] * np.exp(-fit["exp_b"] * rs), "--", color="tab:blue",
                     label=f"exp fit: {fit['exp_a']:.3g} exp(-{fit['exp_b']:.3g} r)")
         if np.isfinite(fit["gauss_a"]):
-            ax.plot(rr, fit["gauss_a"] * np.exp(-fit["gauss_b"] * rr - fit["gauss_c"] * rr ** 2), "-",
+            ax.plot(rs, fit["gauss_a"] * np.exp(-fit["gauss_b"] * rs - fit["gauss_c"] * rs ** 2), "-",
                     color="tab:orange", label=f"gauss fit: {fit['gauss_a']:.3g} exp(-{fit['gauss_b']:.3g} r "
                                               f"{'-' if fit['gauss_c'] >= 0 else '+'} {abs(fit['gauss_c']):.3g} r²)")
         a, b = PAPER["exp"]

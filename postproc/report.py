@@ -337,8 +337,9 @@ def _chains_args(run):
     return (ch["contacts"],), dict(block=int(blocks[len(blocks) // 2]) if len(blocks) else 0, chains_t=ch["chains_t"])
 
 
-def build_figures(runs: list, out: Path) -> list:
-    """Draw every figure into out/figures; returns one dict per paper figure (number, label, file, status, note)."""
+def build_figures(runs: list, out: Path, only=None, dpi: int = 110) -> list:
+    """Draw every figure (or those whose label or number is in `only`) into out/figures at `dpi`; returns one
+    dict per paper figure (number, label, func, caption, file, status real | placeholder | skipped, note, seconds)."""
     import matplotlib.pyplot as plt
 
     from . import plots
@@ -374,13 +375,19 @@ def build_figures(runs: list, out: Path) -> list:
     optional = {
         "fig_stress_chains_auto": ("fig_stress_chains", lambda: _chains_args(main)),
         "fig_levy": ("fig_levy", lambda: ((tracks_or_raise(),), dict(duration_s=min(1000.0, T)))),
-        "fig_vortex": ("fig_vortex", lambda: ((tracks_or_raise(),), dict(profile=main.profile))),
+        "fig_vortex": ("fig_vortex", lambda: ((tracks_or_raise(),), dict(
+            profile=main.profile, **({"detections": main.events["vortex_detections"]}
+                                     if main.events and main.events.get("vortex_detections") is not None else {})))),
     }
     records = []
     for number, label, func, caption in plots.FIGURES:
         fname = f"fig{number:02d}_{label.replace('-', '_')}.png"
         rec = dict(number=number, label=label, func=func, caption=caption, file=f"figures/{fname}",
                    status="real", note="")
+        if only and label not in only and str(number) not in only:
+            rec.update(status="skipped", note="not requested (--figures)")
+            records.append(rec)
+            continue
         t0 = time.perf_counter()
         try:
             if func in optional:
@@ -399,19 +406,19 @@ def build_figures(runs: list, out: Path) -> list:
             reason = f"{func} failed: {type(exc).__name__}: {exc}"
             fig = plots.placeholder(number, label, reason)
             rec.update(status="placeholder", note=reason, traceback=traceback.format_exc())
-        fig.savefig(figdir / fname, bbox_inches="tight")
+        fig.savefig(figdir / fname, dpi=dpi, bbox_inches="tight" if getattr(fig, "_couette_tight", True) else None)
         plt.close(fig)
         rec["seconds"] = time.perf_counter() - t0
         records.append(rec)
     ch = main.chains or {}
-    if "chains_r" in ch:  # supplementary: chain angle vs r and vs time (network_plots.fig_chain_angles)
+    if "chains_r" in ch and (not only or "stress-chains-auto" in only or "13" in only):  # supplementary: chain angle vs r and vs time (network_plots.fig_chain_angles)
         rec = dict(number=13, label="stress-chains-auto (angles)", func="fig_chain_angles",
                    caption="Strong-network orientation vs r and vs time (supplement to Fig. 13)",
                    file="figures/fig13b_chain_angles.png", status="real", note="", supplement=True)
         fig, reason = _network_fig(13, "chain angles", "fig_chain_angles", lambda: ((ch["chains_r"], ch["chains_t"]), {}))
         if reason:
             rec.update(status="placeholder", note=reason)
-        fig.savefig(figdir / "fig13b_chain_angles.png", bbox_inches="tight")
+        fig.savefig(figdir / "fig13b_chain_angles.png", dpi=dpi, bbox_inches="tight")
         plt.close(fig)
         records.insert(next(i for i, r in enumerate(records) if r["number"] == 13) + 1, rec)
     return records
@@ -763,7 +770,7 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
     if len(runs) == 1:
         L += ["", "Only one run was given: the multi-run figures (Fig. 3 frame rates, Fig. 9 wheel rates, "
               "Fig. 16 φ_min for several data sets) show that one run and say so."]
-    missing = [f for f in figures if f["status"] != "real"]
+    missing = [f for f in figures if f["status"] == "placeholder"]
     L += ["", "## Missing figures", ""]
     if missing:
         for f in missing:
@@ -790,7 +797,13 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
                                                               ci, row["units"], row["where"], row["note"])) + " |")
     L += ["", "## Figures", ""]
     doc = {name: (getattr(plots, name).__doc__ or "").strip() for _, _, name, _ in plots.FIGURES if hasattr(plots, name)}
+    skipped = [f for f in figures if f["status"] == "skipped"]
+    if skipped:
+        L += [f"Not drawn this time (not requested with --figures): "
+              + ", ".join(f"Fig. {f['number']} `{f['label']}`" for f in skipped) + ".", ""]
     for f in figures:
+        if f["status"] == "skipped":
+            continue
         L.append(f"### Fig. {f['number']} `{f['label']}` — {f['caption']}")
         L.append("")
         if f["status"] != "real":
@@ -811,7 +824,7 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
 
 
 def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forces: bool = True,
-                 events: bool = True, seed: int = 0) -> dict:
+                 events: bool = True, seed: int = 0, figures=None, dpi: int = 110) -> dict:
     """Build DIR/report.md, DIR/figures/*.png, DIR/numbers.csv from run directories; returns a summary dict
     (report, numbers, figures: the per-figure records, missing: [labels])."""
     out = Path(out)
@@ -844,7 +857,8 @@ def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forc
     main.events = events_analysis(main) if events else dict(error="disabled (--no-events)")
     timings["events"] = time.perf_counter() - t
     t = time.perf_counter()
-    figures = build_figures(runs, out)
+    only = figures
+    figures = build_figures(runs, out, only=only, dpi=dpi)
     timings["figures"] = time.perf_counter() - t
     t = time.perf_counter()
     numbers = numbers_table(runs, figures)
@@ -852,7 +866,7 @@ def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forc
     timings["numbers"] = time.perf_counter() - t
     report = write_markdown(out, runs, figures, numbers, timings)
     return dict(report=str(report), numbers=str(out / "numbers.csv"), figures=figures,
-                missing=[f["label"] for f in figures if f["status"] != "real"])
+                missing=[f["label"] for f in figures if f["status"] == "placeholder"])
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -867,6 +881,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--no-forces", action="store_true", help="skip the contact-force analysis (Figs. 13, 15 chain angle)")
     p.add_argument("--no-events", action="store_true", help="skip the vortex census and Lévy tail fits (table rows)")
     p.add_argument("--seed", type=int, default=0, help="random seed (walk, bootstraps)")
+    p.add_argument("--figures", nargs="+", metavar="LABEL", help="draw only these figures (paper labels or numbers, "
+                   "e.g. VvsR 5 levy); the numbers table is always complete")
+    p.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
     p.set_defaults(func=run_report)
     return p
 
@@ -876,8 +893,8 @@ def run_report(args) -> int:
     if args.walkers < 100:
         raise ValueError(f"--walkers must be >= 100, got {args.walkers}")
     res = build_report(args.runs, args.out, n_walkers=args.walkers, walk=not args.no_walk, forces=not args.no_forces,
-                       events=not args.no_events, seed=args.seed)
-    n = len(res["figures"])
+                       events=not args.no_events, seed=args.seed, figures=args.figures, dpi=args.dpi)
+    n = sum(f["status"] != "skipped" for f in res["figures"])
     print(f"couette report: {n - len(res['missing'])}/{n} figures drawn"
           + (f" (placeholders: {', '.join(res['missing'])})" if res["missing"] else "")
           + f"; {res['report']}, {res['numbers']}")

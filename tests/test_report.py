@@ -1,0 +1,163 @@
+"""`couette report` on the tiny real run: every paper figure drawn, the numbers table, optional modules missing."""
+import argparse
+import os
+import shutil
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from postproc import plots, report
+
+REPO = Path(__file__).resolve().parents[1]
+RUN_FILES = ("run.yaml", "scene.json", "traj.dcd", "system.data", "contacts.dump", "timing.prepare.json",
+             "timing.shear.json", "timing.produce.json")
+
+
+def parse(argv):
+    p = argparse.ArgumentParser(prog="couette")
+    sub = p.add_subparsers(dest="command", required=True)
+    report.add_parser(sub)
+    return p.parse_args(["report"] + argv)
+
+
+def _analyzed_copy(src: Path, dst: Path) -> Path:
+    """The run's files linked into dst (the session's tiny_run stays untouched) plus analysis/ from postproc.analyze."""
+    from postproc import analyze
+    from postproc import io as pio
+
+    dst.mkdir(parents=True)
+    for f in RUN_FILES:
+        if (src / f).exists():
+            os.symlink(src / f, dst / f)
+    cfg = analyze._load_config(str(dst / "run.yaml"))
+    tr = pio.read_tracks(cfg["trajectory"], cfg["topology"], center=cfg["center"], wheel_radius=cfg["wheel_radius"],
+                         frame_dt=cfg["frame_dt"], diameter=cfg.get("diameter", 1.0), sense=cfg.get("sense", 1),
+                         types=cfg.get("flow_types"))
+    analyze.analyze(tr, str(dst / "analysis"), n_boot=40)
+    return dst
+
+
+@pytest.fixture(scope="module")
+def analyzed(tiny_run, tmp_path_factory):
+    return _analyzed_copy(Path(tiny_run), tmp_path_factory.mktemp("rep") / "tiny")
+
+
+@pytest.fixture(scope="module")
+def built(analyzed, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report_out")
+    args = parse([str(analyzed), "--out", str(out), "--walkers", "4000"])
+    assert args.func(args) == 0
+    return out
+
+
+def _png_size(path):
+    with open(path, "rb") as fh:
+        head = fh.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", path
+    return struct.unpack(">II", head[16:24])
+
+
+def test_every_paper_figure_is_a_real_png(built):
+    md = (built / "report.md").read_text()
+    assert len(plots.FIGURES) == 20 and [f[0] for f in plots.FIGURES] == list(range(1, 21))
+    for number, label, func, _ in plots.FIGURES:
+        png = built / "figures" / f"fig{number:02d}_{label.replace('-', '_')}.png"
+        assert png.exists(), png
+        w, h = _png_size(png)
+        assert w >= 400 and h >= 250 and png.stat().st_size > 15_000, (png, w, h, png.stat().st_size)
+        assert f"Fig. {number} `{label}`" in md and f"figures/{png.name}" in md
+    # figures made here from the analysis tables are real, never placeholders
+    section = md.split("## Missing figures", 1)[1].split("##", 1)[0]
+    for label in ("VvsR", "TRdff-l2", "autocorr", "Rdff-alllayers", "DvsShearRate", "simdata", "DvsR-all",
+                  "diffvsangle", "dff-crr", "dffRT-crr"):
+        assert f"`{label}`" not in section, section
+
+
+def test_numbers_table_has_paper_rows_with_simulated_values(built):
+    num = pd.read_csv(built / "numbers.csv")
+    assert list(num.columns) == report.NUMBERS_COLUMNS
+    by = num.set_index("quantity")
+    for q, paper in (("exponential fit decay rate", "0.521"), ("exponential fit amplitude (v/V0, r < 7.5 d)", "1.071"),
+                     ("gaussian fit quadratic coefficient", "0.0534"),
+                     ("v_θ tail decay rate (several frame rates)", "1.25"),
+                     ("D_θθ/γ̇ (one run, f = 1 mHz)", "0.200"), ("D_rr/γ̇ (one run, f = 1 mHz)", "0.108"),
+                     ("D_θθ/γ̇ (all runs)", "0.223"), ("D_rr/γ̇ (all runs)", "0.108"), ("walk c1", "0.48"),
+                     ("walk c2", "0.66"), ("wheel speed V_0 at f = 1 mHz", "0.28")):
+        assert q in by.index, q
+        assert str(by.loc[q, "paper_value"]) == paper
+        assert np.isfinite(float(by.loc[q, "simulated_value"])), q
+    # CIs bracket the estimate where given
+    for q in ("exponential fit decay rate", "D_θθ/γ̇ (all runs)", "D_rr/γ̇ (all runs)"):
+        lo, v, hi = (float(by.loc[q, c]) for c in ("ci_lo", "simulated_value", "ci_hi"))
+        assert lo <= v <= hi, (q, lo, v, hi)
+    assert abs(float(by.loc["wheel speed V_0 at f = 1 mHz", "simulated_value"]) - 0.28) < 0.01
+    md = (built / "report.md").read_text()
+    assert "| exponential fit decay rate | 0.521 |" in md
+    for q in ("force-chain", "Green–Kubo plateau window", "φ_min next to the wheel", "vortices", "Lévy"):
+        assert num["quantity"].str.contains(q, regex=False).any() or num["note"].astype(str).str.contains(q).any(), q
+
+
+def test_missing_optional_modules_are_reported_not_fatal(analyzed, tmp_path, monkeypatch):
+    import postproc
+
+    for mod in ("network_plots", "forces", "events"):
+        monkeypatch.setitem(sys.modules, f"postproc.{mod}", None)  # import raises ImportError
+        monkeypatch.delattr(postproc, mod, raising=False)
+    out = tmp_path / "rep"
+    args = parse([str(analyzed), "--out", str(out), "--no-walk", "--dpi", "50",
+                  "--figures", "stress-chains-auto", "11", "levy", "vortex", "VvsR"])
+    assert args.func(args) == 0
+    md = (out / "report.md").read_text()
+    section = md.split("## Missing figures", 1)[1].split("\n## ", 1)[0]
+    for label in ("stress-chains-auto", "levy", "vortex", "simdata"):
+        assert f"`{label}`" in section, (label, section)
+    assert "network_plots" in section and "not importable" in section
+    for number, label in ((13, "stress_chains_auto"), (11, "simdata"), (19, "levy"), (20, "vortex"), (2, "VvsR")):
+        assert (out / "figures" / f"fig{number:02d}_{label}.png").exists()  # placeholders too: no broken links
+    assert "`VvsR`" not in section and "not requested" in md
+    num = pd.read_csv(out / "numbers.csv")
+    chain = num[num["quantity"].str.startswith("force-chain")]
+    assert len(chain) == 1 and "not measured" in chain["note"].iloc[0]
+
+
+def test_several_runs_feed_the_multi_run_figures(analyzed, tmp_path):
+    second = tmp_path / "results" / "rates" / "f~2"
+    second.parent.mkdir(parents=True)
+    shutil.copytree(analyzed, second, symlinks=True)
+    res = report.build_report([analyzed, second], tmp_path / "two", walk=False, forces=False, events=False,
+                              figures=["VvsR-1mHzXXs", "DvsShear-all3-both", "dffangVSr-all"], dpi=50)
+    assert all(f["status"] == "real" for f in res["figures"] if f["status"] != "skipped")
+    num = pd.read_csv(res["numbers"]).set_index("quantity")
+    assert "2 run(s)" in num.loc["D_θθ/γ̇ (all runs)", "note"]
+    md = Path(res["report"]).read_text()
+    assert "rates/f~2" in md and "Only one run was given" not in md
+
+
+def test_bad_run_dir_is_a_clear_error(tmp_path):
+    args = parse([str(tmp_path / "nope"), "--out", str(tmp_path / "o")])
+    with pytest.raises(FileNotFoundError, match="no such directory"):
+        args.func(args)
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "run.yaml").write_text("frame_dt: 1.0\n")
+    with pytest.raises(FileNotFoundError, match="couette analyze"):
+        report.load_run(tmp_path / "r")
+
+
+def test_report_rule_dry_runs_after_the_other_rules(tmp_path):
+    """workflow/rules/report.smk included after common/scene/analysis: `snakemake -n` plans the report job."""
+    (tmp_path / "workflow").symlink_to(REPO / "workflow")
+    (tmp_path / "Snakefile").write_text(
+        'configfile: "workflow/config.yaml"\n'
+        + "".join(f'include: "workflow/rules/{r}.smk"\n' for r in ("common", "scene", "analysis", "report"))
+        + 'rule all:\n    default_target: True\n    input:\n        "results/report/report.md"\n')
+    exe = Path(sys.prefix) / "bin" / "snakemake"
+    proc = subprocess.run([str(exe if exe.exists() else shutil.which("snakemake")), "-n", "-p", "--cores", "1",
+                           "--config", "runs=[tiny]"], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, PYTHONPATH=str(REPO)))
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "rule report:" in proc.stdout and "report results/tiny --out results/report" in proc.stdout
