@@ -19,6 +19,7 @@ rule all:
     default_target: True
     input:
         expand("results/{run}/analysis/{table}.csv", run=RUNS, table=ANALYSIS_TABLES),
+        expand("results/{run}/model/walk/msd.csv", run=RUNS),
         expand("results/{sweep}/aggregate/shear_scaling.csv", sweep=SWEEPS),
 
 

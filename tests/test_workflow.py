@@ -34,6 +34,8 @@ def test_snakemake_tiny_end_to_end(tmp_path):
     band = msd[(msd.r_lo == 2.0) & (msd.flow_removal == "current")].sort_values("t")
     assert band.msd_rr.iloc[-1] > band.msd_rr.iloc[1] > 0 and band.msd_tt.iloc[-1] > band.msd_tt.iloc[1] > 0
     assert "results are in" in proc.stdout + proc.stderr
+    walk = pd.read_csv(tmp_path / "results" / "tiny" / "model" / "walk" / "msd.csv")
+    assert (walk.msd_rr >= 0).all() and walk.t.max() > 30  # the random walk on this run's v(r)
 
 
 def test_workflow_rejects_unknown_preset_before_running(tmp_path):

@@ -33,3 +33,26 @@ rule aggregate:
         "results/{sweep}/aggregate/aggregate.log",
     shell:
         "{COUETTE} aggregate {params.runs} --out results/{wildcards.sweep}/aggregate > {log} 2>&1"
+
+
+rule model:
+    # the paper's random walk and the moment solver, driven by this run's measured v(r) and with
+    # c1, c2 fitted to its D(r): the curves drawn over the data in Figs. 11, 12 and 18
+    input:
+        profile="results/{run}/analysis/profile.csv",
+        diff="results/{run}/analysis/diffusivity.csv",
+    output:
+        walk="results/{run}/model/walk/msd.csv",
+        walk_d="results/{run}/model/walk/diffusivity.csv",
+        moments="results/{run}/model/moments/msd.csv",
+    params:
+        r0_max=lambda wc: min(10.0, SCENES[wc.run].config["geometry"]["ring_radius"]
+                              - SCENES[wc.run].config["geometry"]["wheel_radius"] - 1.0),
+        t_max=lambda wc: SCENES[wc.run].config["protocol"]["production_s"],
+    log:
+        "results/{run}/logs/model.log",
+    shell:
+        "({COUETTE} model walk --profile table --profile-csv {input.profile} --fit-to {input.diff} "
+        "--r0-max {params.r0_max} --t-max {params.t_max} --out results/{wildcards.run}/model/walk && "
+        "{COUETTE} model moments --profile table --profile-csv {input.profile} --fit-to {input.diff} "
+        "--r0-max {params.r0_max} --t-max {params.t_max} --out results/{wildcards.run}/model/moments) > {log} 2>&1"
