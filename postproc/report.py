@@ -514,6 +514,9 @@ def numbers_table(runs: list, figures: list | None = None) -> pd.DataFrame:
     R.append(_row("outer ring R_o", "110.9", main.ring_radius or np.nan, units="d", where="run.yaml"))
     R.append(_row("wheel speed V_0 at f = 1 mHz", "0.28", main.V0, units="d/s", where="run.yaml",
                   note=f"paper clock mapped onto the simulated wheel; f = {main.f_mhz:g} mHz"))
+    R.append(_row("wheel frequencies of the runs", "0.1–10 mHz (three rates in Fig. 9)",
+                  ", ".join(f"{r_.f_mhz:g}" for r_ in runs), units="mHz", where="scene.json",
+                  note=f"{len(runs)} run(s); frame rates {', '.join(f'{1 / r_.frame_dt:.3g}' for r_ in runs)} Hz"))
     rev = main.timing.get("shear", {}).get("revolutions", np.nan)
     R.append(_row("transient before measuring", "≥ 1 revolution", rev, units="wheel revolutions",
                   where="timing.shear.json", note="shear stage until the chunk-mean torque is steady"))
@@ -646,7 +649,8 @@ def numbers_table(runs: list, figures: list | None = None) -> pd.DataFrame:
         for mode, tab in w["diff_rt"].items():
             m_, lo_, hi_ = _mean_with_ci(tab, "D_rt", tab["r_lo"] >= 0)
             R.append(_row(f"walk D_rθ (flow removal '{mode}')", "always positive", m_, lo_, hi_, "d²/s",
-                          "Fig. 18; walk/", "mean over bins; CI from the walk's MC errors"))
+                          "Fig. 18; walk/", "mean over bins; CI from the walk's MC errors; θ̂ along the wheel's "
+                          "motion, so the shear coupling makes ⟨Δr Δs⟩ < 0 with 'initial' removal (paper's sign: §VI)"))
         wp = w["phi_min"]
         R.append(_row("walk φ_min (mean over r)", "≤ 0", float(np.nanmean(wp["phi_min_deg"])), units="deg",
                       where="Fig. 16; walk/", note=f"flow removal '{w['flow_removal_phi']}'"))
@@ -778,6 +782,9 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
     else:
         L.append("None: every paper figure has a simulated analogue.")
     notes = [n for r in runs for n in r.analysis.get("report_notes", [])]
+    notes.append("Eq. 9's resolvable window: the upper limit 0.1 d/Δt is applied only when V0 > d/Δt, as the paper "
+                 "says (§III.A); the `resolvable` column of profile.csv always applies it. Positions in a simulation "
+                 "are exact: the window is kept to compare with the paper, not because tracking fails.")
     if runs[0].walk and runs[0].walk.get("error"):
         notes.append("random walk: " + runs[0].walk["error"])
     if runs[0].chains and runs[0].chains.get("error"):
