@@ -31,6 +31,10 @@ ENGINES = ("lammps", "liggghts")
 MID = {
     "name": "mid",
     "geometry": {"wheel_radius": 10.0, "ring_radius": 18.0},
+    # at area fraction 0.80 this cell unjams now and then under shear (wall torque and pressure swing by 10-100x
+    # on both engines), so the quasi-static guard I <= 0.1 can trip at a low-pressure chunk; the comparison
+    # needs the same scene on both engines, not quasi-statics, hence 0.5
+    "drive": {"max_inertial_number": 0.5},
     "protocol": {"grow_steps": 20000, "relax_steps": 10000, "shear_revolutions": 0.3, "steady_chunk_revolutions": 0.05,
                  "steady_tolerance": 0.15, "max_shear_revolutions": 1.5, "production_s": 60.0},
     "run": {"ranks": 1},
@@ -38,28 +42,39 @@ MID = {
 SCENES = {"mid": ("small", MID), "small": ("small", {"run": {"ranks": 1}}), "tiny": ("tiny", {})}
 
 
-def scene_for(name: str, engine: str):
+def scene_for(name: str, engine: str, seed: int | None = None):
     from inputs.scene import Scene, load_config
 
     preset, over = SCENES[name]
     over = json.loads(json.dumps(over))
     over.setdefault("run", {})["engine"] = engine
+    if seed is not None:
+        over.setdefault("protocol", {})["seed"] = seed
     return Scene(load_config(preset, overrides=over))
 
 
-def run_engine(name: str, engine: str, out: str) -> dict:
-    """Render and run one engine's three stages; returns timings (wall s, steps, atom-steps/s per stage)."""
+STAGE_DONE = {"prepare": "prepared.restart", "shear": "steady.restart", "produce": "produced.restart"}
+
+
+def run_engine(name: str, engine: str, out: str, reuse: bool = False, seed: int | None = None) -> dict:
+    """Render and run one engine's three stages; returns timings (wall s, steps, atom-steps/s per stage).
+    reuse: keep stages whose output restart exists (their numbers are read back from their logs)."""
     from inputs import liggghts
     from inputs.cli import run_checked_stage
     from inputs.engine import run_stage
     from inputs.render import write_run_dir
 
-    scene = scene_for(name, engine)
+    scene = scene_for(name, engine, seed)
     run_dir = Path(out) / engine
-    write_run_dir(scene, run_dir, force=True)
+    if not (reuse and (run_dir / "scene.json").exists()):
+        write_run_dir(scene, run_dir, force=True)
     stages = {}
     t0 = time.perf_counter()
     for stage in ("prepare", "shear", "produce"):
+        if reuse and (run_dir / STAGE_DONE[stage]).exists():
+            stages[stage] = stage_from_log(run_dir, stage)
+            print(f"cross_engine: {engine} {stage} reused", flush=True)
+            continue
         if engine == "liggghts" and stage == "produce":
             # the checks run_checked_stage applies to produce, and the partial -> complete rename
             res = run_stage(run_dir, stage, expect_steps=scene.production_steps, expect_atoms=scene.n_atoms,
@@ -74,13 +89,42 @@ def run_engine(name: str, engine: str, out: str) -> dict:
             stages[stage].update(pressure=rec["pressure"], revolutions=rec["revolutions"],
                                  inertial_number_wheel=rec["inertial_number_wheel"])
         print(f"cross_engine: {engine} {stage} done in {rec['wall_s']:.0f} s", flush=True)
-    total = {"wall_s": time.perf_counter() - t0, "n_atoms": scene.n_atoms}
-    steps = sum(s["steps"] for s in stages.values())
-    loop_s = sum(s["steps"] * s["atoms"] / s["atom_steps_per_s"] for s in stages.values() if s["atom_steps_per_s"])
-    total["atom_steps_per_s"] = steps * scene.n_atoms / loop_s if loop_s else None
-    record = {"engine": engine, "scene": scene.summary(), "stages": stages, "total": total}
+    record = {"engine": engine, "scene": scene.summary(), "stages": stages,
+              "total": throughput(run_dir), "wall_s": time.perf_counter() - t0}
     (run_dir / "cross_engine.json").write_text(json.dumps(record, indent=2, default=float) + "\n")
     return record
+
+
+def stage_from_log(run_dir: Path, stage: str) -> dict:
+    """A finished stage's steps, atoms and loop throughput (and the shear verdict) from its log."""
+    from inputs.engine import parse_log, steady_state
+
+    text = (run_dir / f"log.{stage}.lammps").read_text()
+    loops = parse_log(text)["loops"]
+    steps, loop_s = sum(n for _, n, _ in loops), sum(s for s, _, _ in loops)
+    atoms = loops[-1][2]
+    rec = {"wall_s": None, "steps": steps, "atoms": atoms, "atom_steps_per_s": steps * atoms / loop_s if loop_s else None}
+    if stage == "shear":
+        verdict = steady_state(text)
+        scene = json.loads((run_dir / "scene.json").read_text())
+        c = scene["config"]
+        rec.update(pressure=verdict["pressure"], revolutions=verdict["step"] / scene["derived"]["wheel_period"] * scene["derived"]["dt"],
+                   inertial_number_wheel=c["drive"]["wheel_speed"] * (c["grains"]["density"] / verdict["pressure"]) ** 0.5)
+    return rec
+
+
+def throughput(run_dir: Path) -> dict:
+    """Loop atom-steps per second over every stage's runs, from the logs (the engines' own 'Loop time' lines)."""
+    from inputs.engine import parse_log
+
+    steps = loop_s = 0.0
+    atoms = 0
+    for stage in ("prepare", "shear", "produce"):
+        for t, n, a in parse_log((run_dir / f"log.{stage}.lammps").read_text())["loops"]:
+            steps += n * a
+            loop_s += t
+            atoms = a
+    return {"atom_steps": steps, "loop_s": loop_s, "atom_steps_per_s": steps / loop_s if loop_s else None, "n_atoms": atoms}
 
 
 def analyze(run_dir: Path, n_boot: int) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -140,16 +184,15 @@ def _print(out: Path, result: dict) -> None:
     for q, s in result["summary"].items():
         print(f" {q:4s}: {s['within_1sigma']}/{s['bins']} bins within 1 sigma, {s['within_2sigma']}/{s['bins']} within 2 sigma, "
               f"max |z| = {s['max_abs_z']:.2f}, mean z^2 = {s['chi2_per_bin']:.2f}")
-    print("\n throughput (loop atom-steps/s, 1 rank each):")
+    print("\n throughput (loop atom-steps/s from the engines' 'Loop time' lines, 1 rank each):")
     for e in ENGINES:
-        path = out / e / "cross_engine.json"
-        if path.exists():
-            rec = json.loads(path.read_text())
-            st = rec["stages"]
-            print(f" {e:9s}: {rec['total']['atom_steps_per_s'] / 1e6:.2f} M overall "
-                  + ", ".join(f"{k} {v['atom_steps_per_s'] / 1e6:.2f} M" for k, v in st.items())
-                  + f"; wall {rec['total']['wall_s']:.0f} s, {rec['total']['n_atoms']} atoms; steady after "
-                  f"{st['shear']['revolutions']:.3f} rev, P = {st['shear']['pressure']:.4g}, I = {st['shear']['inertial_number_wheel']:.3g}")
+        run_dir = out / e
+        tot = throughput(run_dir)
+        st = {s: stage_from_log(run_dir, s) for s in ("prepare", "shear", "produce")}
+        print(f" {e:9s}: {tot['atom_steps_per_s'] / 1e6:.2f} M overall ("
+              + ", ".join(f"{k} {v['atom_steps_per_s'] / 1e6:.2f} M" for k, v in st.items())
+              + f"); {tot['loop_s']:.0f} s of loops, {tot['n_atoms']} atoms; steady after "
+              f"{st['shear']['revolutions']:.3f} rev, P = {st['shear']['pressure']:.4g}, I = {st['shear']['inertial_number_wheel']:.3g}")
 
 
 def main(argv=None) -> int:
@@ -159,12 +202,16 @@ def main(argv=None) -> int:
     p.add_argument("--jobs", type=int, choices=(1, 2), default=2, help="run the two engines at once (2) or one after the other")
     p.add_argument("--n-boot", type=int, default=200)
     p.add_argument("--analyze-only", action="store_true", help="compare finished runs in --out")
+    p.add_argument("--seed", type=int, help="protocol.seed for both engines (default: the scene's); a second seed "
+                   "run gives the same-engine, run-to-run scatter to compare the cross-engine differences with")
+    p.add_argument("--reuse", action="store_true", help="keep stages already finished in --out")
+    p.add_argument("--engines", nargs="+", choices=ENGINES, default=list(ENGINES), help="engines to run (default both)")
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if not args.analyze_only:
         with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            futures = [pool.submit(run_engine, args.scene, e, str(out)) for e in ENGINES]
+            futures = [pool.submit(run_engine, args.scene, e, str(out), args.reuse, args.seed) for e in args.engines]
             for f in futures:
                 f.result()
     result = compare(out, args.n_boot)

@@ -288,5 +288,7 @@ def run_metadata(scene: Scene) -> dict:
     })
     if scene.contact_every > 0:
         meta["contacts"] = "contacts.dump"
-        meta["contacts_columns"] = "id1 id2 periodic fx fy fz (pair/gran/local id force; force in dyn, on atom id1)"
+        # not LAMMPS's layout (index id1 id2 dist dx dy fx fy, sim units): LIGGGHTS's pair/gran/local pos id force, cgs
+        meta["contacts_columns"] = ["x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic", "fx", "fy", "fz"]
+        meta["contacts_units"] = {"length": "cm", "force": "dyn", "force_per_sim_unit": float(u["force"])}
     return meta

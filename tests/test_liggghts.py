@@ -274,3 +274,32 @@ def test_a_liggghts_error_fails_the_stage_with_its_own_line(tmp_path):
     deck.write_text(deck.read_text().replace("pair_coeff      * *", "pair_coeff      9 9", 1))
     with pytest.raises(LammpsError, match=r"prepare failed \(exit 1\).*ERROR: Numeric index is out of bounds"):
         run_stage(tmp_path, "prepare", echo=False, engine="liggghts")
+
+
+def test_contact_forces_dumped_and_consistent_with_pressure(lig_run):
+    scene = Scene(load_config("tiny", overrides=ENGINE))
+    meta = yaml.safe_load((lig_run / "run.yaml").read_text())
+    cols = meta["contacts_columns"]
+    assert cols[:2] == ["x1", "y1"] and meta["contacts_units"]["length"] == "cm"
+    types, _, _ = _frames(lig_run)
+    type_of = dict(zip(range(1, len(types) + 1), types))
+    blocks = (lig_run / "contacts.dump").read_text().split("ITEM: TIMESTEP\n")[1:]
+    steps, virial = [], []
+    area = scene.annulus_area * 0.46 ** 2
+    f0 = meta["contacts_units"]["force_per_sim_unit"]
+    for block in blocks:
+        lines = block.splitlines()
+        steps.append(int(lines[0]))
+        n = int(lines[2])
+        a = np.array([l.split() for l in lines[8:8 + n]], dtype=float).reshape(n, len(cols))
+        col = {c: a[:, k] for k, c in enumerate(cols)}
+        dx, dy = col["x1"] - col["x2"], col["y1"] - col["y2"]
+        assert (np.hypot(dx, dy) / 0.46 < 1.1).all()  # touching pairs only
+        flow_i = np.isin([type_of[int(i)] for i in col["id1"]], FLOW_TYPES)
+        flow_j = np.isin([type_of[int(j)] for j in col["id2"]], FLOW_TYPES)
+        w = 0.5 * flow_i + 0.5 * flow_j  # stress/atom gives each flowing atom half of its pair virial
+        # P (sim units, force per d) = sum f.r / (2 A), in cgs divided by the unit force per unit length
+        virial.append(np.sum(w * (col["fx"] * dx + col["fy"] * dy)) / (2 * area) / (f0 / 0.46))
+    assert steps == list(range(0, scene.production_steps + 1, scene.contact_every))
+    pressures = np.loadtxt(lig_run / "torque_produce.dat")[:, 2]
+    assert np.mean(virial) == pytest.approx(pressures.mean(), rel=0.25)
