@@ -133,6 +133,15 @@ def _band_rows(df, r_a=2.0, r_b=3.0):
     return _sel_bin(df, lo, hi).sort_values("t" if "t" in df else "r_lo"), (lo, hi)
 
 
+def _tag(run):
+    """Short legend name of a run: its report tag (R1, R2, ...) or its name."""
+    return getattr(run, "tag", None) or run.name
+
+
+def _run_colors(n):
+    return [plt.get_cmap("tab10")(i % 10) for i in range(max(n, 1))]
+
+
 def _colors(n, cmap="viridis"):
     cm = plt.get_cmap(cmap)
     return [cm(x) for x in np.linspace(0.0, 0.9, max(n, 1))]
@@ -282,14 +291,14 @@ def fig_VvsR_1mHzXXs(runs) -> plt.Figure:
     resolvable window (1/N)(1/20)(d/Δt) <= v <= 0.1 d/Δt (Eq. 9, drawn as bands), with a line ∝ exp(-1.25 r)."""
     fig, axs = _fig(2, 1, w=5.6, h=4.6)
     _title(fig, 3, "velocity profile vs frame rate and the resolvable window")
-    cols = _colors(len(runs), "plasma")
+    cols = _run_colors(len(runs))
     allr, allv = [], []
     for run, c in zip(runs, cols):
         p = _profile_v(run)
         r = p["r_mid"].to_numpy(float)
         v = p["v_theta"].to_numpy(float) / run.V0
         res = resolvable(p, run.V0, run.frame_dt)
-        lab = f"{run.name}: 1/Δt = {1 / run.frame_dt:.3g} Hz, N = {run.n_frames}"
+        lab = f"{_tag(run)}: 1/Δt = {1 / run.frame_dt:.3g} Hz, N = {run.n_frames}, f = {run.f_mhz:g} mHz"
         axs[0, 0].plot(r, np.abs(v), "o-", color=c, ms=4, label=lab)
         axs[0, 1].plot(r[res], v[res], "o", color=c, ms=5, label=lab)
         lo = run.profile["v_min_resolvable"].iloc[0] / run.V0
@@ -320,10 +329,10 @@ def fig_VvsR_1mHzXXs(runs) -> plt.Figure:
         ax.set_xlabel("r (d)")
         ax.set_ylabel("|v_θ| / V0" if k == 0 else "v_θ / V0")
         ax.set_xlim(0, rmax)
-    axs[0, 0].set_title("(A) all bins; dotted/dashed: Eq. 9 lower/upper limit")
-    axs[0, 1].set_title("(B) resolvable bins only (bands: Eq. 9 windows)")
-    axs[0, 0].legend(loc="upper right")
-    axs[0, 1].legend(loc="lower left")
+    axs[0, 0].set_title("(A) all bins; dotted/dashed: Eq. 9 limits", fontsize=10)
+    axs[0, 1].set_title("(B) resolvable bins (bands: Eq. 9 windows)", fontsize=10)
+    h, l = axs[0, 1].get_legend_handles_labels()
+    fig.legend(h, l, loc="outside lower center", ncol=2, fontsize=8.5)
     _one_run_note(axs[0, 1], runs)
     return fig
 
@@ -523,7 +532,7 @@ def fig_DvsShear_all3_both(runs) -> plt.Figure:
         for comp, c, name in (("tt", TT_COLOR, "D_θθ"), ("rr", RR_COLOR, "D_rr")):
             y = d[f"D_{comp}"].to_numpy(float)
             ok = np.isfinite(y) & (g > 0)
-            lab = f"{name}, {run.name} (f = {run.f_mhz:g} mHz)"
+            lab = f"{name}, {_tag(run)} (f = {run.f_mhz:g} mHz)"
             _errbar(axs[0, 0], g[ok], y[ok], d[f"D_{comp}_lo"][ok], d[f"D_{comp}_hi"][ok], fmt=marks[i % 8],
                     color=c, ms=5, alpha=0.85, label=lab)
             _errbar(axs[0, 1], g[ok], y[ok] / g[ok], d[f"D_{comp}_lo"][ok] / g[ok], d[f"D_{comp}_hi"][ok] / g[ok],
@@ -655,9 +664,9 @@ def fig_diffvsangle(run) -> plt.Figure:
     return fig
 
 
-def _phi_min_series(ax, pm, color, marker, label, exact=False):
+def _phi_min_series(ax, pm, color, marker, label, exact=False, shift=0.0):
     col = "phi_min_exact" if exact else "phi_min"
-    r = _mid(pm)
+    r = _mid(pm) + shift
     _errbar(ax, r, pm[f"{col}_deg"], pm[f"{col}_lo"], pm[f"{col}_hi"], fmt=marker, color=color, ms=6, label=label)
 
 
@@ -694,13 +703,13 @@ def fig_dffangVSr_all(runs) -> plt.Figure:
     fig, axs = _fig(w=6.8, h=4.6)
     ax = axs[0, 0]
     _title(fig, 16, "φ_min vs r for every run and the random walk")
-    cols = _colors(len(runs), "plasma")
+    cols = _run_colors(len(runs))
     marks = "s^Dv<>P"
     for i, (run, c) in enumerate(zip(runs, cols)):
         pm = run.phi_min.copy()
         res = dict(zip(run.profile["r_lo"].round(9), resolvable(run.profile, run.V0, run.frame_dt)))
         keep = np.array([res.get(x, True) for x in pm["r_lo"].round(9)], bool)
-        _phi_min_series(ax, pm[keep], c, marks[i % 7], f"{run.name} (f = {run.f_mhz:g} mHz, 1/Δt = {1 / run.frame_dt:.3g} Hz)")
+        _phi_min_series(ax, pm[keep], c, marks[i % 7], shift=0.08 * (i - (len(runs) - 1) / 2), label=f"{_tag(run)} (f = {run.f_mhz:g} mHz, 1/Δt = {1 / run.frame_dt:.3g} Hz)")
         w = getattr(run, "walk", None)
         if w is not None and w.get("phi_min") is not None and i == 0:
             wp = w["phi_min"]

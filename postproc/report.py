@@ -54,6 +54,7 @@ class RunData:
     walk: dict | None = None
     chains: dict | None = None
     events: dict | None = None
+    tag: str = ""
     _tracks: object = None
 
     # tables by the names plots.py uses
@@ -765,11 +766,11 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
              "Units: r = R − R_i in mean grain diameters d from the wheel surface, t in seconds of the paper's clock, "
              "D in d²/s, γ̇ in 1/s, angles in degrees from r̂ toward θ̂ (the wheel's motion). "
              "Grey lines in the figures are the paper's fits; error bars and bands are 95% CIs.")
-    L += ["", "## Runs", "", "| run | path | f (mHz) | V0 (d/s) | 1/Δt (Hz) | frames | grains | flow removal | wall time (s) |",
-          "|---|---|---|---|---|---|---|---|---|"]
+    L += ["", "## Runs", "", "| tag | run | path | f (mHz) | V0 (d/s) | 1/Δt (Hz) | frames | grains | flow removal | wall time (s) |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
     for r in runs:
         wall = sum(float(t.get("wall_s", 0)) for t in r.timing.values())
-        L.append(f"| {r.name}{' (main)' if r is runs[0] else ''} | `{r.path}` | {r.f_mhz:g} | {r.V0:.3g} | "
+        L.append(f"| {r.tag or r.name} | {r.name}{' (main)' if r is runs[0] else ''} | `{r.path}` | {r.f_mhz:g} | {r.V0:.3g} | "
                  f"{1 / r.frame_dt:.3g} | {r.n_frames} | {r.n_grains} | {r.flow_removal} | {wall:.0f} |")
     if len(runs) == 1:
         L += ["", "Only one run was given: the multi-run figures (Fig. 3 frame rates, Fig. 9 wheel rates, "
@@ -839,6 +840,8 @@ def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forc
     timings = {}
     t = time.perf_counter()
     runs = [load_run(p) for p in run_dirs]
+    for i, r in enumerate(runs):
+        r.tag = r.name if len(runs) == 1 or len(r.name) <= 16 else f"R{i + 1}"
     timings["load runs"] = time.perf_counter() - t
     main = runs[0]
     t = time.perf_counter()
