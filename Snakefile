@@ -13,6 +13,7 @@ configfile: os.path.join(workflow.basedir, "workflow", "config.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/scene.smk"
 include: "workflow/rules/analysis.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:
@@ -21,8 +22,10 @@ rule all:
         expand("results/{run}/analysis/{table}.csv", run=RUNS, table=ANALYSIS_TABLES),
         expand("results/{run}/model/walk/msd.csv", run=RUNS),
         expand("results/{sweep}/aggregate/shear_scaling.csv", sweep=SWEEPS),
+        f"{REPORT_DIR}/report.md" if RUNS else [],
 
 
 onsuccess:
     print("\ncouette: results are in " + ", ".join(os.path.abspath(f"results/{r}") for r in RUNS)
-          + "  (analysis/*.csv: profile, msd, diffusivity, ...; log.*.lammps: LAMMPS logs)")
+          + "  (analysis/*.csv: profile, msd, diffusivity, ...; model/: random walk, moments; log.*.lammps: LAMMPS logs)"
+          + (f"\ncouette: the report is {os.path.abspath(REPORT_DIR)}/report.md (figures in figures/)" if RUNS else ""))

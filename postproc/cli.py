@@ -12,7 +12,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="couette", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     from inputs import cli as scene_cli
-    from postproc import aggregate, analyze, network_cli
+    from postproc import aggregate, analyze, network_cli, report
     from postproc.models import cli as model_cli
 
     scene_cli.add_parsers(sub)  # render, run
@@ -20,6 +20,7 @@ def build_parser() -> argparse.ArgumentParser:
     model_cli.add_parser(sub)  # model walk | model moments
     aggregate.add_parser(sub)  # aggregate: tables across runs
     network_cli.add_parser(sub)  # forces (contact network), events (Levy flights, vortices)
+    report.add_parser(sub)  # report: the paper's figures and numbers beside the simulated ones
     return parser
 
 

@@ -36,6 +36,9 @@ def test_snakemake_tiny_end_to_end(tmp_path):
     assert "results are in" in proc.stdout + proc.stderr
     walk = pd.read_csv(tmp_path / "results" / "tiny" / "model" / "walk" / "msd.csv")
     assert (walk.msd_rr >= 0).all() and walk.t.max() > 30  # the random walk on this run's v(r)
+    report = tmp_path / "results" / "report"
+    assert (report / "report.md").stat().st_size > 1000 and len(list((report / "figures").glob("*.png"))) >= 10
+    assert "the report is" in proc.stdout + proc.stderr
 
 
 def test_workflow_rejects_unknown_preset_before_running(tmp_path):
