@@ -98,7 +98,10 @@ def resolvable(profile, V0, frame_dt):
 
 
 def _title(fig, number, text):
-    fig.suptitle(f"Fig. {number} analogue — {text}", fontsize=11.5)
+    import textwrap
+
+    t = f"Fig. {number} analogue — {text}"
+    fig.suptitle(textwrap.fill(t, width=max(40, int(fig.get_figwidth() * 10))), fontsize=11.5)
 
 
 def _note(ax, text, loc="lower left"):
