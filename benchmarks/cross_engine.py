@@ -3,6 +3,9 @@
     python benchmarks/cross_engine.py --out /tmp/xeng               # the mid scene (default), both engines
     python benchmarks/cross_engine.py --scene small --out /tmp/xs   # the small preset (~30 CPU-min per engine)
     python benchmarks/cross_engine.py --out /tmp/xeng --analyze-only  # re-analyse finished runs
+    python benchmarks/cross_engine.py --out /tmp/xeng2 --seed 777     # a second seed, then
+    python benchmarks/cross_engine.py --out /tmp/xeng --analyze-only --scatter /tmp/xeng2
+        # same-engine seed-to-seed differences next to the cross-engine ones, and seed-pooled profiles
 
 Each engine renders the same engine-neutral scene (inputs.scene) with the same material, runs
 prepare -> shear -> produce on one rank (both engines at once with --jobs 2), and is analysed by
@@ -42,11 +45,13 @@ MID = {
 SCENES = {"mid": ("small", MID), "small": ("small", {"run": {"ranks": 1}}), "tiny": ("tiny", {})}
 
 
-def scene_for(name: str, engine: str, seed: int | None = None):
-    from inputs.scene import Scene, load_config
+def scene_for(name: str, engine: str, seed: int | None = None, sets: list[str] | None = None):
+    from inputs.scene import Scene, load_config, parse_set
 
     preset, over = SCENES[name]
     over = json.loads(json.dumps(over))
+    for section, values in parse_set(sets).items():
+        over.setdefault(section, {}).update(values)
     over.setdefault("run", {})["engine"] = engine
     if seed is not None:
         over.setdefault("protocol", {})["seed"] = seed
@@ -56,7 +61,8 @@ def scene_for(name: str, engine: str, seed: int | None = None):
 STAGE_DONE = {"prepare": "prepared.restart", "shear": "steady.restart", "produce": "produced.restart"}
 
 
-def run_engine(name: str, engine: str, out: str, reuse: bool = False, seed: int | None = None) -> dict:
+def run_engine(name: str, engine: str, out: str, reuse: bool = False, seed: int | None = None,
+               sets: list[str] | None = None) -> dict:
     """Render and run one engine's three stages; returns timings (wall s, steps, atom-steps/s per stage).
     reuse: keep stages whose output restart exists (their numbers are read back from their logs)."""
     from inputs import liggghts
@@ -64,7 +70,7 @@ def run_engine(name: str, engine: str, out: str, reuse: bool = False, seed: int 
     from inputs.engine import run_stage
     from inputs.render import write_run_dir
 
-    scene = scene_for(name, engine, seed)
+    scene = scene_for(name, engine, seed, sets)
     run_dir = Path(out) / engine
     if not (reuse and (run_dir / "scene.json").exists()):
         write_run_dir(scene, run_dir, force=True)
@@ -195,6 +201,75 @@ def _print(out: Path, result: dict) -> None:
               f"{st['shear']['revolutions']:.3f} rev, P = {st['shear']['pressure']:.4g}, I = {st['shear']['inertial_number_wheel']:.3g}")
 
 
+QUANTITIES = ("v", "Drr", "Dtt")
+
+
+def load(run_dir: Path, n_boot: int) -> pd.DataFrame:
+    """v, D_rr, D_tt and their 1-sigma errors per r bin of one run (analysed once, then read back)."""
+    if not (run_dir / "analysis" / "diffusivity.csv").exists():
+        analyze(run_dir, n_boot)
+    p = pd.read_csv(run_dir / "analysis" / "profile.csv").set_index("r_lo")
+    d = pd.read_csv(run_dir / "analysis" / "diffusivity.csv").set_index("r_lo")
+    out = pd.DataFrame({"v": p["v_theta"], "v_err": p["v_theta_err"]})
+    for comp in ("rr", "tt"):
+        out[f"D{comp}"] = d[f"D_{comp}"]
+        out[f"D{comp}_err"] = (d[f"D_{comp}_hi"] - d[f"D_{comp}_lo"]) / (2 * 1.96)
+    return out.dropna()
+
+
+def z_summary(a: pd.DataFrame, b: pd.DataFrame) -> dict:
+    """(b - a) / sqrt(err_a^2 + err_b^2) per common bin, summarised per quantity."""
+    idx = a.index.intersection(b.index)
+    res = {}
+    for q in QUANTITIES:
+        z = ((b.loc[idx, q] - a.loc[idx, q]) / np.hypot(a.loc[idx, f"{q}_err"], b.loc[idx, f"{q}_err"])).to_numpy(float)
+        z = z[np.isfinite(z)]
+        res[q] = {"bins": int(len(z)), "within_2sigma": int((np.abs(z) <= 2).sum()),
+                  "max_abs_z": float(np.abs(z).max()), "mean_z2": float(np.mean(z ** 2))}
+    return res
+
+
+def pooled(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
+    """Mean of two seeds with an error that includes their run-to-run scatter:
+    sigma^2 = (err_a^2 + err_b^2) / 4 + ((a - b) / 2)^2."""
+    idx = a.index.intersection(b.index)
+    out = pd.DataFrame(index=idx)
+    for q in QUANTITIES:
+        out[q] = (a.loc[idx, q] + b.loc[idx, q]) / 2
+        out[f"{q}_err"] = np.sqrt((a.loc[idx, f"{q}_err"] ** 2 + b.loc[idx, f"{q}_err"] ** 2) / 4
+                                  + ((a.loc[idx, q] - b.loc[idx, q]) / 2) ** 2)
+    return out
+
+
+def scatter_report(out: Path, other: Path, n_boot: int) -> dict:
+    """Same-engine (seed vs seed) against cross-engine differences, and the engines' seed-pooled profiles."""
+    runs = {(e, s): load(d / e, n_boot) for e in ENGINES for s, d in (("A", out), ("B", other))}
+    pairs = {
+        "lammps A vs lammps B (same engine, other seed)": (runs["lammps", "A"], runs["lammps", "B"]),
+        "liggghts A vs liggghts B (same engine, other seed)": (runs["liggghts", "A"], runs["liggghts", "B"]),
+        "lammps A vs liggghts A (cross engine)": (runs["lammps", "A"], runs["liggghts", "A"]),
+        "lammps B vs liggghts B (cross engine)": (runs["lammps", "B"], runs["liggghts", "B"]),
+    }
+    report = {name: z_summary(a, b) for name, (a, b) in pairs.items()}
+    pool = {e: pooled(runs[e, "A"], runs[e, "B"]) for e in ENGINES}
+    report["pooled lammps vs pooled liggghts (errors include run-to-run scatter)"] = z_summary(pool["lammps"], pool["liggghts"])
+    print("\n run-to-run scatter: z = difference / combined within-run error, per pair of runs")
+    for name, s in report.items():
+        print(f" {name}:")
+        for q, v in s.items():
+            print(f"   {q:4s}: {v['within_2sigma']}/{v['bins']} bins within 2 sigma, max |z| = {v['max_abs_z']:.2f}, "
+                  f"mean z^2 = {v['mean_z2']:.2f}")
+    idx = pool["lammps"].index.intersection(pool["liggghts"].index)
+    print("\n seed-pooled profiles (mean of 2 seeds; error includes their scatter)")
+    print(" r (d) | v_theta LAMMPS      LIGGGHTS        | D_rr LAMMPS          LIGGGHTS           | D_tt LAMMPS          LIGGGHTS")
+    for r in idx:
+        a, b = pool["lammps"].loc[r], pool["liggghts"].loc[r]
+        print(f" {r:4.1f}  | {a.v:.4f}+-{a.v_err:.4f} {b.v:.4f}+-{b.v_err:.4f} | {a.Drr:.2e}+-{a.Drr_err:.1e} "
+              f"{b.Drr:.2e}+-{b.Drr_err:.1e} | {a.Dtt:.2e}+-{a.Dtt_err:.1e} {b.Dtt:.2e}+-{b.Dtt_err:.1e}")
+    pd.concat({e: pool[e] for e in ENGINES}, axis=1).to_csv(out / "cross_engine_pooled.csv")
+    return report
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scene", choices=sorted(SCENES), default="mid")
@@ -204,6 +279,10 @@ def main(argv=None) -> int:
     p.add_argument("--analyze-only", action="store_true", help="compare finished runs in --out")
     p.add_argument("--seed", type=int, help="protocol.seed for both engines (default: the scene's); a second seed "
                    "run gives the same-engine, run-to-run scatter to compare the cross-engine differences with")
+    p.add_argument("--scatter", metavar="DIR2", help="a second finished --out (other --seed): compare same-engine "
+                   "seed-to-seed differences with the cross-engine ones, and the seed-pooled profiles")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a scene value on both engines (repeatable), e.g. grains.area_fraction=0.82")
     p.add_argument("--reuse", action="store_true", help="keep stages already finished in --out")
     p.add_argument("--engines", nargs="+", choices=ENGINES, default=list(ENGINES), help="engines to run (default both)")
     args = p.parse_args(argv)
@@ -211,12 +290,15 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if not args.analyze_only:
         with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            futures = [pool.submit(run_engine, args.scene, e, str(out), args.reuse, args.seed) for e in args.engines]
+            futures = [pool.submit(run_engine, args.scene, e, str(out), args.reuse, args.seed, args.set) for e in args.engines]
             for f in futures:
                 f.result()
     result = compare(out, args.n_boot)
     (out / "cross_engine_summary.json").write_text(json.dumps(result["summary"], indent=2) + "\n")
     _print(out, result)
+    if args.scatter:
+        report = scatter_report(out, Path(args.scatter), args.n_boot)
+        (out / "cross_engine_scatter.json").write_text(json.dumps(report, indent=2) + "\n")
     return 0
 
 
