@@ -17,6 +17,22 @@ machine CPU time is the fairer measure; the load average is printed):
   D  couette's plain Einstein MSD (postproc.msd.msd_cartesian) on the positions read in B, compared
      with A's numbers (max relative difference).
 Prints a markdown table; never gates CI.
+
+Measured 2026-12-13, 3000 grains x 2000 frames (6.0 M particle-frames), 2 cores shared with LAMMPS
+runs (load average 5-12, so wall times are inflated ~5x; compare CPU seconds):
+
+| path | wall s | CPU s | vs A (CPU) |
+|---|---|---|---|
+| A MDAnalysis LAMMPSDUMP + EinsteinMSD(fft) | 185.6 | 30.9 | 1.0x |
+| B couette analyze (dump), every table | 88.0 | 18.9 | 1.6x |
+| C couette analyze (DCD + data), every table | 76.5 | 15.8 | 2.0x |
+| couette dump read alone (pandas C parser) | 15.5 | 4.0 | 7.8x (vs A's whole path) |
+| D couette msd_cartesian (EinsteinMSD's quantity) | 15.8 | 3.9 | 7.9x |
+
+Same MSD numbers: couette msd_cartesian vs EinsteinMSD, max relative difference 1.6e-10.
+The 10x target for the full analysis is not met: MSDs binned by r at every time origin with the
+flow removed, plus Green-Kubo to 185 s, bootstrap and angles, cost ~15 CPU s here, against
+EinsteinMSD's single unbinned MSD.
 """
 from __future__ import annotations
 
