@@ -30,14 +30,15 @@ import numpy as np
 import pandas as pd
 
 ENGINES = ("lammps", "liggghts")
-# mid: between tiny (R_i = 8, 610 atoms) and small (R_i = 20, 3500 atoms): ~900 atoms, 60 paper s of production
+# mid: between tiny (R_i = 8, 610 atoms) and small (R_i = 20, 3500 atoms): ~1000 atoms, 60 paper s of production,
+# at area fraction 0.82, where this cell stays jammed under shear (P ~ 70-80, I ~ 0.017 on both engines). At the
+# presets' 0.80 it unjams now and then (torque and pressure swing 10-100x, I at the steady verdict 0.07-0.3 on
+# both engines, so the I <= 0.1 guard trips at random): run that with
+#   --set grains.area_fraction=0.80 --set drive.max_inertial_number=0.5, and compare seeds with --scatter.
 MID = {
     "name": "mid",
     "geometry": {"wheel_radius": 10.0, "ring_radius": 18.0},
-    # at area fraction 0.80 this cell unjams now and then under shear (wall torque and pressure swing by 10-100x
-    # on both engines), so the quasi-static guard I <= 0.1 can trip at a low-pressure chunk; the comparison
-    # needs the same scene on both engines, not quasi-statics, hence 0.5
-    "drive": {"max_inertial_number": 0.5},
+    "grains": {"area_fraction": 0.82},
     "protocol": {"grow_steps": 20000, "relax_steps": 10000, "shear_revolutions": 0.3, "steady_chunk_revolutions": 0.05,
                  "steady_tolerance": 0.15, "max_shear_revolutions": 1.5, "production_s": 60.0},
     "run": {"ranks": 1},
