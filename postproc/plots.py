@@ -380,7 +380,8 @@ def _msd_panels(run, log: bool, number, walk=None):
     fig, axs = _fig(1, 2, w=7.0, h=3.6, sharex=True)
     bins = [b for b in _bins(run.msd)]
     cols = _colors(len(bins))
-    for b, c in zip(bins, cols):
+    marks = "os^vDPX*<>"
+    for i, (b, c) in enumerate(zip(bins, cols)):
         m = _sel_bin(run.msd, *b).sort_values("t")
         m = m[m["t"] > 0] if log else m
         t = m["t"].to_numpy(float)
@@ -388,7 +389,8 @@ def _msd_panels(run, log: bool, number, walk=None):
             y = m[col].to_numpy(float)
             if log:
                 y = np.where(y > 0, y, np.nan)
-            ax.plot(t, y, "-", color=c, lw=1.0 if walk is not None else 1.6,
+            ax.plot(t, y, "-", color=c, lw=1.0 if walk is not None else 1.6, marker=marks[i % len(marks)], ms=4,
+                    markevery=0.15,
                     label=f"{b[0]:g}–{b[1]:g} d" + (" (data)" if walk is not None else ""))
             if walk is not None:
                 w = walk[(walk["r_lo"].round(9) == b[0]) & (walk["flow_removal"] == run.flow_removal)].sort_values("t")
