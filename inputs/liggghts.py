@@ -276,7 +276,9 @@ def run_metadata(scene: Scene) -> dict:
     meta.update({
         "engine": "liggghts",
         "trajectory": TRAJECTORY,
-        "topology": None,
+        # the dump carries id and type itself; system.data (prepared packing, cm; LIGGGHTS writes its density
+        # column as the 3D-equivalent m / (4/3 pi r^3)) is kept for readers that expect a topology key
+        "topology": "system.data",
         "wheel_radius": float(scene.config["geometry"]["wheel_radius"]) * L,
         "ring_radius": float(scene.config["geometry"]["ring_radius"]) * L,
         "diameter": L,
