@@ -45,14 +45,19 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
         text = result.log.read_text()
         verdict = steady_state(text)
         record["steady_state"] = verdict
-        if not verdict["steady"]:
-            raise LammpsError(f"shear stage not steady after {verdict['step']} steps "
-                              f"(protocol.max_shear_revolutions = {scene.config['protocol']['max_shear_revolutions']}); "
-                              f"see {result.log} and torque_shear.dat")
         from .engine import parse_log
         last = parse_log(text)["last_step"]
         if last != verdict["step"]:
             raise LammpsError(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
+        if not verdict["steady"]:
+            msg = (f"shear stage not steady after {verdict['step']} steps "
+                   f"(protocol.max_shear_revolutions = {scene.config['protocol']['max_shear_revolutions']}); "
+                   f"see {result.log} and torque_shear.dat")
+            if scene.config["protocol"]["require_steady"]:
+                raise LammpsError(msg)
+            print(f"couette run: warning: {msg}; going on (protocol.require_steady = false)")
+            rows = [l.split() for l in (run_dir / "torque_shear.dat").read_text().splitlines() if not l.startswith("#")]
+            verdict["pressure"] = float(rows[-1][2])
         rho = scene.config["grains"]["density"]
         if not verdict["pressure"] > 0:
             raise LammpsError(f"the packing carries no contact pressure under shear (P = {verdict['pressure']}): "
@@ -94,7 +99,7 @@ def _run(args) -> int:
         result = record["result"]
         record = {k: v for k, v in record.items() if k != "result"}
         (run_dir / f"timing.{stage}.json").write_text(json.dumps(record, indent=2) + "\n")
-        extra = (f"; steady after {record['revolutions']:.3f} revolutions, P = {record['pressure']:.4g}, "
+        extra = (f"; {'steady' if record['steady_state']['steady'] else 'NOT steady'} after {record['revolutions']:.3f} revolutions, P = {record['pressure']:.4g}, "
                  f"I(wheel) = {record['inertial_number_wheel']:.3g}") if stage == "shear" else ""
         print(f"couette run: {stage} done in {result.wall_s:.1f} s{extra} ({result.steps} steps, {result.atoms} atoms, "
               f"{(result.atom_steps_per_s or 0) / 1e6:.2f} M atom-steps/s on {ranks} rank(s)); log {result.log}")

@@ -123,3 +123,19 @@ def test_same_seed_same_preparation(tmp_path):
     write_run_dir(other, tmp_path / "s2")
     run_checked_stage(other, tmp_path / "s2", "prepare", echo=False)
     assert (tmp_path / "s2" / "system.data").read_text() != runs[0]
+
+
+@pytest.mark.parametrize("require", [True, False])
+def test_not_steady_fails_or_warns_as_configured(tmp_path, require, capsys):
+    over = json.loads(json.dumps(QUICK))
+    over["protocol"].update({"steady_tolerance": 1e-9, "max_shear_revolutions": 0.008, "require_steady": require})
+    scene = Scene(load_config("tiny", overrides=over))
+    write_run_dir(scene, tmp_path)
+    run_checked_stage(scene, tmp_path, "prepare", echo=False)
+    if require:
+        with pytest.raises(LammpsError, match="not steady"):
+            run_checked_stage(scene, tmp_path, "shear", echo=False)
+    else:
+        record = run_checked_stage(scene, tmp_path, "shear", echo=False)
+        assert record["steady_state"]["steady"] is False and record["steady_state"]["step"] == scene.shear_max_steps
+        assert "not steady" in capsys.readouterr().out
