@@ -39,8 +39,13 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
 
         record["packing"] = packing_report(scene, run_dir / "system.data")
         check_packing(record["packing"])
-    if stage == "produce":
-        os.replace(run_dir / "traj.partial.dcd", run_dir / "traj.dcd")  # complete: only now the rule's output
+    if stage == "produce":  # complete: only now the trajectory gets the name the workflow waits for
+        if scene.config["run"]["engine"] == "liggghts":
+            from .liggghts import finish_produce
+
+            finish_produce(run_dir)
+        else:
+            os.replace(run_dir / "traj.partial.dcd", run_dir / "traj.dcd")
     if stage == "shear":
         text = result.log.read_text()
         verdict = steady_state(text)
@@ -91,8 +96,11 @@ def _run(args) -> int:
               f"kept {record['frames_kept']} frames, re-ran {record['frames_discarded']} cut by the stop; "
               f"{record['frames_total']} frames in traj.dcd")
         return 0
+    outputs = STAGE_OUTPUTS
+    if scene.config["run"]["engine"] == "liggghts":
+        from .liggghts import STAGE_OUTPUTS as outputs  # noqa: N811
     for stage in stages:
-        done = [f for f in STAGE_OUTPUTS[stage] if (run_dir / f).exists()]
+        done = [f for f in outputs[stage] if (run_dir / f).exists()]
         if done and not args.force:
             raise FileExistsError(f"{run_dir}: stage {stage} already wrote {', '.join(done)}; pass --force to run it again")
         record = run_checked_stage(scene, run_dir, stage, ranks=ranks, launcher=args.launcher, echo=not args.quiet)

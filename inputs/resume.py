@@ -26,7 +26,7 @@ PARTIAL = "traj.partial.dcd"  # production writes here; renamed traj.dcd once co
 
 
 def can_resume(run_dir: Path) -> bool:
-    """A stopped production left a partial trajectory and at least one restart file."""
+    """A stopped LAMMPS production left a partial trajectory (DCD) and at least one restart file."""
     return (run_dir / PARTIAL).is_file() and any((run_dir / n).is_file() for n in RESUME_FILES)
 
 
@@ -139,6 +139,9 @@ def resume_production(scene: Scene, run_dir: str | Path, ranks: int = 1, launche
     from .cli import run_checked_stage  # noqa: PLC0415
 
     run_dir = Path(run_dir)
+    if scene.config["run"]["engine"] != "lammps":
+        raise ValueError(f"run.engine = {scene.config['run']['engine']}: resuming production is implemented for "
+                         "lammps only (DCD splice, LAMMPS restart decks); run the produce stage again")
     traj = run_dir / PARTIAL
     if not traj.is_file():
         raise FileNotFoundError(f"{traj} does not exist: nothing to resume (run the produce stage)")

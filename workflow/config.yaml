@@ -1,6 +1,9 @@
 # Runs to make: each is a preset name (tiny, small, paper). Override on the command line:
 #   snakemake --cores 2 --config runs='[tiny]'
 runs: [small]
+# DEM engine for every run: lammps (default) or liggghts (Debian's LIGGGHTS 3.8.0, one rank; the cross-check)
+#   snakemake --cores 2 --config engine=liggghts runs='[tiny]'
+engine: lammps
 # Sweeps: named sets of runs, each a preset plus rows of overrides (section.key: value), expanded
 # with Snakemake's Paramspace into results/<sweep>/<params>/. Off by default; the paper's sweeps
 # (three rates, seeds, frame intervals) are in workflow/sweeps.yaml:

@@ -1,7 +1,7 @@
-# paper: the experiment's cell at full size (R_i = 44.6 d, R_o = 110.9 d, ~36,000 grains at 0.80); for HPC.
+# paper: the experiment's cell at full size (R_i = 44.6 d, R_o = 110.9 d, ~37,000 grains at 0.82); for HPC.
 name: paper
 geometry: {wheel_radius: 44.6, ring_radius: 110.9}
-grains: {small_diameter: 0.42, large_diameter: 0.50, small_fraction: 0.75, area_fraction: 0.80, density: 1.0}
+grains: {small_diameter: 0.42, large_diameter: 0.50, small_fraction: 0.75, area_fraction: 0.82, density: 1.0}
 walls: {tooth_diameter: 0.913, tooth_gap: 0.0}
 contact: {model: hooke, kn: 10000.0, kt_over_kn: 0.8, restitution: 0.5, friction: 0.5, pair_style: granular, base_friction: 0.0, rolling_friction: 0.0, gravity: 1.0}
 time: {dt_over_tc: 0.05}

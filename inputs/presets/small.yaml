@@ -2,7 +2,7 @@
 # R_i = 20 d keeps curvature modest across the ~5-10 d shear band; R_o - R_i = 16 d.
 name: small
 geometry: {wheel_radius: 20.0, ring_radius: 36.0}
-grains: {small_diameter: 0.42, large_diameter: 0.50, small_fraction: 0.75, area_fraction: 0.80, density: 1.0}
+grains: {small_diameter: 0.42, large_diameter: 0.50, small_fraction: 0.75, area_fraction: 0.82, density: 1.0}
 walls: {tooth_diameter: 0.913, tooth_gap: 0.0}
 contact: {model: hooke, kn: 10000.0, kt_over_kn: 0.8, restitution: 0.5, friction: 0.5, pair_style: granular, base_friction: 0.0, rolling_friction: 0.0, gravity: 1.0}
 time: {dt_over_tc: 0.05}

@@ -2,7 +2,7 @@
 
 rule analyze:
     input:
-        traj="results/{run}/traj.dcd",
+        traj=f"results/{{run}}/{TRAJ}",
         data="results/{run}/system.data",
         meta="results/{run}/run.yaml",
     output:

@@ -29,6 +29,10 @@ for sweep, spec in config.get("sweeps", {}).items():
         row = space.instance({"params": pattern})
         RUN_SPECS[f"{sweep}/{pattern}"] = {"preset": spec["preset"],
                                            "set": [f"{full[k]}={v}" for k, v in row.items() if pd.notna(v)]}
+ENGINE = config.get("engine", "lammps")
+TRAJ = "traj.dump" if ENGINE == "liggghts" else "traj.dcd"
+for spec in RUN_SPECS.values():
+    spec["set"] += [f"run.engine={ENGINE}"] + (["run.ranks=1"] if ENGINE == "liggghts" else [])
 RUNS = list(RUN_SPECS)
 # every run's scene is validated now, before any job starts: a bad value fails the whole workflow at once
 SCENES = {run: Scene(load_config(preset=s["preset"], overrides=parse_set(s["set"]))) for run, s in RUN_SPECS.items()}

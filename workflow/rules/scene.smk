@@ -54,7 +54,7 @@ rule produce:
         "results/{run}/in.produce.lmp",
         "results/{run}/steady.restart",
     output:
-        traj="results/{run}/traj.dcd",
+        traj=f"results/{{run}}/{TRAJ}",
         restart="results/{run}/produced.restart",
     threads: lambda wc: ranks(wc)
     resources:

@@ -8,6 +8,10 @@ properties:
     type: array
     items: {type: string, enum: [tiny, small, paper]}
     description: presets to run as they are
+  engine:
+    type: string
+    enum: [lammps, liggghts]
+    description: DEM engine for every run
   sweeps:
     type: object
     description: named sweeps, each a preset and rows of overrides
