@@ -12,7 +12,10 @@ from scipy.spatial import cKDTree
 
 from .scene import FLOW_TYPES, Scene
 
-MAX_OVERLAP = 0.10  # d: beyond this the packing is compressed far above jamming (hooke forces meaningless)
+# beyond these the packing is compressed far above jamming (measured on tiny: mean 2.2% of d at area
+# fraction 0.82, 3.6% at 0.86, 4.9% at 0.90; max 8%, 12%, 14%)
+MAX_MEAN_OVERLAP = 0.04  # d
+MAX_OVERLAP = 0.20  # d
 
 
 def read_sphere_atoms(path: str | Path) -> dict:
@@ -47,7 +50,8 @@ def packing_report(scene: Scene, data_file: str | Path) -> dict:
 
 def check_packing(report: dict) -> None:
     """Fail on a packing compressed far above jamming, before it is sheared."""
-    if report["overlap_max"] > MAX_OVERLAP:
+    if report["overlap_mean"] > MAX_MEAN_OVERLAP or report["overlap_max"] > MAX_OVERLAP:
         raise ValueError(
-            f"prepared packing overlaps by up to {report['overlap_max']:.3f} d (> {MAX_OVERLAP} d) at area fraction "
-            f"{report['area_fraction']:.3f}: far above jamming; lower grains.area_fraction")
+            f"prepared packing overlaps by {report['overlap_mean']:.3f} d on average, up to {report['overlap_max']:.3f} d "
+            f"(bounds {MAX_MEAN_OVERLAP} and {MAX_OVERLAP} d) at area fraction {report['area_fraction']:.3f}: "
+            f"far above jamming; lower grains.area_fraction")
