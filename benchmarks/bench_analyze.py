@@ -19,20 +19,26 @@ machine CPU time is the fairer measure; the load average is printed):
 Prints a markdown table; never gates CI.
 
 Measured 2026-12-13, 3000 grains x 2000 frames (6.0 M particle-frames), 2 cores shared with LAMMPS
-runs (load average 5-12, so wall times are inflated ~5x; compare CPU seconds):
+runs (load average 3-12, so wall times are inflated; compare CPU seconds). Before = the pandas dump
+parser and one FFT product per accumulator term and row; after = pyarrow atom-line parser, gap-free
+masks as tail sums / one shared block transform, conjugate-free products, polar coordinates and
+origin bins shared by the MSD and Green-Kubo, arithmetic digitize, cheaper unwrap/wrap:
 
-| path | wall s | CPU s | vs A (CPU) |
-|---|---|---|---|
-| A MDAnalysis LAMMPSDUMP + EinsteinMSD(fft) | 185.6 | 30.9 | 1.0x |
-| B couette analyze (dump), every table | 88.0 | 18.9 | 1.6x |
-| C couette analyze (DCD + data), every table | 76.5 | 15.8 | 2.0x |
-| couette dump read alone (pandas C parser) | 15.5 | 4.0 | 7.8x (vs A's whole path) |
-| D couette msd_cartesian (EinsteinMSD's quantity) | 15.8 | 3.9 | 7.9x |
+| path | before: wall s | before: CPU s | before: vs A (CPU) | after: wall s | after: CPU s | after: vs A (CPU) |
+|---|---|---|---|---|---|---|
+| A MDAnalysis LAMMPSDUMP + EinsteinMSD(fft) | 185.6 | 30.9 | 1.0x | 69.7 | 27.9 | 1.0x |
+| B couette analyze (dump), every table | 88.0 | 18.9 | 1.6x | 24.8 | 11.5 | 2.4x |
+| C couette analyze (DCD + data), every table | 76.5 | 15.8 | 2.0x | 26.8 | 10.0 | 2.8x |
+| couette dump read alone | 15.5 | 4.0 | 7.8x | 9.9 | 2.7 | 10.3x |
+| D couette msd_cartesian (EinsteinMSD's quantity) | 15.8 | 3.9 | 7.9x | 12.2 | 2.7 | 10.2x |
 
-Same MSD numbers: couette msd_cartesian vs EinsteinMSD, max relative difference 1.6e-10.
-The 10x target for the full analysis is not met: MSDs binned by r at every time origin with the
-flow removed, plus Green-Kubo to 185 s, bootstrap and angles, cost ~15 CPU s here, against
-EinsteinMSD's single unbinned MSD.
+Same MSD numbers: couette msd_cartesian vs EinsteinMSD, max relative difference 1.5e-10; every
+`couette analyze` table equal to the previous code's to <= 1e-10 relative (profile and fits to the bit).
+The 10x target for the full analysis is not met: of B's ~11.5 CPU s, ~2.7 are reading (pyarrow's
+tokenizer ~1.6 s is the floor for 237 MB of text), ~1 imports, ~5 the binned correlations (MSD per
+r bin at every origin with the flow removed, to 100 s; VACF to 185 s; ~60% of the (grain, block)
+rows change bin within a block and need their own masked transforms), ~2 profile, bootstrap,
+Green-Kubo tables and CSV writing -- against EinsteinMSD's single unbinned MSD.
 """
 from __future__ import annotations
 

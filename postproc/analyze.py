@@ -129,13 +129,17 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
     if max_lag is None:
         max_lag = int(np.ceil(max(100.0, 2 * fit_window[1]) / tracks.frame_dt))
     max_lag = max(max_lag, keep)
+    pc = pmsd.polar_coordinates(tracks, prof, flow_removal)
     res = pmsd.compute_msd(tracks, edges=edges, flow_removal=flow_removal, profile=prof, max_lag=max_lag,
-                           keep_lag=keep, seed=seed)
+                           keep_lag=keep, seed=seed, pc=pc)
     msd_tab = res.table()
     timings["msd"] = time.perf_counter() - t
     tables = dict(profile=prof, msd=msd_tab)
     tables["profile_fit"] = pd.DataFrame([fits])
-    tables.update(_later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal, n_boot, seed, timings))
+    # Green-Kubo removes the flow per step ("current") unless there is none: the MSD's coordinates then
+    pc_gk = pc if flow_removal in ("current", "none") else None
+    tables.update(_later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal, n_boot, seed, timings,
+                                pc_gk))
     t = time.perf_counter()
     for name, df in tables.items():
         df.to_csv(os.path.join(out, f"{name}.csv"), index=False)
@@ -148,7 +152,8 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
     return tables
 
 
-def _later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal, n_boot, seed, timings) -> dict:
+def _later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal, n_boot, seed, timings,
+                  pc=None) -> dict:
     """Diffusivity (MSD and Green-Kubo), D_phiphi, phi_min and shear-scaling tables."""
     from . import angles as pang
     from . import diffusion as pdiff
@@ -163,7 +168,7 @@ def _later_tables(tracks, res, prof, edges, fit_window, gk_window, flow_removal,
     t = time.perf_counter()
     keep = int(np.ceil(gk_window[1] / tracks.frame_dt)) + 1
     vac = pgk.compute_vacf(tracks, edges=edges, profile=prof, flow_removal=flow_removal, max_lag=keep, keep_lag=keep,
-                           seed=seed)
+                           seed=seed, pc=pc)
     out["diffusivity_gk"] = pgk.green_kubo_table(vac, gk_window, prof, n_boot, seed)
     out["vacf"] = vac.table()
     timings["green_kubo"] = time.perf_counter() - t

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .diffusion import DIFF_COLUMNS, _ci, _shear, resample_sums
-from .msd import _groups, binned_correlations, check_flow_removal, polar_coordinates
+from .msd import _groups, binned_correlations, check_flow_removal, origin_bins, polar_coordinates
 from .profile import bin_edges, digitize, velocity_profile
 from .tracks import Tracks
 
@@ -76,12 +76,14 @@ class VACFResult:
 
 def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
                  profile: pd.DataFrame | None = None, flow_removal: str = "current", max_lag: int | None = None,
-                 keep_lag: int | None = None, n_groups: int = 32, seed: int = 0, mem_bytes: float = 4e8) -> VACFResult:
+                 keep_lag: int | None = None, n_groups: int = 32, seed: int = 0, mem_bytes: float = 4e8,
+                 pc: dict | None = None) -> VACFResult:
     """Velocity auto/cross-correlations per bin over grains and origins (FFT, float64), see module docstring.
 
     flow_removal "current" (default) or "initial" remove the mean flow per step at the current radius
     (a per-lag subtraction is not a velocity); "none" keeps it. max_lag in frames (default n_frames - 2);
-    keep_lag: lags per grain group kept for the bootstrap (default up to 185 s).
+    keep_lag: lags per grain group kept for the bootstrap (default up to 185 s). pc: polar_coordinates
+    of tracks with flow removal "current" ("none" when flow_removal is "none"), if already computed.
     """
     check_flow_removal(flow_removal)
     T = tracks.n_frames
@@ -93,12 +95,16 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
     mode = "none" if flow_removal == "none" else "current"
     if profile is None and mode == "current":
         profile = velocity_profile(tracks, edges=edges)
-    pc = polar_coordinates(tracks, profile, mode)
+    if pc is None:
+        pc = polar_coordinates(tracks, profile, mode)
     ok = pc["valid"][1:] & pc["valid"][:-1]
     m = ok.astype(np.float64)
     vr = np.diff(pc["r"], axis=0) / tracks.frame_dt * m
     vt = np.diff(pc["s"], axis=0) / tracks.frame_dt * m
-    bins = digitize(np.where(ok, tracks.r[:-1], np.nan), edges)
+    if ok.all():  # the bin of r at each step's start: the MSD origins' bins without the last frame
+        bins = origin_bins(tracks, pc, edges)[:-1]
+    else:
+        bins = digitize(np.where(ok, tracks.r[:-1], np.nan), edges)
     max_lag = T - 2 if max_lag is None else int(min(max(max_lag, 1), T - 2))
     if keep_lag is None:
         keep_lag = int(np.ceil(185.0 / tracks.frame_dt)) + 1

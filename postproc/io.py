@@ -43,11 +43,35 @@ def _check_geometry(center, wheel_radius, diameter, frame_dt, sense):
 def _build(x, y, ids, diam, types, *, center, wheel_radius, diameter, frame_dt, sense, meta):
     _check_geometry(center, wheel_radius, diameter, frame_dt, sense)
     d = float(diameter)
-    tr = Tracks.from_cartesian(np.asarray(x, np.float64) / d, np.asarray(y, np.float64) / d,
-                               (center[0] / d, center[1] / d), wheel_radius / d, frame_dt, ids,
-                               np.asarray(diam, np.float64) / d, sense=sense, meta=meta)
+    # Tracks.from_cartesian's numbers to the bit, with a cheaper unwrap (only steps across +-pi touched)
+    dx = np.asarray(x, np.float64) / d - center[0] / d
+    dy = np.asarray(y, np.float64) / d - center[1] / d
+    R = np.hypot(dx, dy)
+    theta = _unwrap0(np.arctan2(dy, dx))
+    if sense == -1:
+        theta = -theta
+    del dx, dy
+    R -= wheel_radius / d
+    tr = Tracks(r=R, theta=theta, wheel_radius=wheel_radius / d, frame_dt=frame_dt, ids=ids,
+                diameter=np.asarray(diam, np.float64) / d, meta=dict(meta or {}))
     tr.meta.update(length_unit=d)
     return tr
+
+
+def _unwrap0(p):
+    """np.unwrap(p, axis=0), the same arithmetic, corrections computed only where a step reaches pi."""
+    dd = np.diff(p, axis=0)
+    big = ~(np.abs(dd) < np.pi)
+    if not big.any():
+        return p
+    db = dd[big]
+    ddmod = np.mod(db + np.pi, 2 * np.pi) - np.pi
+    ddmod[(ddmod == -np.pi) & (db > 0)] = np.pi
+    corr = np.zeros_like(dd)
+    corr[big] = ddmod - db
+    up = p.copy()
+    up[1:] += np.cumsum(corr, axis=0)
+    return up
 
 
 def _type_mask(types_all, types):
@@ -159,22 +183,17 @@ def read_dump(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, sense=
                               diameter=diameter, sense=sense, types=types)
     if triclinic:
         raise ValueError("trajectory: triclinic dumps need engine='mdanalysis'")
-    nc = len(cols)
-    block = 5 + n_atoms
-    df = pd.read_csv(path, sep=r"\s+", header=None, comment="I", names=range(nc), dtype=np.float64,
-                     engine="c", skip_blank_lines=True)
-    a = df.to_numpy()
-    if a.shape[0] % block:
-        raise ValueError(f"trajectory: {path}: number of atoms must stay {n_atoms} in every frame "
-                         f"(got {a.shape[0]} data lines, not a multiple of {block})")
-    a = a.reshape(-1, block, nc)
-    steps = a[:, 0, 0]
-    lo = a[:, 2:5, 0]
-    hi = a[:, 2:5, 1]
-    at = a[:, 5:, :]
+    need = [c for c in ("id", "type", cx, cy, "diameter", "radius") if c in cols]
+    parsed = _parse_dump_arrow(path, n_atoms, cols, need)
+    if parsed is None:
+        parsed = _parse_dump_pandas(path, n_atoms, cols, need)
+    steps, lo, hi, at = parsed
     if "id" in cols:
-        order = np.argsort(at[:, :, cols.index("id")], axis=1, kind="stable")
-        at = np.take_along_axis(at, order[:, :, None], axis=1)
+        idc = at[:, :, need.index("id")]
+        if not (np.all(idc == idc[:1]) and np.all(idc[0, 1:] > idc[0, :-1])):
+            order = np.argsort(idc, axis=1, kind="stable")
+            at = np.take_along_axis(at, order[:, :, None], axis=1)
+    cols = need
     _check_steps(steps)
     x = at[:, :, cols.index(cx)]
     y = at[:, :, cols.index(cy)]
@@ -189,6 +208,111 @@ def read_dump(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, sense=
     return _build(x[:, sel], y[:, sel], ids[sel], diam, None, center=center, wheel_radius=wheel_radius,
                   diameter=diameter, frame_dt=frame_dt, sense=sense,
                   meta=dict(source=os.path.abspath(path), format="dump", timesteps=steps.astype(np.int64).tolist()))
+
+
+def _parse_dump_pandas(path, n_atoms, cols, need):
+    """(steps, lo, hi, atoms) with atoms (frames, n_atoms, len(need)) float64, by pandas' C parser."""
+    nc = len(cols)
+    block = 5 + n_atoms
+    df = pd.read_csv(path, sep=r"\s+", header=None, comment="I", names=range(nc), dtype=np.float64,
+                     engine="c", skip_blank_lines=True)
+    a = df.to_numpy()
+    if a.shape[0] % block:
+        raise ValueError(f"trajectory: {path}: number of atoms must stay {n_atoms} in every frame "
+                         f"(got {a.shape[0]} data lines, not a multiple of {block})")
+    a = a.reshape(-1, block, nc)
+    return a[:, 0, 0], a[:, 2:5, 0], a[:, 2:5, 1], a[:, 5:, [cols.index(c) for c in need]]
+
+
+def _parse_dump_arrow(path, n_atoms, cols, need):
+    """Same as _parse_dump_pandas with pyarrow's multithreaded CSV reader on the atom lines only.
+
+    Frames are located by their 'ITEM: TIMESTEP' headers (each header parsed: timestep, atom count,
+    box); the atom sections are joined and parsed in one call, only the columns in `need`. Returns
+    None (caller falls back to pandas) when pyarrow is missing or the text is not single-space
+    separated.
+    """
+    try:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+    except ImportError:
+        return None
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    key = b"ITEM: TIMESTEP"
+    starts = []
+    pos = raw.find(key)
+    while pos >= 0:
+        starts.append(pos)
+        pos = raw.find(b"\n" + key, pos + 1)
+        if pos >= 0:
+            pos += 1
+    n_fr = len(starts)
+    if n_fr == 0:
+        return None
+    bounds = starts[1:] + [len(raw)]
+    steps = np.empty(n_fr)
+    box = np.empty((n_fr, 3, 2))
+    pieces = []
+    for k, (a, b) in enumerate(zip(starts, bounds)):
+        h = raw.find(b"ITEM: ATOMS", a, b)
+        e = raw.find(b"\n", h, b) if h >= 0 else -1
+        if h < 0 or e < 0:
+            raise ValueError(f"trajectory: {path}: frame {k} has no 'ITEM: ATOMS' section")
+        head = raw[a:h].split(b"\n")
+        try:
+            steps[k] = float(head[1])
+            n_k = int(head[3])
+            box[k] = [[float(v) for v in ln.split()[:2]] for ln in head[5:8]]
+        except (IndexError, ValueError):
+            raise ValueError(f"trajectory: {path}: frame {k} has a malformed header") from None
+        if n_k != n_atoms:
+            raise ValueError(f"trajectory: {path}: number of atoms must stay {n_atoms} in every frame "
+                             f"(frame {k} has {n_k})")
+        body = memoryview(raw)[e + 1:b]
+        pieces.append(body)
+        if len(body) and body[-1] != 10:
+            pieces.append(b"\n")
+    first = bytes(pieces[0][:200]).split(b"\n")[0]
+    if b"\t" in first or b"  " in first or first.startswith(b" ") or b"\r" in first:
+        return None
+    names = list(cols) + (["_trail"] if first.endswith(b" ") else [])
+    ints = [c for c in ("id", "type") if c in need]
+    # bulk: id (as integers) and the coordinates; per-grain constants (type, diameter) from frame 0 only
+    bulk = [c for c in need if c in ("id",) or c not in ("type", "diameter", "radius")]
+    const = [c for c in need if c not in bulk]
+
+    def parse(buf, inc):
+        return pacsv.read_csv(pa.py_buffer(buf),
+                              read_options=pacsv.ReadOptions(column_names=names, use_threads=True,
+                                                             block_size=1 << 24),
+                              parse_options=pacsv.ParseOptions(delimiter=" "),
+                              convert_options=pacsv.ConvertOptions(
+                                  include_columns=inc,
+                                  column_types={c: (pa.int64() if c in ints else pa.float64()) for c in inc}))
+
+    try:
+        tab0 = parse(pieces[0], const) if const else None
+        data = b"".join(pieces)
+        del raw, pieces
+        tab = parse(data, bulk)
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return None
+    del data
+    if tab.num_rows != n_fr * n_atoms:
+        raise ValueError(f"trajectory: {path}: number of atoms must stay {n_atoms} in every frame "
+                         f"(got {tab.num_rows} atom lines in {n_fr} frames)")
+    at = np.empty((n_fr, n_atoms, len(need)))
+    for j, c in enumerate(need):
+        col = tab.column(c) if c in bulk else tab0.column(c)
+        if col.null_count:
+            return None
+        if c in bulk:
+            at[:, :, j] = np.asarray(col.to_numpy(), np.float64).reshape(n_fr, n_atoms)
+        else:  # read from frame 0 only (the only frame read_dump takes them from); NaN elsewhere
+            at[0, :, j] = col.to_numpy()
+            at[1:, :, j] = np.nan
+    return steps, box[:, :, 0], box[:, :, 1], at
 
 
 def _check_steps(steps):

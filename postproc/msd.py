@@ -65,6 +65,16 @@ def polar_coordinates(tracks: Tracks, profile: pd.DataFrame | None = None, flow_
     return dict(r=r, s=s, R=r + tracks.wheel_radius, valid=valid)
 
 
+def origin_bins(tracks: Tracks, pc: dict, edges: np.ndarray) -> np.ndarray:
+    """Bin (digitize on edges) of every grain's r at every frame, -1 where unknown; cached in pc."""
+    hit = pc.get("_bins")
+    if hit is not None and hit[0] is edges:
+        return hit[1]
+    bins = digitize(np.where(pc["valid"], tracks.r, np.nan) if not pc["valid"].all() else tracks.r, edges)
+    pc["_bins"] = (edges, bins)
+    return bins
+
+
 def _groups(n_grains: int, n_groups: int, seed: int) -> np.ndarray:
     """Random assignment of grains to n_groups groups of near-equal size."""
     n_groups = max(1, min(n_groups, n_grains))
@@ -95,11 +105,18 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     Within a block, a grain's origins in its most-visited bin use the whole block's transform, and
     each other bin it visits in that block gets its own row (FFT), added to that bin and subtracted
     from the dominant one; so a grain costs extra FFTs only for blocks in which it changes bin.
-    Products are summed over rows per bin (segment sums) in the spectral domain and inverted once
-    per (group, bin). Grains are chunked so the working set stays near mem_bytes.
+    Products of every term of an accumulator are added per row, summed over rows per (group, bin)
+    by one sparse product in the spectral domain, and inverted once (irfft truncated to the lags
+    kept). When no origin is excluded, fields that are identically 1 (the masks of gap-free tracks)
+    need no transform: a term whose right field is 1 is a tail sum over origins t <= T - 1 - tau
+    (per-(group, bin, frame) sums, cumulated), and a left field of 1 has the same block transform for
+    every grain. Groups are processed one at a time, chunked so the working set stays near mem_bytes.
     """
+    import scipy.sparse as sps
+
     T, G = bins.shape
     L = int(max_lag)
+    keep = int(keep_lag)
     B = int(block) if block else max(L, 64)
     B = int(min(max(B, L, 1), T))
     nblk = -(-T // B)
@@ -107,7 +124,8 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     nf = nfft // 2 + 1
     n_acc = len(accumulators)
     excl = bins < 0
-    if excl.any():  # left fields must vanish outside every bin (the block sum is split over bins)
+    full = not excl.any()
+    if not full:  # left fields must vanish outside every bin (the block sum is split over bins)
         left = [np.where(excl, 0.0, x) if np.any(x[excl] != 0) else x for x in left]
     fields: list = []
 
@@ -120,117 +138,146 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
 
     lidx = [fid(x) for x in left]
     ridx = [fid(x) for x in right]
-    li_used = sorted({i for acc in accumulators for _, i, _ in acc})
-    rj_used = sorted({j for acc in accumulators for _, _, j in acc})
-    lpos = {i: k for k, i in enumerate(li_used)}
-    rpos = {j: k for k, j in enumerate(rj_used)}
-    nL, nR, nF = len(li_used), len(rj_used), len(fields)
-    needed = {lidx[i] for i in li_used} | {ridx[j] for j in rj_used}
-    phase = np.exp(-2j * np.pi * np.arange(nf) * B / nfft)
+    used_f = {lidx[i] for acc in accumulators for _, i, _ in acc} | {ridx[j] for acc in accumulators for _, _, j in acc}
+    unit = {f: full and bool(np.all(fields[f] == 1.0)) for f in used_f}
+    tail, spec_terms = [], [[] for _ in range(n_acc)]
+    for a, terms in enumerate(accumulators):
+        for coef, i, j in terms:
+            fl, fr = lidx[i], ridx[j]
+            if unit[fr]:
+                tail.append((a, float(coef), fl))
+            else:
+                spec_terms[a].append((float(coef), fl, fr))
     total = np.zeros((n_bins, n_acc, L + 1))
-    per_group = np.zeros((n_groups, n_bins, n_acc, keep_lag + 1))
-    visits = np.zeros(n_bins, dtype=np.int64)
-    per_grain = 3 * nblk * nf * 16 * (nR + nL + 4) + nblk * B * 8 * 6
-    chunk = int(max(4, mem_bytes // per_grain))
+    per_group = np.zeros((n_groups, n_bins, n_acc, keep + 1))
+    grp = np.asarray(groups, dtype=np.int64)
+    ok = ~excl
+    gcol = np.broadcast_to(np.arange(G, dtype=np.int64)[None, :], bins.shape)
+    seen = np.zeros(n_bins * G, dtype=bool)
+    seen[(bins * G + gcol)[ok]] = True
+    visits = seen.reshape(n_bins, G).sum(1).astype(np.int64)
+    del seen, gcol
+    if tail:  # right field == 1: sum_{t <= T-1-tau} sum_g [bin = b] L(t, g), per group
+        seg = (grp[None, :] * n_bins + bins) * T + np.arange(T, dtype=np.int64)[:, None]
+        seg = seg[ok] if not full else seg.ravel()
+        rev = T - 1 - np.arange(L + 1)
+        cache = {}
+        for a, coef, fl in tail:
+            if fl not in cache:
+                w = None if unit[fl] else (fields[fl][ok] if not full else fields[fl].ravel())
+                P = np.bincount(seg, weights=w, minlength=n_groups * n_bins * T).astype(np.float64)
+                cache[fl] = np.cumsum(P.reshape(n_groups, n_bins, T), axis=-1)[..., rev]
+            C = cache[fl]
+            total[:, a] += coef * C.sum(0)
+            per_group[:, :, a] += coef * C[..., :keep + 1]
+        del seg, cache
+    acc_ids = [a for a in range(n_acc) if spec_terms[a]]
+    if not acc_ids:
+        return total, per_group, visits
+    sl = sorted({fl for a in acc_ids for _, fl, _ in spec_terms[a]})
+    sr = sorted({fr for a in acc_ids for _, _, fr in spec_terms[a]})
     W = _workers()
-    for grp in range(n_groups):
-        members = np.sort(np.nonzero(groups == grp)[0])
-        spec = np.zeros((n_bins, n_acc, nf), dtype=np.complex128)
-        used = np.zeros(n_bins, dtype=bool)
+    phase = np.exp(-2j * np.pi * np.arange(nf) * B / nfft)
+    U = None
+    if any(unit[f] for f in sl):  # the block transform of a field that is 1 at every t < T (same for all grains)
+        ones = np.zeros((nblk, nfft))
+        ones[:, :B] = np.r_[np.ones(T), np.zeros(nblk * B - T)].reshape(nblk, B)
+        U = sfft.rfft(ones, axis=-1)
+    # spectra are accumulated conjugated: L * conj(R) (conj(L) R is the correlation's), so that no left
+    # transform needs a conjugated copy; undone before the inverse transform
+    spec = np.zeros((n_groups, n_acc, n_bins, nf), dtype=np.complex128)
+    phase_c = np.conj(phase)
+    nfield = len(set(sl) | set(sr))
+    per_grain = nblk * nf * 16 * (2 * nfield + 4) * 2 + nblk * nfft * 8 * 6
+    chunk = int(max(4, mem_bytes // per_grain))
+    for g_ in range(n_groups):
+        members = np.nonzero(grp == g_)[0]
         for c0 in range(0, members.size, chunk):
             gsel = members[c0:c0 + chunk]
             g = gsel.size
-            nr = g * nblk  # rows = (block k, grain i) -> k * g + i
+            nr = g * nblk  # row = grain * nblk + block
 
-            def blocks(x, fill=0.0, dtype=np.float64):
-                xp = np.full((g, nblk * B), fill, dtype=dtype)
-                xp[:, :T] = x[:, gsel].T
-                return xp.reshape(nr, B)  # row = grain * nblk + block
+            def blocks(x, fill=0.0, dtype=np.float64, width=B):
+                xp = np.full((g, nblk, width), fill, dtype=dtype)
+                xt = np.full((g, nblk * B), fill, dtype=dtype) if nblk * B != T else None
+                src = x[:, gsel].T
+                if xt is not None:
+                    xt[:, :T] = src
+                    src = xt
+                xp[:, :, :B] = src.reshape(g, nblk, B)
+                return xp.reshape(nr, width)
 
             bb = blocks(bins, -1, np.int64)
-            ok = bb >= 0
-            if not ok.any():
+            cnt = np.bincount((np.arange(nr)[:, None] * (n_bins + 1) + (bb + 1)).ravel(),
+                              minlength=nr * (n_bins + 1)).reshape(nr, n_bins + 1)[:, 1:]
+            has = cnt > 0
+            rowok = has.any(1)
+            if not rowok.any():
                 continue
-            # rows = (grain-block, bin) pairs with origins, sorted by grain-block then by count
-            rowid = np.broadcast_to(np.arange(nr)[:, None], bb.shape)
-            cnt_all = np.bincount(rowid[ok] * n_bins + bb[ok], minlength=nr * n_bins)
-            keys = np.nonzero(cnt_all)[0]
-            cnt = cnt_all[keys]
-            del cnt_all, rowid
-            row_gk, row_b = keys // n_bins, keys % n_bins
-            gb = np.unique((row_gk // nblk) * n_bins + row_b)
-            visits += np.bincount(gb % n_bins, minlength=n_bins)
-            order = np.lexsort((-cnt, row_gk))
-            row_gk, row_b = row_gk[order], row_b[order]
-            first = np.r_[True, row_gk[1:] != row_gk[:-1]]
-            dom, minor = np.nonzero(first)[0], np.nonzero(~first)[0]
-            mg, mb = row_gk[minor], row_b[minor]
-            dg, db = row_gk[dom], row_b[dom]
-            # bin of each grain-block's dominant row, for the minor rows (subtracted there)
-            dom_of = np.full(nr, -1, dtype=np.int64)
-            dom_of[dg] = db
-            md = dom_of[mg]
-            # sort orders: dominant rows by their bin; minor rows by their bin and by their dominant bin
-            od = np.argsort(db, kind="stable")
-            om = np.argsort(mb, kind="stable")
-            omd = np.argsort(md[om], kind="stable")  # applied on top of om
-            used[db] = True
-            used[mb] = True
-
-            def seg_sum(prod, bins_sorted):
-                u, st = np.unique(bins_sorted, return_index=True)
-                return u, np.add.reduceat(prod, st, axis=0)
-
-            mmask = bb[mg[om]] == mb[om][:, None]
-            LD, LM, RD, RM = {}, {}, {}, {}
-            for f, x in enumerate(fields):
-                if f not in needed:
+            dom = np.argmax(cnt, axis=1)
+            mr, mb = np.nonzero(has & (np.arange(n_bins)[None, :] != dom[:, None]))
+            nm = mr.size
+            rows = np.nonzero(rowok)[0]
+            SD = sps.csr_matrix((np.ones(rows.size), (dom[rows], rows)), shape=(n_bins, nr))
+            if nm:
+                # minor rows: + to their own bin, - from the block's dominant bin
+                SM = sps.csr_matrix((np.r_[np.ones(nm), -np.ones(nm)], (np.r_[mb, dom[mr]], np.r_[np.arange(nm), np.arange(nm)])),
+                                    shape=(n_bins, nm))
+                mmask = np.zeros((nm, nfft))
+                mmask[:, :B] = bb[mr] == mb[:, None]
+            del cnt, has
+            LD, LM, RT, RM = {}, {}, {}, {}
+            for f in sorted(set(sl) | set(sr)):
+                if unit[f] and f not in sr:
+                    if nm:
+                        LM[f] = sfft.rfft(mmask, axis=-1, workers=W)
                     continue
-                tb = blocks(x)
-                A = sfft.rfft(tb, n=nfft, axis=-1, workers=W)  # (nr, nf)
-                for j in rj_used:
-                    if ridx[j] == f:  # right operand over blocks k and k+1 of the same grain
-                        Rt = A.copy()
-                        Rt.reshape(g, nblk, nf)[:, :-1] += phase * A.reshape(g, nblk, nf)[:, 1:]
-                        RD[j] = Rt[dg[od]]
-                        RM[j] = Rt[mg[om]]
-                        del Rt
-                for i in li_used:
-                    if lidx[i] == f:
-                        # whole-block transform for the dominant rows; minor bins' rows by their own FFT,
-                        # added to their bin and subtracted from the block's dominant bin
-                        LD[i] = np.conj(A[dg[od]])
-                        if minor.size:
-                            LM[i] = np.conj(sfft.rfft(tb[mg[om]] * mmask, n=nfft, axis=-1, workers=W))
-                del A, tb
-            for a_idx, terms in enumerate(accumulators):
-                for LL, RR, sign, order_bins in ((LD, RD, 1.0, None), (LM, RM, 1.0, "own"), (LM, RM, -1.0, "dom")):
-                    if order_bins is not None and not minor.size:
+                tb = blocks(fields[f], width=nfft)
+                A = sfft.rfft(tb, axis=-1, workers=W)  # (nr, nf)
+                if f in sl:
+                    LD[f] = A
+                    if nm:
+                        tb = tb[mr]
+                        tb *= mmask
+                        LM[f] = sfft.rfft(tb, axis=-1, workers=W)
+                del tb
+                if f in sr:  # conj of the right operand over blocks k and k+1 of the same grain
+                    R = np.conj(A) if f in sl else np.conjugate(A, out=A)
+                    R3 = R.reshape(g, nblk, nf)
+                    R3[:, :-1] += phase_c * R3[:, 1:]
+                    RT[f] = R
+                    if nm:
+                        RM[f] = R[mr]
+                del A
+            acc_d = np.empty((nr, nf), dtype=np.complex128)
+            buf_d = np.empty((nr, nf), dtype=np.complex128)
+            acc_m = np.empty((nm, nf), dtype=np.complex128) if nm else None
+            buf_m = np.empty((nm, nf), dtype=np.complex128) if nm else None
+            for a in acc_ids:
+                for is_dom, LL, RR, S, acc, buf in ((True, LD, RT, SD, acc_d, buf_d), (False, LM, RM, SM if nm else None, acc_m, buf_m)):
+                    if acc is None:
                         continue
-                    acc = None
-                    if not terms:
-                        continue
-                    for coef, i, j in terms:
-                        term = LL[i] * RR[j]
-                        if coef != 1:
-                            term *= coef
-                        if acc is None:
-                            acc = term
+                    for k, (coef, fl, fr) in enumerate(spec_terms[a]):
+                        out = acc if k == 0 else buf
+                        if is_dom and unit[fl]:
+                            np.multiply(RR[fr].reshape(g, nblk, nf), U[None], out=out.reshape(g, nblk, nf))
                         else:
-                            acc += term
-                    if order_bins is None:
-                        u, sums = seg_sum(acc, db[od])
-                    elif order_bins == "own":
-                        u, sums = seg_sum(acc, mb[om])
-                    else:
-                        u, sums = seg_sum(acc[omd], md[om][omd])
-                    spec[u, a_idx] += sign * sums
-                    del acc
-            del LD, LM, RD, RM
-        if used.any():
-            tdom = sfft.irfft(spec[used], n=nfft, axis=-1, workers=W)
-            total[used] += tdom[..., :L + 1]
-            per_group[grp, used] = tdom[..., :keep_lag + 1]
+                            np.multiply(LL[fl], RR[fr], out=out)
+                        if k == 0:
+                            if coef != 1:
+                                acc *= coef
+                        elif coef == 1:
+                            acc += buf
+                        elif coef == -1:
+                            acc -= buf
+                        else:
+                            buf *= coef
+                            acc += buf
+                    spec[g_, a] += S @ acc
+            del LD, LM, RT, RM, acc_d, buf_d, acc_m, buf_m
+    np.conjugate(spec, out=spec)
+    per_group += sfft.irfft(spec, n=nfft, axis=-1, workers=W)[..., :keep + 1].transpose(0, 2, 1, 3)
+    total += sfft.irfft(spec.sum(0), n=nfft, axis=-1, workers=W)[..., :L + 1].transpose(1, 0, 2)
     return total, per_group, visits
 
 
@@ -324,7 +371,7 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
                 flow_removal: str = "current", profile: pd.DataFrame | None = None,
                 max_lag: int | None = None, keep_lag: int | None = None, bin_by: str = "origin",
                 n_groups: int = 32, seed: int = 0, mem_bytes: float = 4e8, block: int | None = None,
-                means: bool = False) -> MSDResult:
+                means: bool = False, pc: dict | None = None) -> MSDResult:
     """MSDs <dr^2>, <(R dtheta)^2>, <dr R dtheta> (d^2) per bin of initial r, over grains and time origins.
 
     bin_width (d) or explicit edges (d); flow_removal in FLOW_REMOVAL; profile: velocity_profile table
@@ -333,7 +380,8 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     "origin" (r at each time origin) or "first" (r at the grain's first valid frame). n_groups random
     grain groups carry the bootstrap; mem_bytes bounds the working memory; block (frames) is the FFT
     origin-block length (default max(max_lag, 64)); means=True also sums the mean displacements
-    <dr>, <R dtheta> (columns mean_dr, mean_dt; ~25% more work).
+    <dr>, <R dtheta> (columns mean_dr, mean_dt; ~25% more work). pc: polar_coordinates(tracks,
+    profile, flow_removal) when already computed (shared with Green-Kubo by `couette analyze`).
     """
     check_flow_removal(flow_removal)
     if bin_by not in ("origin", "first"):
@@ -351,9 +399,10 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     keep_lag = int(min(max(keep_lag, 1), max_lag))
     if profile is None and flow_removal != "none":
         profile = velocity_profile(tracks, edges=edges)
-    pc = polar_coordinates(tracks, profile, flow_removal)
+    if pc is None:
+        pc = polar_coordinates(tracks, profile, flow_removal)
     m = pc["valid"].astype(np.float64)
-    bins = digitize(np.where(pc["valid"], tracks.r, np.nan), edges)
+    bins = origin_bins(tracks, pc, edges)
     if bin_by == "first":
         first = np.argmax(pc["valid"], axis=0)
         b0 = bins[first, np.arange(tracks.n_grains)]

@@ -35,19 +35,43 @@ def bin_edges(r: np.ndarray, width: float = 1.0, origin: float = 0.0) -> np.ndar
 
 
 def digitize(r: np.ndarray, edges: np.ndarray) -> np.ndarray:
-    """Bin index of every value of r (in d) for `edges`; -1 where r is NaN or outside."""
+    """Bin index of every value of r (in d) for `edges`; -1 where r is NaN or outside.
+
+    Same as searchsorted(edges, r, "right") - 1; for evenly spaced edges (bin_edges) computed
+    arithmetically and corrected against the edges themselves, so equal to it exactly.
+    """
     r = np.asarray(r, dtype=np.float64)
     edges = np.asarray(edges, dtype=np.float64)
     nb = len(edges) - 1
-    idx = np.searchsorted(edges, r, side="right") - 1
+    w = (edges[-1] - edges[0]) / nb if nb > 0 else 0.0
+    if r.size > 1024 and nb > 0 and w > 0 and np.all(np.abs(np.diff(edges) - w) <= 1e-9 * w):
+        E = np.concatenate(([-np.inf], edges, [np.inf]))  # E[j + 1] = edges[j]
+        with np.errstate(invalid="ignore"):
+            k = (r - edges[0]) / w
+            np.floor(k, out=k)
+            np.clip(k, -1, nb, out=k)
+        k[np.isnan(k)] = -1
+        idx = k.astype(np.int64)
+        idx -= r < E[idx + 1]
+        idx += r >= E[idx + 2]
+    else:
+        idx = np.searchsorted(edges, r, side="right") - 1
     bad = ~np.isfinite(r) | (idx < 0) | (idx >= nb)
     idx[bad] = -1
     return idx
 
 
 def wrap_angle(dtheta: np.ndarray) -> np.ndarray:
-    """Map angle increments (rad) into [-pi, pi), so wrapped input theta still gives true steps."""
-    return (dtheta + np.pi) % (2 * np.pi) - np.pi
+    """Map angle increments (rad) into [-pi, pi), so wrapped input theta still gives true steps.
+
+    (dtheta + pi) mod 2 pi - pi, the modulo by fmod (exact) plus 2 pi where negative: numpy's
+    remainder to the bit, without its quotient.
+    """
+    two_pi = 2 * np.pi
+    out = np.fmod(np.asarray(dtheta, dtype=np.float64) + np.pi, two_pi)
+    np.add(out, two_pi, out=out, where=out < 0)
+    out -= np.pi
+    return out
 
 
 def fill_gaps(a: np.ndarray, valid: np.ndarray) -> np.ndarray:

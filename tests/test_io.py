@@ -122,6 +122,33 @@ def test_dump_2d_without_z_fast_only(tmp_path):
         pio.read_dump(str(path), center=CENTER, wheel_radius=R_I, frame_dt=0.5, engine="mdanalysis")
 
 
+def test_dump_arrow_and_pandas_parsers_agree_trailing_spaces_and_changing_atom_count(tmp_path, monkeypatch):
+    tr, x, y = make_xy(n_frames=6)
+    path = tmp_path / "t.dump"
+    write_dump(path, x, y)
+    geo = dict(center=CENTER, wheel_radius=R_I, frame_dt=0.5)
+    fast = pio.read_tracks(str(path), **geo)
+    trail = tmp_path / "trail.dump"  # LIGGGHTS-style trailing blanks on the atom lines
+    trail.write_text("\n".join(ln + " " if ln and ln[0].isdigit() and " " in ln else ln
+                               for ln in path.read_text().splitlines()) + "\n")
+    got = pio.read_tracks(str(trail), **geo)
+    np.testing.assert_array_equal(got.r, fast.r)
+    np.testing.assert_array_equal(got.theta, fast.theta)
+    monkeypatch.setattr(pio, "_parse_dump_arrow", lambda *a, **k: None)  # the pandas parser
+    slow = pio.read_tracks(str(path), **geo)
+    np.testing.assert_array_equal(slow.r, fast.r)
+    np.testing.assert_array_equal(slow.theta, fast.theta)
+    np.testing.assert_array_equal(slow.ids, fast.ids)
+    monkeypatch.undo()
+    bad = tmp_path / "bad.dump"
+    write_dump(bad, x[:2], y[:2])
+    write_dump(tmp_path / "b.dump", x[2:4, :-1], y[2:4, :-1], step0=2000)
+    with open(bad, "a") as fh:
+        fh.write(open(tmp_path / "b.dump").read())
+    with pytest.raises(ValueError, match="number of atoms"):
+        pio.read_tracks(str(bad), **geo)
+
+
 def test_dump_uneven_timesteps_rejected(tmp_path):
     tr, x, y = make_xy(n_frames=4)
     path = tmp_path / "t.dump"

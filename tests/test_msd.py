@@ -67,6 +67,29 @@ def test_fft_equals_brute_force_with_gaps(mode, max_lag, block):
     assert checked > 20
 
 
+@pytest.mark.parametrize("mode,max_lag,block", [("current", None, None), ("initial", 40, 7), ("none", 40, 16)])
+def test_fft_equals_brute_force_without_gaps(mode, max_lag, block):
+    """Gap-free tracks take the unit-mask path (tail sums, one block transform of the mask for all grains)."""
+    tr = sheared_walk(seed=4, n_frames=151)
+    res = pm.compute_msd(tr, bin_width=1.0, flow_removal=mode, n_groups=7, max_lag=max_lag, block=block, means=True)
+    mom = res.moments()
+    checked = 0
+    for (b, lag), (n, rr, tt, rt, mr, mt) in brute_force(tr, res, mode).items():
+        if lag > res.lags[-1] or n == 0:
+            continue
+        assert mom["n_pairs"][b, lag] == n
+        scale = np.sqrt(rr * tt)
+        assert abs(mom["msd_rr"][b, lag] - rr) <= 1e-9 * rr
+        assert abs(mom["msd_tt"][b, lag] - tt) <= 1e-9 * tt
+        assert abs(mom["msd_rt"][b, lag] - rt) <= 1e-9 * scale
+        assert abs(mom["mean_dr"][b, lag] - mr) <= 1e-9 * np.sqrt(rr)
+        assert abs(mom["mean_dt"][b, lag] - mt) <= 1e-9 * np.sqrt(tt)
+        checked += 1
+    assert checked > 20
+    # group sums add up to the total (tail sums and spectral sums per group)
+    np.testing.assert_allclose(res.group_sums.sum(0), res.sums[..., : res.group_sums.shape[-1]], rtol=1e-10, atol=1e-8)
+
+
 def test_chunking_and_groups_do_not_change_sums():
     tr = sheared_walk(n_grains=40, n_frames=80)
     a = pm.compute_msd(tr, n_groups=1)
