@@ -115,19 +115,21 @@ def velocity_profile(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray |
     edges = np.asarray(edges, dtype=np.float64)
     nb = len(edges) - 1
     st = steps(tracks)
-    b = digitize(np.where(st["valid"], st["r_mid"], np.nan), edges)
+    b = digitize(st["r_mid"] if st["valid"].all() else np.where(st["valid"], st["r_mid"], np.nan), edges)
     sel = b >= 0
-    bb = b[sel]
-    v = (st["R_mid"] * st["dtheta"])[sel] / tracks.frame_dt
-    om = st["dtheta"][sel] / tracks.frame_dt
-    rm = st["r_mid"][sel]
+    every = bool(sel.all())  # then flat views, in the same order as the selection
+    pick = (lambda a: a.ravel()) if every else (lambda a: a[sel])
+    bb = pick(b)
+    v = pick(st["R_mid"] * st["dtheta"]) / tracks.frame_dt
+    om = pick(st["dtheta"]) / tracks.frame_dt
+    rm = pick(st["r_mid"])
     cnt = np.bincount(bb, minlength=nb).astype(np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         vmean = np.bincount(bb, v, nb) / cnt
         omean = np.bincount(bb, om, nb) / cnt
         rmean = np.bincount(bb, rm, nb) / cnt
         # per-grain means in each bin -> standard error over grains
-        g = np.broadcast_to(np.arange(tracks.n_grains)[None, :], b.shape)[sel]
+        g = pick(np.broadcast_to(np.arange(tracks.n_grains)[None, :], b.shape))
         gb = g * nb + bb
         gc = np.bincount(gb, minlength=nb * tracks.n_grains)
         gs = np.bincount(gb, v, nb * tracks.n_grains)
