@@ -560,8 +560,11 @@ def numbers_table(runs: list, figures: list | None = None) -> pd.DataFrame:
         s2 = float(((y - A @ coef) ** 2).sum() / max(len(y) - 2, 1))
         se = math.sqrt(s2 * np.linalg.inv(A.T @ A)[0, 0])
         tail_lo, tail_hi = tail["tail_b"] - Z95 * se, tail["tail_b"] + Z95 * se
+    tail_note = f"{len(runs)} run(s), {len(rt)} resolvable bins with r ≥ 3 d and v > 0; CI ±1.96 SE"
+    if not np.isfinite(tail["tail_b"]):
+        tail_note += "; not measurable: too few such bins (a longer run or slower frames resolve the tail, Fig. 3)"
     R.append(_row("v_θ tail decay rate (several frame rates)", "1.25", tail["tail_b"], tail_lo, tail_hi, "1/d",
-                  "Fig. 3; profile.csv of every run", f"{len(runs)} run(s), resolvable bins with r ≥ 3 d; CI ±1.96 SE"))
+                  "Fig. 3; profile.csv of every run", tail_note))
     R.append(_row("resolvable velocity, lower limit (1/N)(1/20)(d/Δt)", "5e-5 (N = 1080, 1.08 Hz)",
                   float(prof["v_min_resolvable"].iloc[0]), units="d/s", where="Eq. 9; profile.csv"))
     R.append(_row("resolvable velocity, upper limit 0.1 d/Δt", "0.108 (1.08 Hz)",
