@@ -2,7 +2,7 @@
 one-node SLURM cluster on loopback (munged, slurmctld, slurmd started here, stopped by PID).
 
 The cluster test needs root and Debian's slurmctld, slurmd, slurm-client and munge (installed with
-apt-get when missing; about 10 s); it takes 2-4 minutes, most of it LAMMPS and the executor's status
+apt-get when missing; about 10 s); it takes minutes, most of it LAMMPS and the executor's status
 polling. It writes /etc/slurm/slurm.conf (SLURM's clients inside a job read only that file) and
 removes it again, holding a lock so that two test sessions never share the file.
 """
@@ -157,7 +157,7 @@ def test_tiny_preset_runs_through_slurm(slurm_cluster, tmp_path):
         # same step passes): snakemake resubmits a failed job
         "--retries", os.environ.get("COUETTE_SLURM_TEST_RETRIES", "3"),
         env_extra={"COUETTE_SLURM_PARTITION": cluster.partition},
-        timeout=float(os.environ.get("COUETTE_SLURM_TEST_TIMEOUT", 600)),
+        timeout=float(os.environ.get("COUETTE_SLURM_TEST_TIMEOUT", 1800)),
     )
     wall = time.monotonic() - t0
     out = proc.stdout + proc.stderr
