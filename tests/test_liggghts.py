@@ -198,7 +198,7 @@ def test_prepared_packing(lig_run):
     pairs = cKDTree(xy).query_pairs(1.2, output_type="ndarray")
     pairs = pairs[~(~flow[pairs[:, 0]] & ~flow[pairs[:, 1]])]
     overlap = 0.5 * (d[pairs[:, 0]] + d[pairs[:, 1]]) - np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1)
-    assert overlap.max() < 0.05 and overlap[overlap > 0].mean() < 0.02
+    assert overlap.max() < 0.08 and overlap[overlap > 0].mean() < 0.025  # the LAMMPS bounds (tests/test_tiny_run.py)
     assert (overlap > 0).sum() > flow.sum()
 
 
@@ -261,7 +261,8 @@ def test_couette_analyze_reads_the_dump(lig_run, tmp_path):
         warnings.simplefilter("ignore")
         fast = pio.read_tracks(str(lig_run / "traj.dump"), **geo)
         mda = pio.read_tracks(str(lig_run / "traj.dump"), engine="mdanalysis", **geo)
-    assert np.allclose(fast.r, mda.r, atol=1e-5) and fast.r.shape == (41, 460)
+    scene = Scene(load_config("tiny", overrides=ENGINE))
+    assert np.allclose(fast.r, mda.r, atol=1e-5) and fast.r.shape == (scene.production_frames + 1, scene.n_flow)
 
 
 def test_a_liggghts_error_fails_the_stage_with_its_own_line(tmp_path):

@@ -34,10 +34,13 @@ def test_killed_production_resumes_without_lost_or_duplicated_frames(tiny_run, t
     assert 0 < restart_frame < scene.production_frames
     proc = subprocess.Popen([sys.executable, "-m", "postproc.cli", "run", str(run), "--stage", "produce", "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.time() + 300
-    while time.time() < deadline:
-        if (run / "traj.partial.dcd").exists() and dcd_frames(run / "traj.partial.dcd") >= restart_frame + 3:
-            break
+    def frames():
+        try:
+            return dcd_frames(run / "traj.partial.dcd")
+        except Exception:  # not there yet, or its header half-written
+            return 0
+    deadline = time.time() + 1500  # a loaded machine runs this production several times slower
+    while time.time() < deadline and proc.poll() is None and frames() < restart_frame + 3:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)  # the kill: no clean end, frames past the restart on disk
     proc.wait()
