@@ -47,7 +47,7 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
         else:
             os.replace(run_dir / "traj.partial.dcd", run_dir / "traj.dcd")
     if stage == "shear":
-        text = result.log.read_text()
+        text = result.log.read_text(errors="replace")
         verdict = steady_state(text)
         record["steady_state"] = verdict
         from .engine import parse_log

@@ -215,7 +215,7 @@ def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "
     if engine == "lammps":
         cmd.append("-nocite")
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
     screen = []
     assert proc.stdout is not None
     progress = Progress(stage, total_steps or expect_steps, t0)
@@ -230,7 +230,7 @@ def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "
     rc = proc.wait()
     wall = time.perf_counter() - t0
     screen_text = "".join(screen)
-    log_text = log.read_text() if log.exists() else ""
+    log_text = log.read_text(errors="replace") if log.exists() else ""  # engines may print stray bytes
     err = _error_line(log_text, screen_text)
     if rc != 0 or err:
         tail = "\n".join(screen_text.splitlines()[-5:])
