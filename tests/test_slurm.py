@@ -142,6 +142,9 @@ def slurm_cluster(tmp_path_factory):
 
 
 @pytest.mark.lammps
+@pytest.mark.skipif(os.environ.get("COUETTE_SLURM_TEST") != "1",
+                    reason="the real one-node SLURM run is opt-in (3-4 min on an idle machine, 20 min loaded; "
+                           "mpich start-up under srun flakes): COUETTE_SLURM_TEST=1 pytest tests/test_slurm.py")
 def test_tiny_preset_runs_through_slurm(slurm_cluster, tmp_path):
     cluster = slurm_cluster
     t0 = time.monotonic()
