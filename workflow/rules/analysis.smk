@@ -52,7 +52,11 @@ rule model:
     log:
         "results/{run}/logs/model.log",
     shell:
-        "({COUETTE} model walk --profile table --profile-csv {input.profile} --fit-to {input.diff} "
-        "--r0-max {params.r0_max} --t-max {params.t_max} --out results/{wildcards.run}/model/walk && "
-        "{COUETTE} model moments --profile table --profile-csv {input.profile} --fit-to {input.diff} "
-        "--r0-max {params.r0_max} --t-max {params.t_max} --out results/{wildcards.run}/model/moments) > {log} 2>&1"
+        # c1, c2 fitted to this run's D(r); when a short run's D(r) cannot constrain the fit, the models
+        # run with the paper's c1 = 0.48, c2 = 0.66 and the log says so
+        "(for m in walk moments; do "
+        "{COUETTE} model $m --profile table --profile-csv {input.profile} --fit-to {input.diff} "
+        "--r0-max {params.r0_max} --t-max {params.t_max} --out results/{wildcards.run}/model/$m "
+        "|| {{ echo \"couette: the c1, c2 fit to {input.diff} failed; $m with the paper's c1, c2\"; "
+        "{COUETTE} model $m --profile table --profile-csv {input.profile} "
+        "--r0-max {params.r0_max} --t-max {params.t_max} --out results/{wildcards.run}/model/$m; }}; done) > {log} 2>&1"
