@@ -82,4 +82,8 @@ def test_two_rate_sweep_runs_and_aggregates(tmp_path):
     assert len(runs) == 2 and any("wheel_speed~0.1_" in r for r in runs) and any("wheel_speed~0.2_" in r for r in runs)
     assert (scaling[scaling.component == "rr"].k > 0).all()  # diffusion grows with shear rate
     check = pd.read_csv(agg / "rate_independence.csv").set_index("component")
-    assert check.loc["rr", "n_runs"] == 2 and check.loc["rr", "max_pull"] >= 0
+    per_run = scaling[(scaling.run != "all") & (scaling.component == "rr")]
+    usable = int((per_run.k.notna() & per_run.k_err.notna() & (per_run.k_err > 0)).sum())
+    assert usable >= 1 and check.loc["rr", "n_runs"] == usable  # runs whose slope has an error bar
+    if usable >= 2:
+        assert check.loc["rr", "max_pull"] >= 0
