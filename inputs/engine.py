@@ -197,6 +197,42 @@ def steady_state(log_text: str) -> dict:
     raise LammpsError("the shear log holds no steady-state verdict (COUETTE STEADY / NOT STEADY line)")
 
 
+# MPI start-up failures seen with the mpich wheel (UCX/OFI under srun, ~3 in 8 job starts on one
+# machine): the engine never printed its banner, so the stage can simply be started again.
+STARTUP_ATTEMPTS = 3
+_MPI_STARTUP = re.compile(r"PMPI_Init|MPI_Init|MPIR_Init|MPID_Init|UCX\s+ERROR|ucp_|invalid bandwidth|"
+                          r"OFI\s+(?:call|poll)|PMI2?_|pmi(?:2)?\s+(?:server|proxy)|HYDU_|HYD_pmcd", re.I)
+
+
+def mpi_startup_failed(screen_text: str) -> bool:
+    """True when the run died in MPI start-up: an MPI init error and no engine banner ('LAMMPS (' / 'LIGGGHTS (')."""
+    started = "LAMMPS (" in screen_text or "LIGGGHTS (" in screen_text
+    return not started and bool(_MPI_STARTUP.search(screen_text))
+
+
+def _startup_line(screen_text: str) -> str:
+    for line in screen_text.splitlines():
+        if _MPI_STARTUP.search(line):
+            return line.strip()[:160]
+    return "no banner"
+
+
+def _launch(cmd: list[str], run_dir: Path, echo: bool, progress: "Progress") -> tuple[int, str]:
+    """Run the engine, echoing its screen and progress lines; returns (exit code, screen text)."""
+    proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
+    screen = []
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        screen.append(line)
+        if echo:
+            sys.stdout.write(line)
+        note = progress.update(line)
+        if note:
+            sys.stdout.write(note + "\n")
+            sys.stdout.flush()
+    return proc.wait(), "".join(screen)
+
+
 def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "mpirun",
               expect_steps: int | None = None, expect_atoms: int | None = None, echo: bool = True,
               engine: str = "lammps", total_steps: int | None = None) -> StageResult:
@@ -215,21 +251,15 @@ def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "
     if engine == "lammps":
         cmd.append("-nocite")
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
-    screen = []
-    assert proc.stdout is not None
-    progress = Progress(stage, total_steps or expect_steps, t0)
-    for line in proc.stdout:
-        screen.append(line)
-        if echo:
-            sys.stdout.write(line)
-        note = progress.update(line)
-        if note:
-            sys.stdout.write(note + "\n")
-            sys.stdout.flush()
-    rc = proc.wait()
+    for attempt in range(1, STARTUP_ATTEMPTS + 1):
+        rc, screen_text = _launch(cmd, run_dir, echo, Progress(stage, total_steps or expect_steps, t0))
+        if rc == 0 or not mpi_startup_failed(screen_text):
+            break
+        if attempt < STARTUP_ATTEMPTS:  # the engine never started: nothing was written, so a retry loses nothing
+            print(f"couette: {stage}: MPI failed to start ({_startup_line(screen_text)}); "
+                  f"retrying ({attempt + 1}/{STARTUP_ATTEMPTS})", flush=True)
+            time.sleep(2.0 * attempt)
     wall = time.perf_counter() - t0
-    screen_text = "".join(screen)
     log_text = log.read_text(errors="replace") if log.exists() else ""  # engines may print stray bytes
     err = _error_line(log_text, screen_text)
     if rc != 0 or err:

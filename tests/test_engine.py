@@ -139,3 +139,54 @@ def test_not_steady_fails_or_warns_as_configured(tmp_path, require, capsys):
         record = run_checked_stage(scene, tmp_path, "shear", echo=False)
         assert record["steady_state"]["steady"] is False and record["steady_state"]["step"] == scene.shear_max_steps
         assert "not steady" in capsys.readouterr().out
+
+
+FAKE_ENGINE = r'''
+import sys, pathlib
+marker = pathlib.Path("attempts")
+n = int(marker.read_text()) + 1 if marker.exists() else 1
+marker.write_text(str(n))
+if n <= int(sys.argv[1]):  # the first N starts die in MPI start-up, as mpich + UCX did under srun
+    print("Abort(1091087) on node 0: Fatal error in internal_Init: Other MPI error, error stack:")
+    print("MPIR_Init_thread(48)......: UCX ERROR invalid bandwidth")
+    sys.exit(15)
+print("LAMMPS (fake engine)")
+if sys.argv[2] == "error":
+    print("ERROR: Invalid fix style (src/modify.cpp:906)")
+    sys.exit(1)
+log = sys.argv[sys.argv.index("-log") + 1]
+pathlib.Path(log).write_text("LAMMPS (fake engine)\nTotal wall time: 0:00:00\n")
+'''
+
+
+@pytest.mark.parametrize("failures, mode, attempts, ok", [
+    (1, "run", 2, True),     # one failed start, then the run
+    (2, "run", 3, True),     # two failed starts, then the run
+    (3, "run", 3, False),    # never starts: the MPI line is the error, after 3 attempts
+    (0, "error", 1, False),  # an engine error after its banner is not retried
+])
+def test_mpi_startup_failures_are_retried_but_engine_errors_are_not(tmp_path, monkeypatch, failures, mode, attempts, ok):
+    import sys
+
+    from inputs import engine
+
+    script = tmp_path / "fake_lmp.py"
+    script.write_text(FAKE_ENGINE)
+    (tmp_path / "in.produce.lmp").write_text("# fake deck\n")
+    monkeypatch.setattr(engine, "lammps_command", lambda *a, **k: [sys.executable, str(script), str(failures), mode])
+    monkeypatch.setattr(engine.time, "sleep", lambda s: None)
+    if ok:
+        res = run_stage(tmp_path, "produce", echo=False)
+        assert res.log.read_text().startswith("LAMMPS (fake engine)")
+    else:
+        with pytest.raises(LammpsError, match="UCX ERROR invalid bandwidth" if mode == "run" else "Invalid fix style"):
+            run_stage(tmp_path, "produce", echo=False)
+    assert int((tmp_path / "attempts").read_text()) == attempts
+
+
+def test_mpi_startup_failure_needs_both_an_init_error_and_no_banner():
+    from inputs.engine import mpi_startup_failed
+
+    assert mpi_startup_failed("Fatal error in PMPI_Init: Other MPI error\n")
+    assert not mpi_startup_failed("LAMMPS (22 Jul 2025)\nFatal error in PMPI_Init\n")
+    assert not mpi_startup_failed("ERROR: Unknown command: frobnicate\n")
