@@ -61,25 +61,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def _load_config(path):
-    import yaml
-
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"config: no such file {path}")
-    with open(path) as fh:
-        cfg = yaml.safe_load(fh) or {}
-    if not isinstance(cfg, dict):
-        raise ValueError(f"config: {path} must be a YAML mapping")
-    base = os.path.dirname(os.path.abspath(path))
-    for k in ("trajectory", "topology"):
-        if cfg.get(k) is not None and not os.path.isabs(cfg[k]):
-            cfg[k] = os.path.join(base, cfg[k])
-    return cfg
-
-
 def resolve_inputs(args) -> dict:
     """Merge --config with flags (flags win); check every geometry field."""
-    cfg = _load_config(args.config) if args.config else {}
+    cfg = pio.load_run_config(args.config) if args.config else {}
     pick = lambda flag, key, default=None: flag if flag is not None else cfg.get(key, default)
     g = dict(
         trajectory=pick(args.trajectory, "trajectory"),

@@ -187,20 +187,11 @@ class RunContacts:
 
 
 def load_config(path: str) -> dict:
-    """A run.yaml as a dict, `trajectory`/`topology` made absolute (relative to the yaml's folder)."""
-    import yaml
+    """A run.yaml as a dict, `trajectory`/`topology`/`contacts` made absolute (contacts defaults to contacts.dump beside it)."""
+    from .io import load_run_config
 
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"config: no such file {path}")
-    with open(path) as fh:
-        cfg = yaml.safe_load(fh) or {}
-    if not isinstance(cfg, dict):
-        raise ValueError(f"config: {path} must be a YAML mapping")
-    base = os.path.dirname(os.path.abspath(path))
-    for k in ("trajectory", "topology", "contacts"):
-        if cfg.get(k) is not None and not os.path.isabs(cfg[k]):
-            cfg[k] = os.path.join(base, cfg[k])
-    cfg.setdefault("contacts", os.path.join(base, "contacts.dump"))
+    cfg = load_run_config(path)
+    cfg.setdefault("contacts", os.path.join(os.path.dirname(os.path.abspath(path)), "contacts.dump"))
     return cfg
 
 

@@ -425,3 +425,21 @@ def read_tracks(trajectory: str, topology: str | None = None, *, center, wheel_r
     if fmt == "dump":
         return read_dump(trajectory, engine=engine, **geo)
     return read_csv_tracks(trajectory, **geo)
+
+
+def load_run_config(path: str, paths=("trajectory", "topology", "contacts")) -> dict:
+    """A run.yaml (written by `couette render`) as a dict; the file names in `paths` are made absolute
+    (relative to the yaml's folder). Raises FileNotFoundError / ValueError naming the file."""
+    import yaml
+
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"config: no such file {path}")
+    with open(path) as fh:
+        cfg = yaml.safe_load(fh) or {}
+    if not isinstance(cfg, dict):
+        raise ValueError(f"config: {path} must be a YAML mapping")
+    base = os.path.dirname(os.path.abspath(path))
+    for k in paths:
+        if cfg.get(k) is not None and not os.path.isabs(cfg[k]):
+            cfg[k] = os.path.join(base, cfg[k])
+    return cfg
