@@ -1,12 +1,22 @@
-"""Speed against error for the DEM choices (issue 8): each variant of the scene runs the whole
-pipeline (prepare, shear to steady, produce, analyze) and is compared with a converged reference.
+"""Speed against error for the DEM and analysis choices (issue 8).
 
-  python benchmarks/dem_speed_error.py [--preset tiny|small] [--only NAME ...] [--out DIR]
+  python benchmarks/dem_speed_error.py [--preset tiny|small] [--production-s 200] [--jobs 2] [--only NAME ...]
 
-Errors: rms over bins 0-5 d of (v_θ - v_ref)/v_ref and of (D_rr - D_ref)/D_ref, beside the
-reference's own statistical noise (rms of its standard error / value, ×√2 for a difference of two
-independent runs). CPU time = Σ stages wall time × ranks. Prints a markdown table, writes
-table.csv and speed_error.png. Never asserts on time: a benchmark, not a test.
+DEM part: each variant of the scene runs the whole pipeline (prepare, shear to steady, produce,
+analyze) and is compared with a converged reference (t_c/50, everything else at the preset's values).
+Errors: rms over bins 0-5 d of (v_θ - v_ref)/v_ref and of (D_rr - D_ref)/D_ref. Noise, two ways:
+the reference's own standard errors (rms of σ/value, ×√2 for a difference of two independent runs),
+and the error of the "seed 2" variant, which changes nothing but the random packing: that is the
+real run-to-run scatter, the level below which no DEM choice can be told apart from another.
+CPU time = Σ stages wall time × ranks (variants run --jobs at a time; one rank each, so with
+--jobs ≤ cores wall × ranks is the CPU time).
+
+Analysis part: the reference trajectory re-analysed with coarser frames (stride 2, 5), half the
+frames, half-width bins, the "initial" flow removal and the Green-Kubo estimator, each against the
+full analysis. Models (walkers against the grid solver) are benchmarks/bench_models.py.
+
+Prints markdown tables, writes table.csv, analysis_table.csv and speed_error.png. Never asserts on
+time: a benchmark, not a test.
 """
 from __future__ import annotations
 
@@ -14,14 +24,19 @@ import argparse
 import json
 import subprocess
 import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from inputs.cli import run_checked_stage
-from inputs.render import STAGES, write_run_dir
-from inputs.scene import Scene, load_config
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from inputs.cli import run_checked_stage  # noqa: E402
+from inputs.render import STAGES, write_run_dir  # noqa: E402
+from inputs.scene import Scene, load_config  # noqa: E402
 
 # name -> (overrides, what it varies); the reference is t_c/50 with everything else at the preset's values
 VARIANTS = {
@@ -37,13 +52,27 @@ VARIANTS = {
     "wheel speed *2": ({"drive": {"wheel_speed": 0.3}}, "wheel speed (inertial number)"),
     "base friction 0.2": ({"contact": {"base_friction": 0.2, "gravity": 0.02}}, "physics off by default"),
     "rolling resistance 0.1": ({"contact": {"rolling_friction": 0.1}}, "physics off by default"),
+    "seed 2 (run-to-run noise)": ({"protocol": {"seed": 777}}, "noise"),
+    "wider annulus R_o-R_i 9 d": ({"geometry": {"ring_radius": 17.0}}, "system size"),
+    "wheel radius 12 d": ({"geometry": {"wheel_radius": 12.0, "ring_radius": 18.0}}, "system size"),
     "2 MPI ranks": ({"run": {"ranks": 2}}, "MPI ranks"),
 }
 REFERENCE = "reference dt=t_c/50"
 
 
+def _merge(a: dict, b: dict) -> dict:
+    out = {k: dict(v) for k, v in a.items()}
+    for k, v in b.items():
+        out.setdefault(k, {}).update(v)
+    return out
+
+
+def run_dir_name(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+
+
 def run_variant(preset: str, name: str, overrides: dict, out: Path) -> dict:
-    run = out / name.replace(" ", "_").replace("/", "_")
+    run = out / run_dir_name(name)
     if not (run / "analysis" / "diffusivity.csv").exists():
         scene = Scene(load_config(preset, overrides=overrides))
         write_run_dir(scene, run, force=True)
@@ -79,19 +108,82 @@ def _noise(ref: dict, bins=range(6)) -> tuple[float, float]:
     return float(np.sqrt(2) * nv), float(np.sqrt(2) * nd)
 
 
+def analysis_variants(ref_run: Path) -> pd.DataFrame:
+    """Re-analyse the reference trajectory with cheaper analysis choices; errors against the full analysis."""
+    import yaml
+
+    from postproc import analyze as pan
+    from postproc import io as pio
+    from postproc.tracks import Tracks
+
+    cfg = yaml.safe_load((ref_run / "run.yaml").read_text())
+    tr = pio.read_tracks(str(ref_run / cfg["trajectory"]), str(ref_run / cfg["topology"]), center=cfg["center"],
+                         wheel_radius=cfg["wheel_radius"], frame_dt=cfg["frame_dt"], diameter=cfg.get("diameter", 1.0),
+                         sense=cfg.get("sense", 1), types=cfg.get("flow_types"))
+
+    def sub(stride=1, frames=None):
+        n = tr.n_frames if frames is None else frames
+        return Tracks(r=tr.r[:n:stride], theta=tr.theta[:n:stride], wheel_radius=tr.wheel_radius,
+                      frame_dt=tr.frame_dt * stride, ids=tr.ids, diameter=tr.diameter, meta=tr.meta)
+
+    cases = {
+        "full analysis (reference)": (sub(), {}),
+        "frames every 2nd": (sub(2), {}),
+        "frames every 5th": (sub(5), {}),
+        "first half of the frames": (sub(frames=tr.n_frames // 2 + 1), {}),
+        "bins d/2": (sub(), {"bin_width": 0.5}),
+        "flow removal initial": (sub(), {"flow_removal": "initial"}),
+    }
+    rows, ref = [], None
+    work = ref_run / "analysis_variants"
+    for name, (t, kw) in cases.items():
+        c0 = time.process_time()
+        tabs = pan.analyze(t, str(work / run_dir_name(name)), n_boot=200, **kw)
+        cpu = time.process_time() - c0
+        d = tabs["diffusivity"]
+        if kw.get("bin_width") == 0.5:  # pool half bins pairwise onto the reference's unit bins (grain-weighted)
+            d = d.dropna(subset=["D_rr", "D_tt"]).assign(r_lo=lambda x: np.floor(x.r_lo))
+            w = d.n.astype(float)
+            d = (d[["D_rr", "D_tt"]].mul(w, axis=0).groupby(d.r_lo).sum().div(w.groupby(d.r_lo).sum(), axis=0)
+                 .reset_index())
+        if ref is None:
+            ref = tabs
+            gk = tabs["diffusivity_gk"]
+        rows.append({"analysis": name, "cpu_s": cpu, "frame_dt_s": t.frame_dt, "frames": t.n_frames,
+                     "err_D_rr": _rel_err(d, ref["diffusivity"], "D_rr"),
+                     "err_D_tt": _rel_err(d, ref["diffusivity"], "D_tt")})
+    rows.append({"analysis": "Green-Kubo estimator (same run)", "cpu_s": np.nan, "frame_dt_s": tr.frame_dt,
+                 "frames": tr.n_frames, "err_D_rr": _rel_err(gk, ref["diffusivity"], "D_rr"),
+                 "err_D_tt": _rel_err(gk, ref["diffusivity"], "D_tt")})
+    return pd.DataFrame(rows)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="tiny", choices=["tiny", "small"])
+    ap.add_argument("--production-s", type=float, default=200.0,
+                    help="paper seconds of production per variant (default 200: D_rr to ~10%% on tiny)")
+    ap.add_argument("--jobs", type=int, default=2, help="variants run at once (one rank each; default 2)")
     ap.add_argument("--only", nargs="*", help="run only these variants (the reference always runs)")
     ap.add_argument("--out", default="benchmarks/out/dem")
     args = ap.parse_args(argv)
-    out = Path(args.out) / args.preset
+    out = Path(args.out) / f"{args.preset}_{args.production_s:g}s"
     out.mkdir(parents=True, exist_ok=True)
+    base = {"protocol": {"production_s": args.production_s}}
     names = [REFERENCE] + [n for n in VARIANTS if n != REFERENCE and (not args.only or n in args.only)]
-    results = {}
-    for name in names:
+
+    def one(name):
         print(f"running {name} ...", flush=True)
-        results[name] = run_variant(args.preset, name, VARIANTS[name][0], out)
+        r = run_variant(args.preset, name, _merge(base, VARIANTS[name][0]), out)
+        print(f"  done {name}: {r['cpu_s']:.0f} CPU s", flush=True)
+        return r
+
+    serial = [n for n in names if VARIANTS[n][0].get("run", {}).get("ranks", 1) > 1]
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        results = dict(zip([n for n in names if n not in serial], pool.map(one, [n for n in names if n not in serial])))
+    for n in serial:  # multi-rank variants alone: they need the cores to themselves
+        results[n] = one(n)
+    results = {n: results[n] for n in names}
     ref = results[REFERENCE]
     noise_v, noise_d = _noise(ref)
     rows = []
@@ -104,14 +196,26 @@ def main(argv=None) -> int:
                      "err_D_rr": _rel_err(res["diffusivity"], ref["diffusivity"], "D_rr"),
                      "noise_v": noise_v, "noise_D_rr": noise_d})
     table = pd.DataFrame(rows)
+    seed_row = table[table.varies == "noise"]
+    if len(seed_row):  # the measured run-to-run scatter is the honest noise floor when it exceeds the CI estimate
+        table["noise_v"] = np.maximum(noise_v, float(seed_row.err_v.iloc[0]))
+        table["noise_D_rr"] = np.maximum(noise_d, float(seed_row.err_D_rr.iloc[0]))
     table["v_within_noise"] = table.err_v <= table.noise_v
     table["D_within_noise"] = table.err_D_rr <= table.noise_D_rr
     table.to_csv(out / "table.csv", index=False)
+    print(f"\nDEM choices, {args.preset} preset, {args.production_s:g} s of production per run\n")
     print(table.to_markdown(index=False, floatfmt=".3g"))
-    ok = table[(table.variant != REFERENCE) & table.v_within_noise & table.D_within_noise & table.varies.str.startswith("time step")]
-    if len(ok):
-        best = ok.sort_values("cpu_s").iloc[0]
-        print(f"\ncheapest time step within the noise: {best.variant} ({best.cpu_s:.1f} CPU s, {best.speedup_vs_ref:.2f}x the reference)")
+    for kind in ("time step", "stiffness", "contact model"):
+        ok = table[(table.variant != REFERENCE) & table.v_within_noise & table.D_within_noise & table.varies.str.startswith(kind)]
+        if len(ok):
+            best = ok.sort_values("cpu_s").iloc[0]
+            print(f"cheapest {kind} within the noise: {best.variant} ({best.cpu_s:.1f} CPU s, {best.speedup_vs_ref:.2f}x the reference)")
+    atab = analysis_variants(ref["run"])
+    atab.to_csv(out / "analysis_table.csv", index=False)
+    print("\nAnalysis choices on the reference trajectory (errors against the full analysis; "
+          f"D_rr noise of the reference {noise_d:.3g})\n")
+    print(atab.to_markdown(index=False, floatfmt=".3g"))
+    noise_v, noise_d = float(table.noise_v.iloc[0]), float(table.noise_D_rr.iloc[0])
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -121,11 +225,11 @@ def main(argv=None) -> int:
         for _, row in sub.iterrows():
             a.scatter(row.cpu_s, row[col], s=30)
             a.annotate(row.variant, (row.cpu_s, row[col]), fontsize=7, xytext=(3, 3), textcoords="offset points")
-        a.axhline(noise, color="k", ls="--", lw=1, label="statistical noise (√2 σ/value)")
+        a.axhline(noise, color="k", ls="--", lw=1, label="noise: max(√2 σ/value, seed-2 error)")
         a.set_xscale("log"); a.set_yscale("log")
         a.set_xlabel("CPU time (s)"); a.set_ylabel(f"rms relative error of {label}, r < 6 d")
         a.legend(fontsize=8)
-    fig.suptitle(f"DEM choices: speed against error ({args.preset} preset, reference {REFERENCE})")
+    fig.suptitle(f"DEM choices: speed against error ({args.preset} preset, {args.production_s:g} s production, reference {REFERENCE})")
     fig.tight_layout()
     fig.savefig(out / "speed_error.png", dpi=130)
     print(f"\ntable: {out / 'table.csv'}; plot: {out / 'speed_error.png'}")
