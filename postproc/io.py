@@ -58,6 +58,20 @@ def _build(x, y, ids, diam, types, *, center, wheel_radius, diameter, frame_dt, 
     return tr
 
 
+def check_finite_positions(x, y, ids, path, steps=None):
+    """Raise ValueError naming the first frame (and its timestep) and grains whose position is NaN or
+    infinite: in a DEM trajectory that is a blown-up integration or a corrupt file, never a gap."""
+    bad = ~(np.isfinite(x) & np.isfinite(y))
+    if not bad.any():
+        return
+    k = int(np.argmax(bad.any(axis=1)))
+    who = np.asarray(ids)[bad[k]]
+    ts = f" (timestep {int(steps[k])})" if steps is not None else ""
+    raise ValueError(f"trajectory: {path}: frame {k}{ts} has non-finite positions for {who.size} grain(s), ids "
+                     f"{who[:5].tolist()}{' ...' if who.size > 5 else ''}; {int(bad.any(axis=1).sum())} frame(s) "
+                     "in all: the run blew up (lower time.dt_over_tc) or the file is corrupt")
+
+
 def _unwrap0(p):
     """np.unwrap(p, axis=0), the same arithmetic, corrections computed only where a step reaches pi."""
     dd = np.diff(p, axis=0)
@@ -138,7 +152,15 @@ def read_dcd(trajectory: str, topology: str, *, center, wheel_radius, frame_dt, 
     types_all = u.atoms.types
     sel = _type_mask(types_all, types)
     ag = u.atoms[sel]
+    f = u.trajectory._file  # MDAnalysis's DCDFile: a frame that the file ends inside is dropped silently
+    size = os.path.getsize(trajectory)
+    full = f._header_size + f._firstframesize + max(f.n_frames - 1, 0) * f._framesize
+    if size != full:
+        raise ValueError(f"trajectory: {trajectory}: DCD is truncated or corrupt: {size} bytes, but {f.n_frames} "
+                         f"frames of {u.atoms.n_atoms} atoms take {full}; frame {f.n_frames} is incomplete "
+                         "(a run still writing, or killed? `couette run --resume` completes a production)")
     pos = u.trajectory.timeseries(atomgroup=ag, order="fac")  # frames x atoms x 3, float32 (DCD precision)
+    check_finite_positions(pos[:, :, 0], pos[:, :, 1], ids[sel], trajectory)
     diam = np.full(sel.sum(), np.nan)
     if "diameter" in atoms:
         diam = atoms.set_index("id")["diameter"].reindex(ids[sel]).to_numpy()
@@ -203,6 +225,7 @@ def read_dump(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, sense=
     ids = at[0, :, cols.index("id")].astype(np.int64) if "id" in cols else np.arange(1, n_atoms + 1)
     types_all = at[0, :, cols.index("type")].astype(np.int64) if "type" in cols else np.ones(n_atoms, np.int64)
     sel = _type_mask(types_all, types)
+    check_finite_positions(x[:, sel], y[:, sel], ids[sel], path, steps)
     diam = at[0, sel, cols.index("diameter")] if "diameter" in cols else (
         2 * at[0, sel, cols.index("radius")] if "radius" in cols else np.full(sel.sum(), np.nan))
     return _build(x[:, sel], y[:, sel], ids[sel], diam, None, center=center, wheel_radius=wheel_radius,
@@ -258,7 +281,8 @@ def _parse_dump_arrow(path, n_atoms, cols, need):
         h = raw.find(b"ITEM: ATOMS", a, b)
         e = raw.find(b"\n", h, b) if h >= 0 else -1
         if h < 0 or e < 0:
-            raise ValueError(f"trajectory: {path}: frame {k} has no 'ITEM: ATOMS' section")
+            end = " (the file ends inside it: truncated, or a run still writing)" if k == n_fr - 1 else ""
+            raise ValueError(f"trajectory: {path}: frame {k} has no 'ITEM: ATOMS' section{end}")
         head = raw[a:h].split(b"\n")
         try:
             steps[k] = float(head[1])
@@ -270,6 +294,11 @@ def _parse_dump_arrow(path, n_atoms, cols, need):
             raise ValueError(f"trajectory: {path}: number of atoms must stay {n_atoms} in every frame "
                              f"(frame {k} has {n_k})")
         body = memoryview(raw)[e + 1:b]
+        n_lines = raw.count(b"\n", e + 1, b) + (1 if b > e + 1 and raw[b - 1] != 10 else 0)
+        if n_lines != n_atoms:
+            end = " (the file ends inside it: truncated, or a run still writing)" if k == n_fr - 1 else ""
+            raise ValueError(f"trajectory: {path}: frame {k} (timestep {int(steps[k])}) has {n_lines} atom lines, "
+                             f"its header says {n_atoms}{end}")
         pieces.append(body)
         if len(body) and body[-1] != 10:
             pieces.append(b"\n")
@@ -291,13 +320,26 @@ def _parse_dump_arrow(path, n_atoms, cols, need):
                                   include_columns=inc,
                                   column_types={c: (pa.int64() if c in ints else pa.float64()) for c in inc}))
 
+    data = None
     try:
         tab0 = parse(pieces[0], const) if const else None
         data = b"".join(pieces)
         del raw, pieces
         tab = parse(data, bulk)
-    except (pa.ArrowInvalid, pa.ArrowTypeError):
-        return None
+    except (pa.ArrowInvalid, pa.ArrowTypeError) as exc:
+        import re
+
+        val = re.search(r"invalid value '([^']*)'", str(exc))
+        if val is None:
+            return None  # not a number-conversion error: let the pandas parser try
+        token = val.group(1).encode()
+        row = 0
+        if data is not None:  # the first atom line holding the bad token (whole field)
+            at = re.search(rb"(?:^| )" + re.escape(token) + rb"(?: |$)", data, re.M)
+            row = data.count(b"\n", 0, at.start()) if at else -1
+        where = f"frame {row // n_atoms} (timestep {int(steps[row // n_atoms])}), atom line {row % n_atoms + 1}" \
+            if row >= 0 else "some frame"
+        raise ValueError(f"trajectory: {path}: {where}: not a number {val.group(1)!r} -- the file is corrupt") from None
     del data
     if tab.num_rows != n_fr * n_atoms:
         raise ValueError(f"trajectory: {path}: number of atoms must stay {n_atoms} in every frame "
@@ -332,6 +374,11 @@ def _read_dump_mda(path, cols, *, center, wheel_radius, frame_dt, diameter, sens
         warnings.simplefilter("ignore")
         u = mda.Universe(path, format="LAMMPSDUMP", topology_format="LAMMPSDUMP")
     reader = u.trajectory
+    with open(path, "rb") as fh:  # the reader drops a frame the file ends inside without a word
+        headers = fh.read().count(b"ITEM: TIMESTEP")
+    if headers != len(reader):
+        raise ValueError(f"trajectory: {path}: frame {len(reader)} is incomplete ({headers} frame headers, "
+                         f"{len(reader)} complete frames): the file ends inside it (truncated, or a run still writing)")
     pos = reader.timeseries(order="fac").astype(np.float64)
     # undo the reader's subtraction of the box's lower corner, frame by frame
     lo = np.empty((len(reader), 3))
@@ -348,6 +395,7 @@ def _read_dump_mda(path, cols, *, center, wheel_radius, frame_dt, diameter, sens
     ids = u.atoms.ids
     types_all = u.atoms.types
     sel = _type_mask(types_all, types)
+    check_finite_positions(pos[:, sel, 0], pos[:, sel, 1], ids[sel], path, steps)
     return _build(pos[:, sel, 0], pos[:, sel, 1], ids[sel], np.full(sel.sum(), np.nan), None, center=center,
                   wheel_radius=wheel_radius, diameter=diameter, frame_dt=frame_dt, sense=sense,
                   meta=dict(source=os.path.abspath(path), format="dump", engine="mdanalysis"))
