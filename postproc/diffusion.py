@@ -164,6 +164,23 @@ def diffusivity_table(res: MSDResult, fit_window=(5.0, 30.0), profile: pd.DataFr
         for col in (f"D_{c}", f"D_{c}_lo", f"D_{c}_hi"):
             tab.loc[sparse, col] = np.nan
     tab.loc[sparse, ["alpha_rr", "alpha_tt"]] = np.nan
+    return add_shear_ratios(tab)
+
+
+def add_shear_ratios(tab: pd.DataFrame, min_rel_shear: float = 1e-3) -> pd.DataFrame:
+    """Columns D_rr_per_shear, D_tt_per_shear (d^2): D / shear_rate per bin, and shear_note saying why
+    they are NaN where undefined: no shear rate (NaN), a shear rate <= 0, or one below min_rel_shear
+    times the largest in the table (a zero-shear bin, where D/shear_rate means nothing)."""
+    g = tab["shear_rate"].to_numpy(np.float64)
+    gmax = np.nanmax(g) if np.isfinite(g).any() else np.nan
+    note = np.where(~np.isfinite(g), "no shear rate measured in this bin",
+                    np.where(g <= 0, "shear rate <= 0: D/shear_rate undefined",
+                             np.where(g < min_rel_shear * gmax, "zero shear (below 1e-3 of the largest): D/shear_rate undefined", "")))
+    ok = note == ""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for c in ("rr", "tt"):
+            tab[f"D_{c}_per_shear"] = np.where(ok, tab[f"D_{c}"].to_numpy(np.float64) / np.where(ok, g, 1.0), np.nan)
+    tab["shear_note"] = note
     return tab
 
 

@@ -94,3 +94,17 @@ def test_fit_window_checked():
     with pytest.raises(ValueError, match="fit_window"):
         pd_.diffusivity_from_msd(pd.DataFrame(dict(r_lo=[0], r_hi=[1], t=[0], msd_rr=[0], msd_tt=[0], msd_rt=[0])),
                                  fit_window=(30, 5))
+
+
+def test_zero_shear_bins_give_nan_D_per_shear_with_a_reason():
+    from postproc.diffusion import add_shear_ratios
+
+    tab = pd.DataFrame({"r_lo": [0.0, 1.0, 2.0, 3.0, 4.0], "shear_rate": [0.2, 0.05, 1e-6, 0.0, np.nan],
+                        "D_rr": [0.02, 0.005, 1e-4, 1e-4, 1e-4], "D_tt": [0.04, 0.01, 2e-4, 2e-4, 2e-4]})
+    out = add_shear_ratios(tab)
+    np.testing.assert_allclose(out.D_rr_per_shear[:2], [0.1, 0.1])
+    np.testing.assert_allclose(out.D_tt_per_shear[:2], [0.2, 0.2])
+    assert out.D_rr_per_shear[2:].isna().all() and np.isfinite(out.D_tt_per_shear[:2]).all()
+    assert not np.isinf(out[["D_rr_per_shear", "D_tt_per_shear"]].to_numpy()).any()
+    assert list(out.shear_note[:2]) == ["", ""]
+    assert "zero shear" in out.shear_note[2] and "<= 0" in out.shear_note[3] and "no shear rate" in out.shear_note[4]
