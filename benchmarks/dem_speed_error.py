@@ -8,8 +8,8 @@ Errors: rms over bins 0-5 d of (v_θ - v_ref)/v_ref and of (D_rr - D_ref)/D_ref.
 the reference's own standard errors (rms of σ/value, ×√2 for a difference of two independent runs),
 and the error of the "seed 2" variant, which changes nothing but the random packing: that is the
 real run-to-run scatter, the level below which no DEM choice can be told apart from another.
-CPU time = Σ stages wall time × ranks (variants run --jobs at a time; one rank each, so with
---jobs ≤ cores wall × ranks is the CPU time).
+CPU time = the engine loops' CPU seconds from LAMMPS's own accounting (loop time × ranks × its
+"% CPU use"), so that other jobs and the hypervisor's steal time on a shared machine do not count.
 
 Analysis part: the reference trajectory re-analysed with coarser frames (stride 2, 5), half the
 frames, half-width bins, the "initial" flow removal and the Green-Kubo estimator, each against the
@@ -84,11 +84,25 @@ def run_variant(preset: str, name: str, overrides: dict, out: Path) -> dict:
                         "--out", str(run / "analysis")], check=True, capture_output=True)
     timing = [json.loads((run / f"timing.{s}.json").read_text()) for s in STAGES]
     shear = timing[1]
-    return {"run": run, "cpu_s": sum(t["wall_s"] * t["ranks"] for t in timing),
+    return {"run": run, "cpu_s": engine_cpu_seconds(run), "wall_x_ranks_s": sum(t["wall_s"] * t["ranks"] for t in timing),
             "atom_steps_per_s": timing[2]["atom_steps_per_s"], "inertial_number": shear.get("inertial_number_wheel"),
             "pressure": shear.get("pressure"),
             "profile": pd.read_csv(run / "analysis" / "profile.csv"),
             "diffusivity": pd.read_csv(run / "analysis" / "diffusivity.csv")}
+
+
+def engine_cpu_seconds(run: Path) -> float:
+    """CPU seconds of the LAMMPS loops in a run, from LAMMPS's own accounting: sum over 'Loop time of T on
+    P procs' of T x P x the '% CPU use' that follows. Unlike wall time this does not grow when other
+    processes (or the hypervisor: steal time) share the cores."""
+    import re
+
+    total = 0.0
+    for stage in STAGES:
+        text = (run / f"log.{stage}.lammps").read_text(errors="replace")
+        for m in re.finditer(r"Loop time of ([\d.eE+-]+) on (\d+) procs[^\n]*\n(?:[^\n]*\n){0,3}?([\d.]+)% CPU use", text):
+            total += float(m.group(1)) * int(m.group(2)) * float(m.group(3)) / 100.0
+    return total
 
 
 def _rel_err(a: pd.DataFrame, ref: pd.DataFrame, col: str, bins=range(6)) -> float:
