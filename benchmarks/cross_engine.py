@@ -14,8 +14,10 @@ its own grains from the same seed), so agreement means |a - b| <= k sigma_comb w
 sigma_comb = sqrt(sigma_a^2 + sigma_b^2): for v_theta sigma is the standard error over grains, for
 D the bootstrap-over-grains 95% interval's half-width / 1.96. Printed: both profiles, the
 differences in units of sigma_comb, the fraction within 2 sigma, and each engine's throughput
-(atom-steps per second of its stages' loops, from the logs). Nothing is asserted; timings depend
-on the machine and on what else runs on it.
+(atom-steps per second of its stages' loops, from the logs); cross_engine.png draws them. The comparison
+itself (loading, z per bin, summary, throughput, the figure) is postproc.cross_engine, which
+`couette report --cross-engine` uses too. Nothing is asserted; timings depend on the machine and on
+what else runs on it.
 """
 from __future__ import annotations
 
@@ -29,7 +31,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-ENGINES = ("lammps", "liggghts")
+from postproc import cross_engine as xe
+from postproc.cross_engine import ENGINES, QUANTITIES, throughput
 # mid: between tiny (R_i = 8, 610 atoms) and small (R_i = 20, 3500 atoms): ~1000 atoms, 60 paper s of production,
 # at area fraction 0.82, where this cell stays jammed under shear (P ~ 70-80, I ~ 0.017 on both engines). At the
 # presets' 0.80 it unjams now and then (torque and pressure swing 10-100x, I at the steady verdict 0.07-0.3 on
@@ -104,13 +107,11 @@ def run_engine(name: str, engine: str, out: str, reuse: bool = False, seed: int 
 
 def stage_from_log(run_dir: Path, stage: str) -> dict:
     """A finished stage's steps, atoms and loop throughput (and the shear verdict) from its log."""
-    from inputs.engine import parse_log, steady_state
+    from inputs.engine import steady_state
 
-    text = (run_dir / f"log.{stage}.lammps").read_text()
-    loops = parse_log(text)["loops"]
-    steps, loop_s = sum(n for _, n, _ in loops), sum(s for s, _, _ in loops)
-    atoms = loops[-1][2]
-    rec = {"wall_s": None, "steps": steps, "atoms": atoms, "atom_steps_per_s": steps * atoms / loop_s if loop_s else None}
+    text = (run_dir / f"log.{stage}.lammps").read_text(errors="replace")
+    t = throughput(run_dir, (stage,))
+    rec = {"wall_s": None, "steps": t["steps"], "atoms": t["n_atoms"], "atom_steps_per_s": t["atom_steps_per_s"]}
     if stage == "shear":
         verdict = steady_state(text)
         scene = json.loads((run_dir / "scene.json").read_text())
@@ -118,20 +119,6 @@ def stage_from_log(run_dir: Path, stage: str) -> dict:
         rec.update(pressure=verdict["pressure"], revolutions=verdict["step"] / scene["derived"]["wheel_period"] * scene["derived"]["dt"],
                    inertial_number_wheel=c["drive"]["wheel_speed"] * (c["grains"]["density"] / verdict["pressure"]) ** 0.5)
     return rec
-
-
-def throughput(run_dir: Path) -> dict:
-    """Loop atom-steps per second over every stage's runs, from the logs (the engines' own 'Loop time' lines)."""
-    from inputs.engine import parse_log
-
-    steps = loop_s = 0.0
-    atoms = 0
-    for stage in ("prepare", "shear", "produce"):
-        for t, n, a in parse_log((run_dir / f"log.{stage}.lammps").read_text())["loops"]:
-            steps += n * a
-            loop_s += t
-            atoms = a
-    return {"atom_steps": steps, "loop_s": loop_s, "atom_steps_per_s": steps / loop_s if loop_s else None, "n_atoms": atoms}
 
 
 def analyze(run_dir: Path, n_boot: int) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -145,37 +132,21 @@ def analyze(run_dir: Path, n_boot: int) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 
 def compare(out: Path, n_boot: int) -> dict:
-    tabs = {e: analyze(out / e, n_boot) for e in ENGINES}
-    prof = {e: tabs[e][0].set_index("r_lo") for e in ENGINES}
-    diff = {e: tabs[e][1].set_index("r_lo") for e in ENGINES}
-    rows = []
-    for r_lo in sorted(set(prof["lammps"].index) & set(prof["liggghts"].index)):
-        row = {"r_lo": r_lo}
-        for e in ENGINES:
-            p = prof[e].loc[r_lo]
-            row[f"v_{e}"], row[f"v_err_{e}"] = p["v_theta"], p["v_theta_err"]
-            for comp in ("rr", "tt"):
-                if r_lo in diff[e].index:
-                    d = diff[e].loc[r_lo]
-                    row[f"D{comp}_{e}"] = d[f"D_{comp}"]
-                    row[f"D{comp}_err_{e}"] = (d[f"D_{comp}_hi"] - d[f"D_{comp}_lo"]) / (2 * 1.96)
-                else:
-                    row[f"D{comp}_{e}"] = row[f"D{comp}_err_{e}"] = np.nan
-        for q, err in (("v", "v_err"), ("Drr", "Drr_err"), ("Dtt", "Dtt_err")):
-            comb = np.hypot(row[f"{err}_lammps"], row[f"{err}_liggghts"])
-            row[f"{q}_sigma"] = comb
-            row[f"{q}_z"] = (row[f"{q}_liggghts"] - row[f"{q}_lammps"]) / comb if comb > 0 else np.nan
-        rows.append(row)
-    table = pd.DataFrame(rows)
+    """Analyse both engines' runs in OUT/lammps, OUT/liggghts; OUT/cross_engine.csv (postproc.cross_engine.compare)
+    and cross_engine.png; returns {table, summary}."""
+    for e in ENGINES:
+        analyze(out / e, n_boot)
+    table = xe.compare(xe.load(out / "lammps"), xe.load(out / "liggghts"))
     table.to_csv(out / "cross_engine.csv", index=False)
-    summary = {}
-    for q in ("v", "Drr", "Dtt"):
-        z = table[f"{q}_z"].to_numpy(dtype=float)
-        z = z[np.isfinite(z)]
-        summary[q] = {"bins": int(len(z)), "within_1sigma": int((np.abs(z) <= 1).sum()),
-                      "within_2sigma": int((np.abs(z) <= 2).sum()), "max_abs_z": float(np.abs(z).max()) if len(z) else None,
-                      "chi2_per_bin": float(np.mean(z ** 2)) if len(z) else None}
-    return {"table": table, "summary": summary}
+    try:
+        import matplotlib.pyplot as plt
+
+        fig = xe.figure(table)
+        fig.savefig(out / "cross_engine.png", dpi=110)
+        plt.close(fig)
+    except Exception as exc:  # noqa: BLE001 - the printed tables are the benchmark's output
+        print(f"cross_engine: no figure ({type(exc).__name__}: {exc})")
+    return {"table": table, "summary": xe.summary(table)}
 
 
 def _print(out: Path, result: dict) -> None:
@@ -190,7 +161,7 @@ def _print(out: Path, result: dict) -> None:
     print("\n z = (LIGGGHTS - LAMMPS) / sqrt(sigma_LAMMPS^2 + sigma_LIGGGHTS^2)")
     for q, s in result["summary"].items():
         print(f" {q:4s}: {s['within_1sigma']}/{s['bins']} bins within 1 sigma, {s['within_2sigma']}/{s['bins']} within 2 sigma, "
-              f"max |z| = {s['max_abs_z']:.2f}, mean z^2 = {s['chi2_per_bin']:.2f}")
+              f"max |z| = {s['max_abs_z']:.2f}, mean z^2 = {s['mean_z2']:.2f}")
     print("\n throughput (loop atom-steps/s from the engines' 'Loop time' lines, 1 rank each):")
     for e in ENGINES:
         run_dir = out / e
@@ -202,39 +173,24 @@ def _print(out: Path, result: dict) -> None:
               f"{st['shear']['revolutions']:.3f} rev, P = {st['shear']['pressure']:.4g}, I = {st['shear']['inertial_number_wheel']:.3g}")
 
 
-QUANTITIES = ("v", "Drr", "Dtt")
-
-
 def load(run_dir: Path, n_boot: int) -> pd.DataFrame:
-    """v, D_rr, D_tt and their 1-sigma errors per r bin of one run (analysed once, then read back)."""
+    """v, D_rr, D_tt and their 1-sigma errors per r bin of one run (analysed once, then read back; bins with a
+    missing value dropped)."""
     if not (run_dir / "analysis" / "diffusivity.csv").exists():
         analyze(run_dir, n_boot)
-    p = pd.read_csv(run_dir / "analysis" / "profile.csv").set_index("r_lo")
-    d = pd.read_csv(run_dir / "analysis" / "diffusivity.csv").set_index("r_lo")
-    out = pd.DataFrame({"v": p["v_theta"], "v_err": p["v_theta_err"]})
-    for comp in ("rr", "tt"):
-        out[f"D{comp}"] = d[f"D_{comp}"]
-        out[f"D{comp}_err"] = (d[f"D_{comp}_hi"] - d[f"D_{comp}_lo"]) / (2 * 1.96)
-    return out.dropna()
+    return xe.load(run_dir).dropna()
 
 
 def z_summary(a: pd.DataFrame, b: pd.DataFrame) -> dict:
-    """(b - a) / sqrt(err_a^2 + err_b^2) per common bin, summarised per quantity."""
-    idx = a.index.intersection(b.index)
-    res = {}
-    for q in QUANTITIES:
-        z = ((b.loc[idx, q] - a.loc[idx, q]) / np.hypot(a.loc[idx, f"{q}_err"], b.loc[idx, f"{q}_err"])).to_numpy(float)
-        z = z[np.isfinite(z)]
-        res[q] = {"bins": int(len(z)), "within_2sigma": int((np.abs(z) <= 2).sum()),
-                  "max_abs_z": float(np.abs(z).max()), "mean_z2": float(np.mean(z ** 2))}
-    return res
+    """(b - a) / sqrt(err_a^2 + err_b^2) per common bin, summarised per quantity (postproc.cross_engine.summary)."""
+    return xe.summary(xe.compare(a, b))
 
 
 def pooled(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     """Mean of two seeds with an error that includes their run-to-run scatter:
     sigma^2 = (err_a^2 + err_b^2) / 4 + ((a - b) / 2)^2."""
     idx = a.index.intersection(b.index)
-    out = pd.DataFrame(index=idx)
+    out = pd.DataFrame({"r_hi": a.loc[idx, "r_hi"]}, index=idx)
     for q in QUANTITIES:
         out[q] = (a.loc[idx, q] + b.loc[idx, q]) / 2
         out[f"{q}_err"] = np.sqrt((a.loc[idx, f"{q}_err"] ** 2 + b.loc[idx, f"{q}_err"] ** 2) / 4

@@ -9,6 +9,10 @@ Writes into DIR:
   figures/*.png  fig02_VvsR.png, ... (postproc.plots)
   numbers.csv    quantity, paper_value, simulated_value, ci_lo, ci_hi, units, where, note
   walk/<run>/    the random walk run with each main run's measured v(r) (msd.csv, diffusivity.csv, walk.json)
+  cross_engine_<run>.csv, figures/cross_engine_<run>.png
+                 with --cross-engine LAMMPS_RUN_DIR LIGGGHTS_RUN_DIR (repeatable): the section "Second engine:
+                 LAMMPS vs LIGGGHTS", v_theta(r), D_rr(r), D_tt(r) of both engines bin by bin with z per bin and
+                 each engine's loop throughput (postproc.cross_engine)
 
 Every run directory holds run.yaml, scene.json, traj.dcd, system.data, contacts.dump, timing.*.json and
 analysis/ (the tables of `couette analyze`). The first RUN_DIR is the main run (single-run figures);
@@ -761,7 +765,94 @@ def _md_escape(s: str) -> str:
     return str(s).replace("|", "\\|")
 
 
-def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, timings: dict) -> Path:
+def cross_engine_section(pairs, out: Path, dpi: int = 110) -> list:
+    """Compare each (LAMMPS run dir, LIGGGHTS run dir) pair (postproc.cross_engine.compare_pair), write
+    out/cross_engine_<run>.csv and out/figures/cross_engine_<run>.png; returns one record per pair (the
+    compare_pair dict plus name, csv, file, and error when the figure failed). A pair that cannot be read raises."""
+    import matplotlib.pyplot as plt
+
+    from . import cross_engine as xe
+
+    records, seen = [], set()
+    for a, b in pairs or []:
+        a, b = Path(a), Path(b)
+        for d in (a, b):
+            if not d.is_dir():
+                raise FileNotFoundError(f"--cross-engine: no such directory {d}")
+        rec = xe.compare_pair(a, b)
+        name = _run_name(a)
+        slug = re.sub(r"[^A-Za-z0-9_.~-]+", "_", name)
+        while slug in seen:
+            slug += "_"
+        seen.add(slug)
+        rec.update(name=name, twin=_run_name(b), csv=f"cross_engine_{slug}.csv", file=f"figures/cross_engine_{slug}.png")
+        rec["table"].to_csv(out / rec["csv"], index=False)
+        (out / "figures").mkdir(parents=True, exist_ok=True)
+        try:
+            fig = xe.figure(rec["table"], title=f"{name} (LAMMPS) vs {rec['twin']} (LIGGGHTS): error bars 1σ; "
+                                                f"z = (LIGGGHTS − LAMMPS) / √(σ_a² + σ_b²), grey bands |z| ≤ 1, 2")
+        except Exception as exc:  # noqa: BLE001 - the tables and numbers still go into the report
+            from . import plots
+
+            rec["error"] = f"figure failed: {type(exc).__name__}: {exc}"
+            fig = plots.placeholder(0, "cross-engine", rec["error"])
+        fig.savefig(out / rec["file"], dpi=dpi, bbox_inches="tight" if getattr(fig, "_couette_tight", True) else None)
+        plt.close(fig)
+        records.append(rec)
+    return records
+
+
+def _cross_engine_markdown(records: list) -> list:
+    """Lines of the report's "Second engine: LAMMPS vs LIGGGHTS" section."""
+    from . import cross_engine as xe
+
+    def z2(x):
+        return "—" if x is None else f"{x:.2f}"
+
+    def mega(x):
+        return "—" if not x else f"{x / 1e6:.3g}"
+
+    L = ["## Second engine: LAMMPS vs LIGGGHTS", "",
+         "The same scene (preset and overrides) rendered for LAMMPS and for LIGGGHTS 3.8.0 and analysed the same "
+         "way. The two runs are statistically independent (each engine packs its own grains from the same seed), "
+         "so per r bin z = (LIGGGHTS − LAMMPS) / √(σ_LAMMPS² + σ_LIGGGHTS²), σ the 1σ error: the standard error "
+         "over grains for v_θ, the bootstrap 95% CI half-width / 1.96 for D. Engines that agree have "
+         "|z| ≤ 1 in ~68% and |z| ≤ 2 in ~95% of the bins, mean z² ≈ 1. In this section's figures the error "
+         "bars are 1σ (not 95% CIs). Throughput: atom-steps per wall second over every stage's loops, from the "
+         "engines' own `Loop time` lines in log.*.lammps.", ""]
+    for rec in records:
+        L += [f"### `{rec['name']}` (LAMMPS) vs `{rec['twin']}` (LIGGGHTS)", "",
+              f"Per-bin values, errors and z: [{rec['csv']}]({rec['csv']}).", ""]
+        if rec["scene_differences"]:
+            L += [f"**The two scenes differ** beyond run.engine and run.ranks: "
+                  + ", ".join(f"`{k}`" for k in rec["scene_differences"]) + ".", ""]
+        L += ["| quantity | units | bins | within 1σ | within 2σ | max \\|z\\| | mean z² |", "|---|---|---|---|---|---|---|"]
+        for q, (label, units, _) in xe.QUANTITIES.items():
+            s = rec["summary"][q]
+            L.append(f"| {label} | {units} | {s['bins']} | {s['within_1sigma']} | {s['within_2sigma']} | "
+                     f"{z2(s['max_abs_z'])} | {z2(s['mean_z2'])} |")
+        L += ["", "| engine | run | ranks | atoms | loop steps | loop time (s) | M atom-steps/s | M atom-steps/s per rank |",
+              "|---|---|---|---|---|---|---|---|"]
+        per_rank = {}
+        for eng, run in (("lammps", rec["name"]), ("liggghts", rec["twin"])):
+            t = rec["throughput"][eng]
+            rate, ranks = t["atom_steps_per_s"], t["ranks"]
+            per_rank[eng] = rate / ranks if rate and ranks else None
+            L.append(f"| {xe.ENGINE_LABELS[eng]} | `{run}` | {_fmt(ranks)} | {_fmt(t['n_atoms'] or None)} | "
+                     f"{_fmt(t['steps'] or None)} | {_fmt(t['loop_s'] or None)} | {mega(rate)} | {mega(per_rank[eng])} |")
+        if per_rank["lammps"] and per_rank["liggghts"]:
+            L += ["", f"LIGGGHTS runs at {per_rank['liggghts'] / per_rank['lammps']:.2f}× LAMMPS's atom-steps/s per rank."]
+        missing = [xe.ENGINE_LABELS[e] for e in ("lammps", "liggghts") if not rec["throughput"][e]["stages"]]
+        if missing:
+            L += ["", f"No log.*.lammps in the {' and '.join(missing)} run: throughput not measured."]
+        if rec.get("error"):
+            L += ["", f"**Placeholder**: {rec['error']}"]
+        L += ["", f"![cross-engine {rec['name']}]({rec['file']})", ""]
+    return L
+
+
+def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, timings: dict,
+                   cross: list | None = None) -> Path:
     from . import plots
 
     L = ["# couette: simulated dense granular shear vs Utter & Behringer, PRE 69, 031308 (2004)", ""]
@@ -825,6 +916,8 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
             L.append("")
         L.append(f"![Fig. {f['number']} {f['label']}]({f['file']})")
         L.append("")
+    if cross:
+        L += _cross_engine_markdown(cross)
     L += ["## Timings", "", "| step | s |", "|---|---|"] + [f"| {k} | {v:.2f} |" for k, v in timings.items()]
     path = out / "report.md"
     path.write_text("\n".join(L) + "\n")
@@ -835,9 +928,10 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
 
 
 def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forces: bool = True,
-                 events: bool = True, seed: int = 0, figures=None, dpi: int = 110) -> dict:
+                 events: bool = True, seed: int = 0, figures=None, dpi: int = 110, cross_engine=None) -> dict:
     """Build DIR/report.md, DIR/figures/*.png, DIR/numbers.csv from run directories; returns a summary dict
-    (report, numbers, figures: the per-figure records, missing: [labels])."""
+    (report, numbers, figures: the per-figure records, missing: [labels], cross_engine: one record per
+    (LAMMPS run dir, LIGGGHTS run dir) pair given in cross_engine)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timings = {}
@@ -846,6 +940,12 @@ def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forc
     for i, r in enumerate(runs):
         r.tag = r.name if len(runs) == 1 or len(r.name) <= 16 else f"R{i + 1}"
     timings["load runs"] = time.perf_counter() - t
+    if cross_engine:
+        t = time.perf_counter()
+        cross = cross_engine_section(cross_engine, out, dpi=dpi)
+        timings["cross-engine comparison"] = time.perf_counter() - t
+    else:
+        cross = []
     main = runs[0]
     t = time.perf_counter()
     if walk:
@@ -877,9 +977,9 @@ def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forc
     numbers = numbers_table(runs, figures)
     numbers.to_csv(out / "numbers.csv", index=False)
     timings["numbers"] = time.perf_counter() - t
-    report = write_markdown(out, runs, figures, numbers, timings)
+    report = write_markdown(out, runs, figures, numbers, timings, cross=cross)
     return dict(report=str(report), numbers=str(out / "numbers.csv"), figures=figures,
-                missing=[f["label"] for f in figures if f["status"] == "placeholder"])
+                missing=[f["label"] for f in figures if f["status"] == "placeholder"], cross_engine=cross)
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -897,6 +997,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--figures", nargs="+", metavar="LABEL", help="draw only these figures (paper labels or numbers, "
                    "e.g. VvsR 5 levy); the numbers table is always complete")
     p.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
+    p.add_argument("--cross-engine", nargs=2, action="append", default=[], metavar=("LAMMPS_RUN_DIR", "LIGGGHTS_RUN_DIR"),
+                   help="a run and its LIGGGHTS twin (same scene), both analysed: the section 'Second engine: LAMMPS "
+                        "vs LIGGGHTS' compares v_θ(r), D_rr(r), D_θθ(r) bin by bin and the engines' throughput "
+                        "(repeatable)")
     p.set_defaults(func=run_report)
     return p
 
@@ -906,9 +1010,11 @@ def run_report(args) -> int:
     if args.walkers < 100:
         raise ValueError(f"--walkers must be >= 100, got {args.walkers}")
     res = build_report(args.runs, args.out, n_walkers=args.walkers, walk=not args.no_walk, forces=not args.no_forces,
-                       events=not args.no_events, seed=args.seed, figures=args.figures, dpi=args.dpi)
+                       events=not args.no_events, seed=args.seed, figures=args.figures, dpi=args.dpi,
+                       cross_engine=args.cross_engine)
     n = sum(f["status"] != "skipped" for f in res["figures"])
     print(f"couette report: {n - len(res['missing'])}/{n} figures drawn"
           + (f" (placeholders: {', '.join(res['missing'])})" if res["missing"] else "")
+          + (f"; cross-engine: {len(res['cross_engine'])} pair(s)" if res["cross_engine"] else "")
           + f"; {res['report']}, {res['numbers']}")
     return 0

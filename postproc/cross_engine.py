@@ -1,0 +1,215 @@
+"""The same scene on two DEM engines (LAMMPS and LIGGGHTS), compared bin by bin, and each engine's speed.
+
+Used by `couette report --cross-engine LAMMPS_RUN_DIR LIGGGHTS_RUN_DIR` and by benchmarks/cross_engine.py.
+
+Units: r = R - R_i in mean grain diameters d from the wheel surface (bins keyed by r_lo, r_hi); v_theta in
+d/s and D_rr, D_tt (D_θθ) in d^2/s, both on the paper's clock; every error is 1 sigma: for v_theta the
+standard error over grains (profile.csv v_theta_err), for D the bootstrap-over-grains 95% interval's
+half-width / 1.96 (diffusivity.csv D_*_lo, D_*_hi). The two engines' runs are statistically independent
+(each packs its own grains from the same seed), so per bin
+
+    z = (b - a) / sqrt(sigma_a^2 + sigma_b^2)        (dimensionless; a = LAMMPS, b = LIGGGHTS)
+
+and runs that agree have |z| <= 1 in ~68% and |z| <= 2 in ~95% of the bins, mean z^2 ~ 1.
+Throughput: atom-steps per second of wall time over the engines' own "Loop time of T on P procs for N
+steps with A atoms" lines in log.<stage>.lammps (both engines write that name), i.e. sum(N A) / sum(T).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+#: quantity key -> (label, units, column in the analysis tables)
+QUANTITIES = {"v": ("v_θ", "d/s", "v_theta"), "Drr": ("D_rr", "d²/s", "D_rr"), "Dtt": ("D_θθ", "d²/s", "D_tt")}
+STAGES = ("prepare", "shear", "produce")
+ENGINES = ("lammps", "liggghts")
+ENGINE_LABELS = {"lammps": "LAMMPS", "liggghts": "LIGGGHTS"}
+Z95 = 1.959964
+
+
+def load(run_dir) -> pd.DataFrame:
+    """One run's v_theta, D_rr, D_tt with 1-sigma errors per r bin, from RUN_DIR/analysis/{profile,diffusivity}.csv.
+
+    Index r_lo (d, rounded to 1e-9 so two runs' bins match); columns r_hi (d), v, v_err (d/s), Drr, Drr_err,
+    Dtt, Dtt_err (d^2/s). A bin of the profile without a diffusivity row has NaN D (it still counts for v)."""
+    adir = Path(run_dir) / "analysis"
+    for t in ("profile", "diffusivity"):
+        if not (adir / f"{t}.csv").exists():
+            raise FileNotFoundError(f"cross-engine: {adir} has no {t}.csv (run `couette analyze --config "
+                                    f"{Path(run_dir) / 'run.yaml'} --out {adir}` first)")
+    p = pd.read_csv(adir / "profile.csv")
+    d = pd.read_csv(adir / "diffusivity.csv")
+    p.index = p["r_lo"].astype(float).round(9)
+    d.index = d["r_lo"].astype(float).round(9)
+    out = pd.DataFrame({"r_hi": p["r_hi"].astype(float), "v": p["v_theta"].astype(float),
+                        "v_err": p["v_theta_err"].astype(float)})
+    out.index.name = "r_lo"
+    for q in ("Drr", "Dtt"):
+        col = QUANTITIES[q][2]
+        out[q] = d[col].reindex(out.index).astype(float)
+        out[f"{q}_err"] = ((d[f"{col}_hi"] - d[f"{col}_lo"]) / (2 * Z95)).reindex(out.index).astype(float)
+    return out
+
+
+def compare(a, b, names=ENGINES) -> pd.DataFrame:
+    """Per common r bin: both runs' values and 1-sigma errors, sigma = sqrt(err_a^2 + err_b^2) and z = (b - a)/sigma.
+
+    a, b: tables from load() or run directories. Columns r_lo, r_hi (d), then per quantity q in v, Drr, Dtt:
+    q_<name_a>, q_err_<name_a>, q_<name_b>, q_err_<name_b> (d/s or d^2/s), q_sigma (same units), q_z (NaN where
+    a value or an error is missing, or sigma = 0). Raises ValueError when the runs share no bin or bin widths differ."""
+    a = a if isinstance(a, pd.DataFrame) else load(a)
+    b = b if isinstance(b, pd.DataFrame) else load(b)
+    na, nb = names
+    idx = a.index.intersection(b.index).sort_values()
+    if not len(idx):
+        raise ValueError("cross-engine: the two runs share no r bin (different geometry or bin width?)")
+    if not np.allclose(a.loc[idx, "r_hi"], b.loc[idx, "r_hi"]):
+        raise ValueError("cross-engine: the two runs' r bins differ in width; analyse both with the same --bin-width")
+    t = pd.DataFrame({"r_lo": idx.to_numpy(float), "r_hi": a.loc[idx, "r_hi"].to_numpy(float)})
+    for q in QUANTITIES:
+        va, ea = a.loc[idx, q].to_numpy(float), a.loc[idx, f"{q}_err"].to_numpy(float)
+        vb, eb = b.loc[idx, q].to_numpy(float), b.loc[idx, f"{q}_err"].to_numpy(float)
+        sigma = np.hypot(ea, eb)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where(sigma > 0, (vb - va) / sigma, np.nan)
+        t[f"{q}_{na}"], t[f"{q}_err_{na}"], t[f"{q}_{nb}"], t[f"{q}_err_{nb}"] = va, ea, vb, eb
+        t[f"{q}_sigma"], t[f"{q}_z"] = sigma, z
+    return t
+
+
+def summary(table: pd.DataFrame) -> dict:
+    """Per quantity (v, Drr, Dtt): bins with a finite z, how many have |z| <= 1 and <= 2, max |z| and mean z^2
+    (None when no bin has a finite z)."""
+    res = {}
+    for q in QUANTITIES:
+        z = table[f"{q}_z"].to_numpy(float)
+        z = np.abs(z[np.isfinite(z)])
+        res[q] = {"bins": int(len(z)), "within_1sigma": int((z <= 1).sum()), "within_2sigma": int((z <= 2).sum()),
+                  "max_abs_z": float(z.max()) if len(z) else None, "mean_z2": float(np.mean(z ** 2)) if len(z) else None}
+    return res
+
+
+def throughput(run_dir, stages=STAGES) -> dict:
+    """Loop throughput of a run's stages from log.<stage>.lammps (the engines' 'Loop time' lines; logs absent are
+    skipped). Returns atom_steps (sum N A), loop_s (s, sum T), steps (sum N), n_atoms (last loop's A),
+    atom_steps_per_s (atom-steps per wall second; None without any loop) and stages (the logs read)."""
+    from inputs.engine import parse_log
+
+    steps = atom_steps = loop_s = 0.0
+    atoms, found = 0, []
+    for stage in stages:
+        log = Path(run_dir) / f"log.{stage}.lammps"
+        if not log.exists():
+            continue
+        found.append(stage)
+        for t, n, a in parse_log(log.read_text(errors="replace"))["loops"]:
+            steps += n
+            atom_steps += n * a
+            loop_s += t
+            atoms = a
+    return {"atom_steps": atom_steps, "loop_s": loop_s, "steps": int(steps), "n_atoms": atoms,
+            "atom_steps_per_s": atom_steps / loop_s if loop_s > 0 else None, "stages": found}
+
+
+def _scene(run_dir) -> dict:
+    f = Path(run_dir) / "scene.json"
+    return json.loads(f.read_text()).get("config", {}) if f.exists() else {}
+
+
+def engine_of(run_dir) -> str | None:
+    """The DEM engine a run directory was rendered for: scene.json run.engine, else run.yaml's engine, else None."""
+    eng = _scene(run_dir).get("run", {}).get("engine")
+    if eng is None and (Path(run_dir) / "run.yaml").exists():
+        import yaml
+
+        eng = (yaml.safe_load((Path(run_dir) / "run.yaml").read_text()) or {}).get("engine")
+    return eng
+
+
+def ranks_of(run_dir) -> int | None:
+    """MPI ranks of a run (scene.json run.ranks), None when unknown."""
+    r = _scene(run_dir).get("run", {}).get("ranks")
+    return int(r) if r is not None else None
+
+
+def scene_differences(a_dir, b_dir) -> list[str]:
+    """section.key of every scene value (scene.json config) that differs between two runs, except run.engine and
+    run.ranks (what a cross-engine pair changes on purpose); [] when either has no scene.json."""
+    a, b = _scene(a_dir), _scene(b_dir)
+    if not a or not b:
+        return []
+    out = []
+    for sec in sorted(set(a) | set(b)):
+        sa, sb = a.get(sec, {}), b.get(sec, {})
+        if not (isinstance(sa, dict) and isinstance(sb, dict)):
+            if sa != sb:
+                out.append(sec)
+            continue
+        out += [f"{sec}.{k}" for k in sorted(set(sa) | set(sb))
+                if sa.get(k) != sb.get(k) and f"{sec}.{k}" not in ("run.engine", "run.ranks")]
+    return out
+
+
+def compare_pair(lammps_dir, liggghts_dir) -> dict:
+    """A LAMMPS run and its LIGGGHTS twin: table (compare()), summary, throughput {engine: throughput() + ranks},
+    scene_differences. Raises ValueError when a directory's scene says the other engine (arguments swapped)."""
+    dirs = {"lammps": Path(lammps_dir), "liggghts": Path(liggghts_dir)}
+    for want, d in dirs.items():
+        got = engine_of(d)
+        if got is not None and got != want:
+            raise ValueError(f"cross-engine: {d} is a {got} run (its scene.json run.engine), given as the "
+                             f"{ENGINE_LABELS[want]} run; the order is LAMMPS_RUN_DIR LIGGGHTS_RUN_DIR")
+    table = compare(load(dirs["lammps"]), load(dirs["liggghts"]))
+    speed = {e: dict(throughput(d), ranks=ranks_of(d)) for e, d in dirs.items()}
+    return {"dirs": dirs, "table": table, "summary": summary(table), "throughput": speed,
+            "scene_differences": scene_differences(dirs["lammps"], dirs["liggghts"])}
+
+
+def figure(table: pd.DataFrame, names=ENGINES, title: str | None = None):
+    """v_theta(r), D_rr(r), D_tt(r) of both engines with 1-sigma error bars (top row, log y when every value is
+    positive) and z per r bin with the +-1, +-2 sigma bands (bottom row). Returns a matplotlib Figure."""
+    from . import plots  # noqa: F401  (Agg backend and the report's style)
+    import matplotlib.pyplot as plt
+
+    na, nb = names
+    colors = {na: "tab:blue", nb: "tab:orange"}
+    fig, ax = plt.subplots(2, 3, figsize=(13.5, 6.6), sharex=True, layout="constrained",
+                           gridspec_kw={"height_ratios": [2.2, 1.0]})
+    fig._couette_tight = False
+    r = 0.5 * (table["r_lo"].to_numpy(float) + table["r_hi"].to_numpy(float))
+    w = float(np.median(table["r_hi"] - table["r_lo"])) if len(table) else 1.0
+    for j, (q, (label, units, _)) in enumerate(QUANTITIES.items()):
+        top, bot = ax[0, j], ax[1, j]
+        positive = True
+        for k, n in enumerate((na, nb)):
+            y, e = table[f"{q}_{n}"].to_numpy(float), table[f"{q}_err_{n}"].to_numpy(float)
+            ok = np.isfinite(y)
+            positive &= bool(np.all(y[ok] > 0))
+            top.errorbar(r[ok] + (k - 0.5) * 0.12 * w, y[ok], yerr=np.nan_to_num(e[ok]), fmt="o-", ms=4, lw=1.2,
+                         capsize=2.5, color=colors[n], label=ENGINE_LABELS.get(n, n))
+        if positive:
+            top.set_yscale("log")
+        top.set_title(f"{label}(r)")
+        top.set_ylabel(f"{label} ({units})")
+        top.legend(loc="upper right")
+        z = table[f"{q}_z"].to_numpy(float)
+        ok = np.isfinite(z)
+        bot.axhspan(-2, 2, color="0.9", zorder=0)
+        bot.axhspan(-1, 1, color="0.78", zorder=0)
+        bot.axhline(0, color="0.3", lw=0.8)
+        bot.bar(r[ok], z[ok], width=0.6 * w, zorder=2,
+                color=["tab:green" if abs(v) <= 1 else "gold" if abs(v) <= 2 else "tab:red" for v in z[ok]])
+        zmax = max(3.0, float(np.abs(z[ok]).max()) * 1.15) if ok.any() else 3.0
+        bot.set_ylim(-zmax, zmax)
+        bot.set_ylabel("z (σ)")
+        bot.set_xlabel("r = R − R_i (d)")
+        n_ok = int(ok.sum())
+        bot.set_title(f"z per bin: {int((np.abs(z[ok]) <= 2).sum())}/{n_ok} within 2σ"
+                      + (f", max |z| = {np.abs(z[ok]).max():.2f}" if n_ok else ""), fontsize=9.5)
+    fig.suptitle(title or f"{ENGINE_LABELS.get(na, na)} vs {ENGINE_LABELS.get(nb, nb)}: error bars 1σ; "
+                 f"z = ({ENGINE_LABELS.get(nb, nb)} − {ENGINE_LABELS.get(na, na)}) / √(σ_a² + σ_b²), "
+                 "grey bands |z| ≤ 1, 2", fontsize=11.5)
+    return fig
