@@ -2,6 +2,7 @@
 #   snakemake --cores 2                          the small preset (the README's main job)
 #   snakemake --cores 2 --config runs='[tiny]'   any presets, by name
 #   snakemake --cores 2 --configfile workflow/sweeps.yaml   the paper's sweeps (Paramspace)
+#   snakemake --cores 2 --config runs='[tiny]' cross_engine='[tiny]'   tiny on LAMMPS and on LIGGGHTS, compared
 from snakemake.utils import min_version
 
 min_version("8.0")

@@ -4,6 +4,11 @@ runs: [small]
 # DEM engine for every run: lammps (default) or liggghts (Debian's LIGGGHTS 3.8.0, one rank; the cross-check)
 #   snakemake --cores 2 --config engine=liggghts runs='[tiny]'
 engine: lammps
+# Runs to repeat on the second engine: each listed run (a name in runs, or a sweep run <sweep>/<params>) runs
+# once more on LIGGGHTS (same preset and overrides, run.engine=liggghts, run.ranks=1) in results/<run>-liggghts/,
+# and the report compares the two ("Second engine: LAMMPS vs LIGGGHTS": v, D_rr, D_tt per bin, z, throughput):
+#   snakemake --cores 2 --config runs='[tiny]' cross_engine='[tiny]'
+cross_engine: []
 # Sweeps: named sets of runs, each a preset plus rows of overrides (section.key: value), expanded
 # with Snakemake's Paramspace into results/<sweep>/<params>/. Off by default; the paper's sweeps
 # (three rates, seeds, frame intervals) are in workflow/sweeps.yaml:

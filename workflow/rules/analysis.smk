@@ -2,7 +2,7 @@
 
 rule analyze:
     input:
-        traj=f"results/{{run}}/{TRAJ}",
+        traj=trajectory,  # traj.dcd or traj.dump, by the run's engine
         data="results/{run}/system.data",
         meta="results/{run}/run.yaml",
     output:

@@ -1,4 +1,5 @@
 # Shared helpers: config validation, the runs (presets and Paramspace sweeps), per-run numbers.
+import re
 import shlex
 import sys
 
@@ -29,13 +30,47 @@ for sweep, spec in config.get("sweeps", {}).items():
         row = space.instance({"params": pattern})
         RUN_SPECS[f"{sweep}/{pattern}"] = {"preset": spec["preset"],
                                            "set": [f"{full[k]}={v}" for k, v in row.items() if pd.notna(v)]}
+# DEM engine per run: `engine` for every run (lammps default), and each run named in `cross_engine` once more
+# on LIGGGHTS (same preset and overrides, one rank) as <run>-liggghts, its twin in results/<run>-liggghts/
 ENGINE = config.get("engine", "lammps")
-TRAJ = "traj.dump" if ENGINE == "liggghts" else "traj.dcd"
+TRAJ_NAMES = {"lammps": "traj.dcd", "liggghts": "traj.dump"}  # what each engine's produce stage writes
+TRAJ = TRAJ_NAMES[ENGINE]  # the trajectory of a run on the global engine
+CROSS_ENGINE = list(config.get("cross_engine", []))
+for run in CROSS_ENGINE:
+    if run not in RUN_SPECS:
+        raise ValueError(f"cross_engine: {run!r} is not a run of this workflow (runs: {config['runs']}"
+                         + (", and the sweeps' runs <sweep>/<params>" if SWEEPS else "")
+                         + f"); cross_engine lists runs to repeat on LIGGGHTS: add {run!r} to runs or drop it from cross_engine")
+if CROSS_ENGINE and ENGINE == "liggghts":
+    raise ValueError("cross_engine: with engine: liggghts every run is already a LIGGGHTS run; cross_engine repeats "
+                     "LAMMPS runs on LIGGGHTS (drop engine: liggghts, or cross_engine)")
 for spec in RUN_SPECS.values():
-    spec["set"] += [f"run.engine={ENGINE}"] + (["run.ranks=1"] if ENGINE == "liggghts" else [])
+    spec["engine"] = ENGINE
+# a cross-engine twin: LAMMPS run -> its LIGGGHTS run's name
+CROSS_PAIRS = {run: f"{run}-liggghts" for run in CROSS_ENGINE}
+for run, twin in CROSS_PAIRS.items():
+    if twin in RUN_SPECS:
+        raise ValueError(f"cross_engine: {run!r}'s LIGGGHTS twin {twin!r} is already a run of this workflow")
+    RUN_SPECS[twin] = {"preset": RUN_SPECS[run]["preset"], "set": list(RUN_SPECS[run]["set"]), "engine": "liggghts"}
+for spec in RUN_SPECS.values():
+    spec["set"] += [f"run.engine={spec['engine']}"] + (["run.ranks=1"] if spec["engine"] == "liggghts" else [])
 RUNS = list(RUN_SPECS)
+# the runs the report gets as runs (the twins come in pairs through --cross-engine)
+REPORT_RUNS = [run for run in RUNS if run not in CROSS_PAIRS.values()]
 # every run's scene is validated now, before any job starts: a bad value fails the whole workflow at once
 SCENES = {run: Scene(load_config(preset=s["preset"], overrides=parse_set(s["set"]))) for run, s in RUN_SPECS.items()}
+
+
+def runs_on(engine):
+    """A regex matching exactly the names of the runs on `engine` (for wildcard_constraints; matches nothing
+    when there are none)."""
+    names = sorted((r for r, spec in RUN_SPECS.items() if spec["engine"] == engine), key=len, reverse=True)
+    return "|".join(re.escape(r) for r in names) if names else "(?!)"
+
+
+def trajectory(wildcards):
+    """The production trajectory of the run: traj.dcd (LAMMPS) or traj.dump (LIGGGHTS)."""
+    return f"results/{wildcards.run}/{TRAJ_NAMES[RUN_SPECS[wildcards.run]['engine']]}"
 
 
 def ranks(wildcards):

@@ -1,4 +1,4 @@
-# Scene stages: render decks, then prepare -> shear -> produce in LAMMPS.
+# Scene stages: render decks, then prepare -> shear -> produce in LAMMPS (or LIGGGHTS: the run's engine).
 # `couette run` fails the job with LAMMPS's own ERROR line, and also when a stage ends early
 # with exit code 0 (fewer steps than asked) or loses grains. Production writes traj.partial.dcd
 # and restarts; a stopped production resumes from its newest restart (`run N upto`) when the
@@ -54,8 +54,10 @@ rule produce:
         "results/{run}/in.produce.lmp",
         "results/{run}/steady.restart",
     output:
-        traj=f"results/{{run}}/{TRAJ}",
+        traj="results/{run}/traj.dcd",
         restart="results/{run}/produced.restart",
+    wildcard_constraints:
+        run=runs_on("lammps"),
     threads: lambda wc: ranks(wc)
     resources:
         tasks=lambda wc: ranks(wc),
@@ -65,3 +67,13 @@ rule produce:
     shell:
         "{COUETTE} run results/{wildcards.run} --stage produce --ranks {resources.tasks} --launcher {resources.mpi} "
         "--force --resume-if-stopped > {log} 2>&1"
+
+
+# the same stage on LIGGGHTS (engine: liggghts, and the cross_engine twins <run>-liggghts): `couette run`
+# reads the engine from the run's scene; only the trajectory's name differs (a text dump, traj.dump)
+use rule produce as produce_liggghts with:
+    output:
+        traj="results/{run}/traj.dump",
+        restart="results/{run}/produced.restart",
+    wildcard_constraints:
+        run=runs_on("liggghts"),

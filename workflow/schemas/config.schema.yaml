@@ -12,6 +12,14 @@ properties:
     type: string
     enum: [lammps, liggghts]
     description: DEM engine for every run
+  cross_engine:
+    type: array
+    default: []
+    uniqueItems: true
+    items: {type: string, pattern: "^[A-Za-z0-9_.~/-]+$"}
+    description: >-
+      runs (names in runs, or sweep runs <sweep>/<params>) to run once more on LIGGGHTS, as <run>-liggghts;
+      that each is a run of the workflow is checked in workflow/rules/common.smk
   sweeps:
     type: object
     description: named sweeps, each a preset and rows of overrides

@@ -1,0 +1,288 @@
+"""The second engine in the workflow and the report: postproc.cross_engine on synthetic tables with known z,
+the `cross_engine` config key in Snakemake dry runs (no engine runs), and the report's section."""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from postproc import cross_engine as xe
+from postproc import report
+
+REPO = Path(__file__).resolve().parents[1]
+Z95 = 1.959964
+
+# synthetic truth: 5 common bins of 1 d; LIGGGHTS = LAMMPS + z * sqrt(err_a^2 + err_b^2), errors 3 and 4 -> sigma 5
+R_LO = np.arange(5.0)
+Z = {"v": np.array([0.5, -1.5, 2.5, 0.0, -0.9]),
+     "Drr": np.array([0.98, -0.999, 0.2, 3.0, -2.2]),  # the last bin has no D in the LIGGGHTS run: 4 bins compared
+     "Dtt": np.array([-0.3, 1.2, -1.9, 2.01, 0.7])}
+ERR = {"v": (0.03, 0.04), "Drr": (3e-4, 4e-4), "Dtt": (6e-4, 8e-4)}  # 1 sigma, LAMMPS and LIGGGHTS
+VALUE = {"v": np.array([1.0, 0.5, 0.25, 0.12, 0.06]), "Drr": np.array([8, 6, 4, 3, 2]) * 1e-3,
+         "Dtt": np.array([16, 12, 8, 6, 4]) * 1e-3}
+SIGMA = {q: float(np.hypot(*ERR[q])) for q in ERR}
+SCENE = {"geometry": {"wheel_radius": 8.0, "ring_radius": 14.0}, "drive": {"wheel_speed": 0.1},
+         "run": {"engine": "lammps", "ranks": 2}}
+# (loop s, steps, atoms) per stage; LIGGGHTS adds its 0-step 'run 0' loops and a ', finish time ...' tail
+LOOPS = {"lammps": {"prepare": [(2.0, 1000, 100)], "shear": [(3.0, 2000, 100), (1.0, 500, 100)],
+                    "produce": [(4.0, 2500, 100)]},
+         "liggghts": {"prepare": [(5.0, 1000, 100)], "shear": [(5e-7, 0, 100), (10.0, 3000, 100)],
+                      "produce": [(5e-7, 0, 100), (5.0, 2500, 100)]}}
+
+
+def _values(engine, q):
+    a = VALUE[q]
+    return a if engine == "lammps" else a + Z[q] * SIGMA[q]
+
+
+def fake_run(path: Path, engine: str, scene=None) -> Path:
+    """A run directory with what the comparison reads: analysis/{profile,diffusivity}.csv, log.*.lammps, scene.json;
+    plus run.yaml so that `couette report` accepts it as a run."""
+    k = 0 if engine == "lammps" else 1
+    a = path / "analysis"
+    a.mkdir(parents=True)
+    n_prof = 6 if engine == "liggghts" else 5  # an extra outer bin only LIGGGHTS has: not compared
+    r_lo = np.arange(float(n_prof))
+    v = np.r_[_values(engine, "v"), 0.03][:n_prof]
+    prof = pd.DataFrame({"r_lo": r_lo, "r_hi": r_lo + 1, "r_mid": r_lo + 0.5, "n": 40, "v_theta": v,
+                         "v_theta_err": ERR["v"][k], "shear_rate": np.r_[-np.diff(v), v[-1]], "resolvable": True,
+                         "r_mean": r_lo + 0.5, "n_samples": 400, "omega": v / 9.0, "shear_rate_polar": 0.1,
+                         "v_min_resolvable": 1e-4, "v_max_resolvable": 0.1})
+    prof.to_csv(a / "profile.csv", index=False)
+    n_d = 4 if engine == "liggghts" else 5
+    d = pd.DataFrame({"r_lo": R_LO[:n_d], "r_hi": R_LO[:n_d] + 1, "n": 40, "shear_rate": prof["shear_rate"][:n_d]})
+    for q, col in (("Drr", "D_rr"), ("Dtt", "D_tt")):
+        d[col] = _values(engine, q)[:n_d]
+        d[f"{col}_lo"] = d[col] - Z95 * ERR[q][k]
+        d[f"{col}_hi"] = d[col] + Z95 * ERR[q][k]
+    d["D_rt"], d["D_rt_lo"], d["D_rt_hi"] = -1e-4, -2e-4, 0.0
+    d.to_csv(a / "diffusivity.csv", index=False)
+    for stage, loops in LOOPS[engine].items():
+        tail = ", finish time Sun Dec 13 15:21:30 2026" if engine == "liggghts" else ""
+        (path / f"log.{stage}.lammps").write_text(
+            "LAMMPS (2 Aug 2023)\nStep Time Atoms\n0 0 100\n"
+            + "".join(f"Loop time of {t} on 1 procs for {n} steps with {at} atoms{tail}\n\nPerformance: x\n"
+                      for t, n, at in loops))
+    cfg = json.loads(json.dumps(scene or SCENE))
+    cfg["run"] = {"engine": engine, "ranks": 2 if engine == "lammps" else 1}
+    (path / "scene.json").write_text(json.dumps({"config": cfg, "derived": {}}))
+    (path / "run.yaml").write_text("trajectory: traj.dcd\ncenter: [0.0, 0.0]\nwheel_radius: 8.0\nframe_dt: 1.0\n"
+                                   + ("engine: liggghts\n" if engine == "liggghts" else ""))
+    return path
+
+
+@pytest.fixture
+def pair(tmp_path):
+    return (fake_run(tmp_path / "results" / "tiny", "lammps"),
+            fake_run(tmp_path / "results" / "tiny-liggghts", "liggghts"))
+
+
+# -- the comparison module, numbers ----------------------------------------------------------------------
+
+
+def test_load_gives_one_sigma_errors_per_bin(pair):
+    lam = xe.load(pair[0])
+    assert list(lam.index) == list(R_LO) and list(lam.r_hi) == list(R_LO + 1)
+    np.testing.assert_allclose(lam["v"], VALUE["v"])
+    np.testing.assert_allclose(lam["v_err"], ERR["v"][0])
+    np.testing.assert_allclose(lam["Drr_err"], ERR["Drr"][0], rtol=1e-9)  # 95% CI half-width / 1.96
+    np.testing.assert_allclose(lam["Dtt_err"], ERR["Dtt"][0], rtol=1e-9)
+    lig = xe.load(pair[1])
+    assert len(lig) == 6 and np.isnan(lig.loc[4.0, "Drr"]) and np.isfinite(lig.loc[4.0, "v"])
+
+
+def test_z_per_bin_and_summary_are_the_known_ones(pair):
+    t = xe.compare(xe.load(pair[0]), xe.load(pair[1]))
+    assert list(t.r_lo) == list(R_LO)  # the bins both runs have; LIGGGHTS's extra outer bin is left out
+    for q in Z:
+        expect, sigma = Z[q].copy(), np.full(5, SIGMA[q])
+        if q != "v":
+            expect[4] = sigma[4] = np.nan  # no D there in the LIGGGHTS run
+        np.testing.assert_allclose(t[f"{q}_sigma"], sigma, rtol=1e-9)
+        np.testing.assert_allclose(t[f"{q}_z"], expect, rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(t[f"{q}_lammps"], VALUE[q])
+    s = xe.summary(t)
+    assert s["v"] == {"bins": 5, "within_1sigma": 3, "within_2sigma": 4, "max_abs_z": pytest.approx(2.5),
+                      "mean_z2": pytest.approx(np.mean(Z["v"] ** 2))}
+    # |z| = 0.98, 0.999, 0.2, 3 (the last bin's -2.2 has no LIGGGHTS D): 3 is outside 2 sigma
+    assert s["Drr"] == {"bins": 4, "within_1sigma": 3, "within_2sigma": 3, "max_abs_z": pytest.approx(3.0),
+                        "mean_z2": pytest.approx(np.mean(Z["Drr"][:4] ** 2))}
+    assert (s["Dtt"]["bins"], s["Dtt"]["within_1sigma"], s["Dtt"]["within_2sigma"]) == (4, 1, 3)
+    assert s["Dtt"]["max_abs_z"] == pytest.approx(2.01)
+
+
+def test_throughput_from_loop_time_lines(pair):
+    lam, lig = xe.throughput(pair[0]), xe.throughput(pair[1])
+    # LAMMPS: (1000 + 2000 + 500 + 2500) steps x 100 atoms in 2 + 3 + 1 + 4 = 10 s
+    assert lam["atom_steps"] == 600_000 and lam["loop_s"] == pytest.approx(10.0) and lam["steps"] == 6000
+    assert lam["atom_steps_per_s"] == pytest.approx(60_000) and lam["n_atoms"] == 100
+    # LIGGGHTS: 6500 steps x 100 atoms in 20 s (its 0-step loops add nothing)
+    assert lig["atom_steps_per_s"] == pytest.approx(650_000 / (20 + 1e-6))
+    assert xe.throughput(pair[0], ("shear",))["atom_steps_per_s"] == pytest.approx(250_000 / 4.0)
+    (pair[0] / "log.produce.lammps").unlink()
+    assert xe.throughput(pair[0])["stages"] == ["prepare", "shear"]
+
+
+def test_pair_checks_engines_bins_and_scenes(pair, tmp_path):
+    rec = xe.compare_pair(*pair)
+    assert rec["scene_differences"] == []  # run.engine, run.ranks differ on purpose
+    assert rec["throughput"]["lammps"]["ranks"] == 2 and rec["throughput"]["liggghts"]["ranks"] == 1
+    with pytest.raises(ValueError, match="LAMMPS_RUN_DIR LIGGGHTS_RUN_DIR"):
+        xe.compare_pair(pair[1], pair[0])
+    other = fake_run(tmp_path / "other", "liggghts", scene=dict(SCENE, drive={"wheel_speed": 0.2}))
+    assert xe.compare_pair(pair[0], other)["scene_differences"] == ["drive.wheel_speed"]
+    wide = xe.load(pair[1])
+    wide["r_hi"] = wide.index + 2.0
+    with pytest.raises(ValueError, match="bin-width"):
+        xe.compare(xe.load(pair[0]), wide)
+
+
+def test_benchmark_uses_the_module():
+    """benchmarks/cross_engine.py keeps no copy of the comparison: its names are postproc.cross_engine's."""
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    try:
+        import cross_engine as bench
+    finally:
+        sys.path.remove(str(REPO / "benchmarks"))
+    assert bench.throughput is xe.throughput and bench.ENGINES == xe.ENGINES
+    a = pd.DataFrame({"r_hi": [1.0, 2.0], "v": [1.0, 2.0], "v_err": [0.3, 0.3], "Drr": [1.0, 1.0], "Drr_err": [0.1, 0.1],
+                      "Dtt": [1.0, 1.0], "Dtt_err": [0.1, 0.1]}, index=[0.0, 1.0])
+    b = a.assign(v=[1.0 + 0.5 * np.hypot(0.3, 0.3), 2.0])
+    assert bench.z_summary(a, b)["v"]["max_abs_z"] == pytest.approx(0.5)
+
+
+# -- the report's section ---------------------------------------------------------------------------------
+
+
+def test_report_renders_the_cross_engine_section(pair, tmp_path):
+    out = tmp_path / "rep"
+    p = report.argparse.ArgumentParser(prog="couette")
+    report.add_parser(p.add_subparsers(dest="command", required=True))
+    args = p.parse_args(["report", str(pair[0]), "--out", str(out), "--no-walk", "--no-forces", "--no-events",
+                         "--figures", "VvsR", "--dpi", "60", "--cross-engine", str(pair[0]), str(pair[1])])
+    assert args.func(args) == 0
+    md = (out / "report.md").read_text()
+    sec = md.split("## Second engine: LAMMPS vs LIGGGHTS", 1)[1].split("\n## ", 1)[0]
+    assert "### `tiny` (LAMMPS) vs `tiny-liggghts` (LIGGGHTS)" in sec
+    rows = {l.split("|")[1].strip(): [c.strip() for c in l.split("|")[2:-1]] for l in sec.splitlines() if l.startswith("| ")}
+    assert rows["v_θ"] == ["d/s", "5", "3", "4", "2.50", f"{np.mean(Z['v'] ** 2):.2f}"]
+    assert rows["D_rr"][:5] == ["d²/s", "4", "3", "3", "3.00"]
+    assert rows["LAMMPS"][:7] == ["`tiny`", "2", "100", "6,000", "10", "0.06", "0.03"]
+    assert rows["LIGGGHTS"][:3] == ["`tiny-liggghts`", "1", "100"] and rows["LIGGGHTS"][5] == "0.0325"
+    assert "LIGGGHTS runs at 1.08× LAMMPS's atom-steps/s per rank" in sec  # 0.0325 / 0.03
+    png = out / "figures" / "cross_engine_tiny.png"
+    assert f"]({png.relative_to(out)})" in sec and png.stat().st_size > 20_000
+    table = pd.read_csv(out / "cross_engine_tiny.csv")
+    np.testing.assert_allclose(table["v_z"], Z["v"], atol=1e-9)
+    assert md.index("## Second engine") < md.index("## Timings")
+
+
+def test_report_without_pairs_has_no_section_and_bad_pairs_fail(pair, tmp_path):
+    res = report.build_report([pair[0]], tmp_path / "a", walk=False, forces=False, events=False, figures=["VvsR"], dpi=50)
+    assert "Second engine" not in Path(res["report"]).read_text() and res["cross_engine"] == []
+    with pytest.raises(FileNotFoundError, match="no such directory"):
+        report.build_report([pair[0]], tmp_path / "b", walk=False, forces=False, events=False, figures=["VvsR"],
+                            cross_engine=[(pair[0], tmp_path / "nope")])
+    with pytest.raises(ValueError, match="tiny-liggghts is a liggghts run"):
+        report.build_report([pair[0]], tmp_path / "c", walk=False, forces=False, events=False, figures=["VvsR"],
+                            cross_engine=[(pair[1], pair[0])])
+
+
+# -- the workflow: dry runs and config validation ---------------------------------------------------------
+
+
+def _snakemake(workdir, *args):
+    exe = Path(sys.prefix) / "bin" / "snakemake"
+    cmd = [str(exe if exe.exists() else shutil.which("snakemake")), "-s", str(REPO / "Snakefile"),
+           "--directory", str(workdir), "--cores", "2", "-n", "-p", *args]
+    env = dict(os.environ, PATH=f"{Path(sys.prefix) / 'bin'}:{os.environ.get('PATH', '')}")
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+
+
+def _jobs(text):
+    """The dry run's jobs: [{rule, input, output, wildcards, shell}] from `snakemake -n -p` output."""
+    jobs = []
+    for line in text.splitlines():
+        m = re.match(r"^(?:local)?rule (\w+):", line)
+        if m:
+            jobs.append({"rule": m.group(1)})
+            continue
+        m = re.match(r"^\s+(input|output|wildcards): (.*)$", line)
+        if m and jobs:
+            jobs[-1][m.group(1)] = m.group(2)
+        elif line.startswith("Shell command: ") and jobs:
+            jobs[-1]["shell"] = line[len("Shell command: "):]
+    return jobs
+
+
+def test_dry_run_cross_engine_adds_the_liggghts_twin_and_the_pair_to_the_report(tmp_path):
+    proc = _snakemake(tmp_path, "--config", "runs=[tiny]", "cross_engine=[tiny]")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    jobs = _jobs(proc.stdout)
+    by = {}
+    for j in jobs:
+        by.setdefault((j["rule"], j.get("wildcards", "")), j)
+    render = by["render", "run=tiny-liggghts"]["shell"]
+    assert "render --preset tiny --set run.engine=liggghts --set run.ranks=1 --out results/tiny-liggghts " in render
+    assert "--set run.engine=lammps --out results/tiny " in by["render", "run=tiny"]["shell"]
+    # each run's production under its engine's rule and trajectory name; analysis reads that trajectory
+    twin = by["produce_liggghts", "run=tiny-liggghts"]
+    assert twin["output"].startswith("results/tiny-liggghts/traj.dump,") and "--stage produce --ranks 1" in twin["shell"]
+    assert by["produce", "run=tiny"]["output"].startswith("results/tiny/traj.dcd,")
+    assert ("produce", "run=tiny-liggghts") not in by and ("produce_liggghts", "run=tiny") not in by
+    assert by["analyze", "run=tiny-liggghts"]["input"].startswith("results/tiny-liggghts/traj.dump,")
+    assert by["analyze", "run=tiny"]["input"].startswith("results/tiny/traj.dcd,")
+    assert "traj.dcd" not in " ".join(j.get("output", "") + j.get("input", "") for j in jobs if "tiny-liggghts" in
+                                      j.get("wildcards", ""))
+    for stage in ("prepare", "shear"):  # the LAMMPS stages' conventions: threads = tasks = ranks, mpirun
+        assert "tasks=1, mpi=mpirun" in proc.stdout and f"--stage {stage} --ranks 1 --launcher mpirun" in by[
+            stage, "run=tiny-liggghts"]["shell"]
+    rep = next(j for j in jobs if j["rule"] == "report")
+    assert "report results/tiny --out results/report --cross-engine results/tiny results/tiny-liggghts >" in rep["shell"]
+    assert "results/tiny-liggghts/analysis/diffusivity.csv" in rep["input"] and "results/tiny/analysis/profile.csv" in rep["input"]
+
+
+def test_dry_run_global_engine_still_selects_liggghts_for_every_run(tmp_path):
+    proc = _snakemake(tmp_path, "--config", "runs=[tiny]", "engine=liggghts")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    jobs = _jobs(proc.stdout)
+    rules = [j["rule"] for j in jobs]
+    assert "produce_liggghts" in rules and "produce" not in rules and not any("liggghts" in j.get("wildcards", "")
+                                                                              for j in jobs)
+    assert next(j for j in jobs if j["rule"] == "analyze")["input"].startswith("results/tiny/traj.dump,")
+    assert "--cross-engine" not in next(j for j in jobs if j["rule"] == "report")["shell"]
+
+
+@pytest.mark.parametrize("config, words", [
+    (["runs=[tiny]", "cross_engine=[small]"], ["cross_engine: 'small' is not a run of this workflow", "runs: ['tiny']"]),
+    (["runs=[tiny]", "engine=liggghts", "cross_engine=[tiny]"], ["cross_engine: with engine: liggghts", "already"]),
+])
+def test_dry_run_rejects_a_cross_engine_run_that_is_not_a_lammps_run(tmp_path, config, words):
+    proc = _snakemake(tmp_path, "--config", *config)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode != 0
+    for w in words:
+        assert w in text, (w, text[-2000:])
+    assert not (tmp_path / "results").exists()
+
+
+def test_schema_types_cross_engine_and_defaults_it_to_empty():
+    from snakemake.exceptions import WorkflowError
+    from snakemake.utils import validate
+
+    schema = str(REPO / "workflow" / "schemas" / "config.schema.yaml")
+    base = {"runs": ["tiny"], "analysis": {"bin_width": 1.0, "fit_window": [5.0, 30.0], "flow_removal": "current"}}
+    cfg = json.loads(json.dumps(base))
+    validate(cfg, schema)
+    assert cfg["cross_engine"] == []
+    for bad, words in (("tiny", "is not of type 'array'"), (["tiny", "tiny"], "non-unique"),
+                       (["tiny; rm -rf /"], "does not match")):
+        with pytest.raises(WorkflowError) as err:
+            validate(dict(base, cross_engine=bad), schema)
+        assert "cross_engine" in str(err.value) and words in str(err.value), str(err.value)[:500]
