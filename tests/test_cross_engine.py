@@ -240,9 +240,10 @@ def test_dry_run_cross_engine_adds_the_liggghts_twin_and_the_pair_to_the_report(
     assert by["analyze", "run=tiny"]["input"].startswith("results/tiny/traj.dcd,")
     assert "traj.dcd" not in " ".join(j.get("output", "") + j.get("input", "") for j in jobs if "tiny-liggghts" in
                                       j.get("wildcards", ""))
-    for stage in ("prepare", "shear"):  # the LAMMPS stages' conventions: threads = tasks = ranks, mpirun
+    for stage in ("prepare", "shear"):  # LIGGGHTS stages under rules of their own, one rank, mpirun's conventions
         assert "tasks=1, mpi=mpirun" in proc.stdout and f"--stage {stage} --ranks 1 --launcher mpirun" in by[
-            stage, "run=tiny-liggghts"]["shell"]
+            f"{stage}_liggghts", "run=tiny-liggghts"]["shell"]
+        assert (stage, "run=tiny-liggghts") not in by and (f"{stage}_liggghts", "run=tiny") not in by
     rep = next(j for j in jobs if j["rule"] == "report")
     assert "report results/tiny --out results/report --cross-engine results/tiny results/tiny-liggghts >" in rep["shell"]
     assert "results/tiny-liggghts/analysis/diffusivity.csv" in rep["input"] and "results/tiny/analysis/profile.csv" in rep["input"]
@@ -253,7 +254,8 @@ def test_dry_run_global_engine_still_selects_liggghts_for_every_run(tmp_path):
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     jobs = _jobs(proc.stdout)
     rules = [j["rule"] for j in jobs]
-    assert "produce_liggghts" in rules and "produce" not in rules and not any("liggghts" in j.get("wildcards", "")
+    assert {"prepare_liggghts", "shear_liggghts", "produce_liggghts"} <= set(rules)
+    assert not {"prepare", "shear", "produce"} & set(rules) and not any("liggghts" in j.get("wildcards", "")
                                                                               for j in jobs)
     assert next(j for j in jobs if j["rule"] == "analyze")["input"].startswith("results/tiny/traj.dump,")
     assert "--cross-engine" not in next(j for j in jobs if j["rule"] == "report")["shell"]

@@ -100,6 +100,18 @@ def test_slurm_profile_takes_partition_and_account_from_environment(tmp_path):
         assert "--ranks 2 --launcher srun" in jobs[rule]["shell"]
 
 
+def test_slurm_profile_keeps_liggghts_twins_on_one_task_without_srun(tmp_path):
+    proc = _snakemake(tmp_path, "-n", "--profile", str(SLURM_PROFILE), "--config", "runs=[tiny]", "cross_engine=[tiny]")
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out[-4000:]
+    jobs = _job_blocks(out)
+    for rule in LAMMPS_RULES:  # the LAMMPS run: srun, >= 2 tasks
+        assert jobs[rule]["resources"]["mpi"] == "srun" and jobs[rule]["resources"]["tasks"] == "2", jobs[rule]
+        liggghts = jobs[f"{rule}_liggghts"]  # its LIGGGHTS twin: one rank, no srun (LIGGGHTS refuses > 1 here)
+        assert liggghts["resources"]["tasks"] == "1" and liggghts["resources"]["mpi"] == "mpirun", liggghts
+        assert "results/tiny-liggghts" in liggghts["shell"] and "--ranks 1 " in liggghts["shell"], liggghts["shell"]
+
+
 def test_default_profile_runs_locally_with_mpirun(tmp_path):
     proc = _snakemake(tmp_path, "-n", "--workflow-profile", str(DEFAULT_PROFILE), "--config", "runs=[small]")
     out = proc.stdout + proc.stderr

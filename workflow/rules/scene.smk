@@ -23,6 +23,8 @@ rule prepare:
     output:
         restart="results/{run}/prepared.restart",
         data="results/{run}/system.data",
+    wildcard_constraints:
+        run=runs_on("lammps"),
     threads: lambda wc: ranks(wc)
     resources:
         tasks=lambda wc: ranks(wc),
@@ -39,6 +41,8 @@ rule shear:
         "results/{run}/prepared.restart",
     output:
         "results/{run}/steady.restart",
+    wildcard_constraints:
+        run=runs_on("lammps"),
     threads: lambda wc: ranks(wc)
     resources:
         tasks=lambda wc: ranks(wc),
@@ -69,8 +73,20 @@ rule produce:
         "--force --resume-if-stopped > {log} 2>&1"
 
 
-# the same stage on LIGGGHTS (engine: liggghts, and the cross_engine twins <run>-liggghts): `couette run`
-# reads the engine from the run's scene; only the trajectory's name differs (a text dump, traj.dump)
+# the same stages on LIGGGHTS (engine: liggghts, and the cross_engine twins <run>-liggghts): `couette run`
+# reads the engine from the run's scene; the trajectory is a text dump (traj.dump). Rules of their own so
+# that a profile can tell them apart: LIGGGHTS runs on one rank, never as an MPI job (the SLURM
+# profile's srun and its 2-task minimum apply to the LAMMPS rules only).
+use rule prepare as prepare_liggghts with:
+    wildcard_constraints:
+        run=runs_on("liggghts"),
+
+
+use rule shear as shear_liggghts with:
+    wildcard_constraints:
+        run=runs_on("liggghts"),
+
+
 use rule produce as produce_liggghts with:
     output:
         traj="results/{run}/traj.dump",
