@@ -44,6 +44,7 @@ VARIANTS = {
     "dt=t_c/10": ({"time": {"dt_over_tc": 0.1}}, "time step"),
     "dt=t_c/20 (preset)": ({}, "time step"),
     "dt=t_c/100": ({"time": {"dt_over_tc": 0.01}}, "time step"),
+    "dt=t_c/100, preparation in steps": ({"time": {"dt_over_tc": 0.01}, "keep_steps": True}, "hard case"),
     "kn/4": ({"contact": {"kn": 2500.0}}, "stiffness"),
     "kn*4": ({"contact": {"kn": 40000.0}}, "stiffness"),
     "classic gran/hooke/history": ({"contact": {"pair_style": "classic"}}, "contact model"),
@@ -63,8 +64,27 @@ REFERENCE = "reference dt=t_c/50"
 def _merge(a: dict, b: dict) -> dict:
     out = {k: dict(v) for k, v in a.items()}
     for k, v in b.items():
-        out.setdefault(k, {}).update(v)
+        if isinstance(v, dict):
+            out.setdefault(k, {}).update(v)
+        else:
+            out[k] = v
     return out
+
+
+def same_preparation_time(preset: str, overrides: dict) -> dict:
+    """protocol.grow_steps / relax_steps are step counts: at another dt they would grow the grains over
+    another physical time (at t_c/100, 5x faster than the preset's t_c/20, the growth itself trips the
+    stability halt). Scale them with dt so that every time-step variant prepares over the same time;
+    the variant named "... preparation in steps" keeps the counts, to show that hard case."""
+    over = {k: dict(v) for k, v in overrides.items() if k != "keep_steps"}
+    if overrides.get("keep_steps") or "dt_over_tc" not in over.get("time", {}):
+        return over
+    base = load_config(preset)
+    f = base["time"]["dt_over_tc"] / over["time"]["dt_over_tc"]
+    p = over.setdefault("protocol", {})
+    for k in ("grow_steps", "relax_steps"):
+        p[k] = int(round(base["protocol"][k] * f))
+    return over
 
 
 def run_dir_name(name: str) -> str:
@@ -74,7 +94,7 @@ def run_dir_name(name: str) -> str:
 def run_variant(preset: str, name: str, overrides: dict, out: Path) -> dict:
     run = out / run_dir_name(name)
     if not (run / "analysis" / "diffusivity.csv").exists():
-        scene = Scene(load_config(preset, overrides=overrides))
+        scene = Scene(load_config(preset, overrides=same_preparation_time(preset, overrides)))
         write_run_dir(scene, run, force=True)
         for stage in STAGES:
             record = run_checked_stage(scene, run, stage, ranks=scene.config["run"]["ranks"], echo=False)
@@ -188,7 +208,11 @@ def main(argv=None) -> int:
 
     def one(name):
         print(f"running {name} ...", flush=True)
-        r = run_variant(args.preset, name, _merge(base, VARIANTS[name][0]), out)
+        try:
+            r = run_variant(args.preset, name, _merge(base, VARIANTS[name][0]), out)
+        except Exception as exc:  # a variant that fails is a result (the hard case), not the end of the benchmark
+            print(f"  FAILED {name}: {str(exc).splitlines()[0][:300]}", flush=True)
+            return {"failed": str(exc).splitlines()[0]}
         print(f"  done {name}: {r['cpu_s']:.0f} CPU s", flush=True)
         return r
 
@@ -197,7 +221,8 @@ def main(argv=None) -> int:
         results = dict(zip([n for n in names if n not in serial], pool.map(one, [n for n in names if n not in serial])))
     for n in serial:  # multi-rank variants alone: they need the cores to themselves
         results[n] = one(n)
-    results = {n: results[n] for n in names}
+    failed = {n: r["failed"] for n, r in results.items() if "failed" in r}
+    results = {n: results[n] for n in names if n not in failed}
     ref = results[REFERENCE]
     noise_v, noise_d = _noise(ref)
     rows = []
@@ -210,6 +235,9 @@ def main(argv=None) -> int:
                      "err_D_rr": _rel_err(res["diffusivity"], ref["diffusivity"], "D_rr"),
                      "noise_v": noise_v, "noise_D_rr": noise_d})
     table = pd.DataFrame(rows)
+    for n, why in failed.items():
+        print(f"variant {n!r} failed: {why}")
+    (out / "failed.json").write_text(json.dumps(failed, indent=1))
     seed_row = table[table.varies == "noise"]
     if len(seed_row):  # the measured run-to-run scatter is the honest noise floor when it exceeds the CI estimate
         table["noise_v"] = np.maximum(noise_v, float(seed_row.err_v.iloc[0]))

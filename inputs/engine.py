@@ -150,7 +150,9 @@ def _hint(error: str) -> str:
     """What a LAMMPS error usually means in this scene."""
     if "Lost atoms" in error or "Fix halt condition" in error or "keflow" in error:
         return (" -- the grains blew up: the time step is probably too large for the stiffness "
-                "(lower time.dt_over_tc or contact.kn), or the packing was created overlapping")
+                "(lower time.dt_over_tc or contact.kn), or the packing was created overlapping; in the prepare "
+                "stage also a growth too fast for the time step (protocol.grow_steps are steps: at a smaller "
+                "time.dt_over_tc the same steps grow the grains in less time, so raise grow_steps with it)")
     if "Out of range atoms" in error or "Non-numeric" in error or "nan" in error.lower():
         return " -- positions became NaN or infinite: the integration is unstable (lower time.dt_over_tc)"
     return ""
