@@ -116,6 +116,7 @@ class Progress:
     def __init__(self, stage: str, total: int | None, t0: float):
         self.stage, self.total, self.t0 = stage, total, t0
         self.first: int | None = None
+        self.last = 0
         self.next_pct = 10
 
     def update(self, line: str) -> str | None:
@@ -123,8 +124,12 @@ class Progress:
         if not self.total or len(parts) < 2 or not parts[0].isdigit():
             return None
         step = int(parts[0])
-        if self.first is None:
-            self.first = step
+        if self.first is None or step < self.last:  # first line, or the clock was reset (reset_timestep 0)
+            self.first = self.last = step
+            self.next_pct = 10
+            return None
+        self.last = step
+        if step > self.total:  # a thermo line before the stage's own clock starts (LIGGGHTS' `run 0`)
             return None
         pct = 100.0 * step / self.total
         if pct + 1e-9 < self.next_pct:

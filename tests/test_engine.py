@@ -84,6 +84,19 @@ def test_progress_lines_give_percent_and_eta():
     assert p.update("   520   610  0.1") is None  # at most one line per 10%
 
 
+def test_progress_survives_a_reset_timestep_after_a_restart():
+    """LIGGGHTS' produce deck runs 0 steps at the restart's step (546120), then resets the clock to 0:
+    progress must follow the new clock, not print 224% and then nothing."""
+    import time
+    from inputs.engine import Progress
+    p = Progress("produce", 1000, time.perf_counter())
+    assert p.update(" 546120  610  0.1") is None
+    assert p.update(" 546120  610  0.1") is None  # beyond the stage's total: the old clock
+    assert p.update("      0  610  0.1") is None  # reset_timestep 0: new origin
+    note = p.update("    300  610  0.1")
+    assert note is not None and note.startswith("couette: produce step 300/1000 (30%)"), note
+
+
 def test_time_step_too_large_is_detected_and_explained(tmp_path):
     scene = _quick(tmp_path)
     deck = tmp_path / "in.prepare.lmp"
