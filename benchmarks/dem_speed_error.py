@@ -88,7 +88,8 @@ def same_preparation_time(preset: str, overrides: dict) -> dict:
 
 
 def run_dir_name(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+    """A directory name for a variant; '*' and '/' map apart (kn*4 and kn/4 must not share a run)."""
+    return "".join(c if c.isalnum() or c in "-_." else ("x" if c == "*" else "_") for c in name)
 
 
 def run_variant(preset: str, name: str, overrides: dict, out: Path) -> dict:
