@@ -17,6 +17,43 @@ full analysis. Models (walkers against the grid solver) are benchmarks/bench_mod
 
 Prints markdown tables, writes table.csv, analysis_table.csv and speed_error.png. Never asserts on
 time: a benchmark, not a test.
+
+Measured 2026-12-13, tiny preset (472 grains), 100 s of production per run, one run each, on a shared
+2-core machine (CPU seconds from LAMMPS's own accounting; errors: rms over r < 6 d, relative to the
+t_c/50 reference; noise = the seed-2 run's error, 0.18 in v_θ and 0.23 in D_rr):
+
+| variant | CPU s | M atom-steps/CPU s | I | P | err v_θ | err D_rr |
+|---|---|---|---|---|---|---|
+| reference t_c/50 | 96 | 1.34 | 0.013 | 131 | 0 | 0 |
+| t_c/10 | 21 | 1.22 | 0.013 | 129 | 0.19 | 0.36 |
+| t_c/20 (preset) | 43 | 1.10 | 0.013 | 137 | 0.14 | 0.25 |
+| t_c/100 | 189 | 1.50 | 0.014 | 108 | 0.17 | 0.35 |
+| t_c/100, preparation in steps | failed: the stability halt at step 18000 (growth 5x faster in time) | | | | | |
+| kn/4 | 21 | 1.31 | 0.025 | 35.5 | 0.71 | 0.32 |
+| kn*4 | 69 | 3.17 | 0.006 | 582 | 0.20 | 0.26 |
+| classic gran/hooke/history | 17 | 6.80 | 0.012 | 150 | 0.33 | 0.30 |
+| hertz | 44 | 2.84 | 0.010 | 212 | 0.25 | 0.46 |
+| wheel speed /2 | 69 | 4.14 | 0.006 | 146 | 0.20 | 0.26 |
+| wheel speed *2 | 19 | 4.51 | 0.025 | 142 | 0.71 | 0.32 |
+| base friction 0.2 (gravity 0.02) | 64 | 2.50 | 0.012 | 162 | 0.96 | 0.45 |
+| rolling resistance 0.1 | 54 | 2.67 | 0.011 | 192 | 0.32 | 0.53 |
+| seed 2 (the noise) | 36 | 4.15 | 0.012 | 153 | 0.18 | 0.23 |
+| wider annulus (9 d) | 64 | 2.75 | 0.015 | 99 | 0.39 | 0.32 |
+| wheel radius 12 d | 51 | 2.83 | 0.016 | 92 | 1.25 | 0.35 |
+| 2 MPI ranks | 90 | 1.04 | 0.015 | 98 | 0.26 | 0.29 |
+
+(M atom-steps per CPU second is the produce stage's per wall second, so it varies with the load.)
+Read: every time step from t_c/100 to t_c/10 deviates from the reference as much as another seed does
+(t_c/100 by 0.17/0.35, t_c/10 by 0.19/0.36): at this run length the time step cannot be resolved, and no
+default was changed on that evidence. kn/4 and wheel speed *2 (and kn*4 and wheel speed /2) give the same
+numbers to every digit: with Hooke contacts and dt a fixed fraction of t_c they are the same dimensionless
+run, a check of the clock mapping. Rate (I = 0.025 against 0.013), system size, base friction, rolling
+resistance and Hertz change v_θ or D_rr by 1.5-5x the noise: they are not "nothing", and the presets
+keep base friction, rolling resistance and Hertz off as a modelling choice (the paper's quantities), not
+because they are negligible. The classic pair style runs 2.5x the atom-steps per second of pair granular.
+Analysis on the reference trajectory: every 2nd frame changes D_rr by 0.6%, every 5th by 6%, half the
+frames by 24%, half-width bins (pooled back) by 26%, the "initial" flow removal changes D_θθ by 51%, and
+Green-Kubo differs from the MSD slope by 16% in D_rr.
 """
 from __future__ import annotations
 
@@ -271,8 +308,8 @@ def main(argv=None) -> int:
         a.axhline(noise, color="k", ls="--", lw=1, label="noise: max(√2 σ/value, seed-2 error)")
         a.set_xscale("log"); a.set_yscale("log")
         a.set_xlabel("CPU time (s)"); a.set_ylabel(f"rms relative error of {label}, r < 6 d")
-        a.legend(fontsize=8)
-    fig.suptitle(f"DEM choices: speed against error ({args.preset} preset, {args.production_s:g} s production, reference {REFERENCE})")
+        a.legend(fontsize=8, loc="lower right", framealpha=0.9)
+    fig.suptitle(f"DEM choices: speed against error ({args.preset} preset, {args.production_s:g} s production; {REFERENCE})")
     fig.tight_layout()
     fig.savefig(out / "speed_error.png", dpi=130)
     print(f"\ntable: {out / 'table.csv'}; plot: {out / 'speed_error.png'}")
