@@ -44,8 +44,10 @@ t_c/50 reference; noise = the seed-2 run's error, 0.18 in v_θ and 0.23 in D_rr)
 
 (M atom-steps per CPU second is the produce stage's per wall second, so it varies with the load.)
 Read: every time step from t_c/100 to t_c/10 deviates from the reference as much as another seed does
-(t_c/100 by 0.17/0.35, t_c/10 by 0.19/0.36): at this run length the time step cannot be resolved, and no
-default was changed on that evidence. kn/4 and wheel speed *2 (and kn*4 and wheel speed /2) give the same
+(t_c/100 by 0.17/0.35, t_c/10 by 0.19/0.36): at this run length no time step in t_c/100 ... t_c/10 can be
+told from another, so the cheapest, t_c/10, became every preset's default (it was t_c/20 when this table
+was measured: rerunning it now scales the preparation from t_c/10). A longer or multi-seed run could
+still resolve a t_c/10 error below these 18% / 23% levels. kn/4 and wheel speed *2 (and kn*4 and wheel speed /2) give the same
 numbers to every digit: with Hooke contacts and dt a fixed fraction of t_c they are the same dimensionless
 run, a check of the clock mapping. Rate (I = 0.025 against 0.013), system size, base friction, rolling
 resistance and Hertz change v_θ or D_rr by 1.5-5x the noise: they are not "nothing", and the presets
