@@ -203,3 +203,32 @@ def test_mpi_startup_failure_needs_both_an_init_error_and_no_banner():
     assert mpi_startup_failed("Fatal error in PMPI_Init: Other MPI error\n")
     assert not mpi_startup_failed("LAMMPS (22 Jul 2025)\nFatal error in PMPI_Init\n")
     assert not mpi_startup_failed("ERROR: Unknown command: frobnicate\n")
+
+
+def test_softer_grains_are_a_faster_wheel_in_disguise(tmp_path):
+    """Hooke contacts with dt a fixed fraction of t_c: kn/4 doubles t_c, which is the same dimensionless run as
+    the wheel at twice the speed (V t_c / d equal). Factors of 2 and 4 are exact in binary, so the two
+    trajectories must agree to the last stored bit: a check of the contact time, dt, and the clock mapping
+    (frames at the same paper seconds)."""
+    import numpy as np
+
+    from postproc import io as pio
+
+    runs = {}
+    for name, over in (("soft", {"contact": {"kn": 2500.0}}), ("fast", {"drive": {"wheel_speed": 0.3}})):
+        cfg = json.loads(json.dumps(QUICK))
+        for k, v in over.items():
+            cfg.setdefault(k, {}).update(v)
+        scene = Scene(load_config("tiny", overrides=cfg))
+        d = tmp_path / name
+        write_run_dir(scene, d)
+        for stage in ("prepare", "shear", "produce"):
+            run_checked_stage(scene, d, stage, echo=False)
+        runs[name] = (scene, pio.read_tracks(str(d / "traj.dcd"), str(d / "system.data"), center=(0.0, 0.0),
+                                             wheel_radius=scene.config["geometry"]["wheel_radius"], frame_dt=1.0))
+    (s1, a), (s2, b) = runs["soft"], runs["fast"]
+    assert s1.dt == 2 * s2.dt and s1.production_steps == s2.production_steps
+    assert a.n_frames == b.n_frames >= 3
+    np.testing.assert_array_equal(a.r, b.r)
+    np.testing.assert_array_equal(a.theta, b.theta)
+    assert np.abs(a.theta[-1] - a.theta[0]).max() > 0  # grains moved
