@@ -34,7 +34,7 @@ def _analyzed_copy(src: Path, dst: Path) -> Path:
     for f in RUN_FILES:
         if (src / f).exists():
             os.symlink(src / f, dst / f)
-    cfg = analyze._load_config(str(dst / "run.yaml"))
+    cfg = pio.load_run_config(str(dst / "run.yaml"))
     tr = pio.read_tracks(cfg["trajectory"], cfg["topology"], center=cfg["center"], wheel_radius=cfg["wheel_radius"],
                          frame_dt=cfg["frame_dt"], diameter=cfg.get("diameter", 1.0), sense=cfg.get("sense", 1),
                          types=cfg.get("flow_types"))

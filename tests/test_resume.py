@@ -65,7 +65,11 @@ def test_killed_production_resumes_without_lost_or_duplicated_frames(tiny_run, t
     # afterwards granular restarts are not bit-exact: the flow continues with the same statistics
     flow = types <= 2
     steps = np.linalg.norm(np.diff(resumed[:, flow], axis=0), axis=2)
-    assert steps.max() < 1.0  # no jump between consecutive frames anywhere (a splice error would show)
+    full_steps = np.linalg.norm(np.diff(full[:, flow], axis=0), axis=2)
+    # no jump at the splice: the frames around it move no grain farther than the uninterrupted run's largest
+    # step (a rattler next to the wheel can move ~1 d in a frame), and nothing anywhere moves twice as far
+    assert steps[restart_frame - 1:restart_frame + 1].max() <= full_steps.max()
+    assert steps.max() < 2 * full_steps.max()
     def v_profile(pos):
         R = np.hypot(pos[..., 0], pos[..., 1]); th = np.unwrap(np.arctan2(pos[..., 1], pos[..., 0]), axis=0)
         v = np.diff(th, axis=0) * R[:-1]; r = R[:-1] - scene.config["geometry"]["wheel_radius"]
