@@ -17,6 +17,7 @@ steps with A atoms" lines in log.<stage>.lammps (both engines write that name), 
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -30,11 +31,14 @@ ENGINE_LABELS = {"lammps": "LAMMPS", "liggghts": "LIGGGHTS"}
 Z95 = 1.959964
 
 
-def load(run_dir) -> pd.DataFrame:
+def load(run_dir, time_blocks: int = 0) -> pd.DataFrame:
     """One run's v_theta, D_rr, D_tt with 1-sigma errors per r bin, from RUN_DIR/analysis/{profile,diffusivity}.csv.
 
     Index r_lo (d, rounded to 1e-9 so two runs' bins match); columns r_hi (d), v, v_err (d/s), Drr, Drr_err,
-    Dtt, Dtt_err (d^2/s). A bin of the profile without a diffusivity row has NaN D (it still counts for v)."""
+    Dtt, Dtt_err (d^2/s). A bin of the profile without a diffusivity row has NaN D (it still counts for v).
+    Errors over grains miss the time correlation and drift of a run; time_blocks >= 2 also measures each
+    quantity in that many contiguous time blocks of the trajectory (block_errors) and takes, per bin, the
+    larger of the two errors (column err_source says which)."""
     adir = Path(run_dir) / "analysis"
     for t in ("profile", "diffusivity"):
         if not (adir / f"{t}.csv").exists():
@@ -51,6 +55,57 @@ def load(run_dir) -> pd.DataFrame:
         col = QUANTITIES[q][2]
         out[q] = d[col].reindex(out.index).astype(float)
         out[f"{q}_err"] = ((d[f"{col}_hi"] - d[f"{col}_lo"]) / (2 * Z95)).reindex(out.index).astype(float)
+    if time_blocks >= 2:
+        blk = block_errors(run_dir, time_blocks).reindex(out.index)
+        for q in QUANTITIES:
+            b = blk[f"{q}_err"].to_numpy(float)
+            use = np.isfinite(b) & ~(b <= out[f"{q}_err"].to_numpy(float))
+            out[f"{q}_err_source"] = np.where(use, f"{time_blocks} time blocks", "over grains")
+            out[f"{q}_err"] = np.where(use, b, out[f"{q}_err"])
+    return out
+
+
+def block_errors(run_dir, n_blocks: int = 3) -> pd.DataFrame:
+    """Standard errors of v_theta (d/s), D_rr and D_tt (d^2/s) per r bin from n_blocks contiguous time blocks of
+    the run's trajectory: each block analysed on its own (same bins, the MSD fit window 5-30 s), error =
+    std(block values, ddof=1) / sqrt(blocks). Index r_lo; columns v_err, Drr_err, Dtt_err. Needs run.yaml and
+    the trajectory; blocks shorter than the fit window's end give NaN D errors."""
+    from . import diffusion as pdiff
+    from . import io as pio
+    from . import msd as pmsd
+    from . import profile as pprof
+    from .tracks import Tracks
+
+    run_dir = Path(run_dir)
+    cfg = pio.load_run_config(str(run_dir / "run.yaml"))
+    tr = pio.read_tracks(cfg["trajectory"], cfg.get("topology"), center=cfg["center"], wheel_radius=cfg["wheel_radius"],
+                         frame_dt=cfg["frame_dt"], diameter=cfg.get("diameter", 1.0), sense=cfg.get("sense", 1),
+                         types=cfg.get("flow_types"))
+    edges = pprof.bin_edges(tr.r, 1.0)
+    cuts = np.linspace(0, tr.n_frames, n_blocks + 1).astype(int)
+    vals = {q: [] for q in QUANTITIES}
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        blk = Tracks(r=tr.r[a:b], theta=tr.theta[a:b], wheel_radius=tr.wheel_radius, frame_dt=tr.frame_dt, ids=tr.ids,
+                     diameter=tr.diameter)
+        prof = pprof.velocity_profile(blk, edges=edges)
+        vals["v"].append(prof["v_theta"].to_numpy(float))
+        if (b - a - 1) * tr.frame_dt >= 30.0:
+            lag = int(np.ceil(30.0 / tr.frame_dt))
+            res = pmsd.compute_msd(blk, edges=edges, profile=prof, max_lag=lag, keep_lag=lag)
+            d = pdiff.diffusivity_table(res, (5.0, 30.0), prof, n_boot=0)
+            vals["Drr"].append(d["D_rr"].to_numpy(float))
+            vals["Dtt"].append(d["D_tt"].to_numpy(float))
+    out = pd.DataFrame(index=pd.Index(np.round(edges[:-1], 9), name="r_lo"))
+    for q, v in vals.items():
+        if len(v) >= 2:
+            a = np.vstack(v)
+            k = np.isfinite(a).sum(0)
+            with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # bins held by < 2 blocks: NaN, set below
+                e = np.nanstd(a, axis=0, ddof=1) / np.sqrt(k)
+            out[f"{q}_err"] = np.where(k >= 2, e, np.nan)
+        else:
+            out[f"{q}_err"] = np.nan
     return out
 
 
@@ -153,7 +208,7 @@ def scene_differences(a_dir, b_dir) -> list[str]:
     return out
 
 
-def compare_pair(lammps_dir, liggghts_dir) -> dict:
+def compare_pair(lammps_dir, liggghts_dir, time_blocks: int = 3) -> dict:
     """A LAMMPS run and its LIGGGHTS twin: table (compare()), summary, throughput {engine: throughput() + ranks},
     scene_differences. Raises ValueError when a directory's scene says the other engine (arguments swapped)."""
     dirs = {"lammps": Path(lammps_dir), "liggghts": Path(liggghts_dir)}
@@ -162,10 +217,18 @@ def compare_pair(lammps_dir, liggghts_dir) -> dict:
         if got is not None and got != want:
             raise ValueError(f"cross-engine: {d} is a {got} run (its scene.json run.engine), given as the "
                              f"{ENGINE_LABELS[want]} run; the order is LAMMPS_RUN_DIR LIGGGHTS_RUN_DIR")
-    table = compare(load(dirs["lammps"]), load(dirs["liggghts"]))
+    runs = {}
+    for e, d in dirs.items():  # errors from time blocks where the trajectory is at hand, else over grains only
+        try:
+            runs[e] = load(d, time_blocks=time_blocks)
+        except (FileNotFoundError, KeyError, ValueError):
+            runs[e] = load(d)
+    table = compare(runs["lammps"], runs["liggghts"])
+    blocks = {e: bool(time_blocks >= 2 and "v_err_source" in r) for e, r in runs.items()}
     speed = {e: dict(throughput(d), ranks=ranks_of(d)) for e, d in dirs.items()}
     return {"dirs": dirs, "table": table, "summary": summary(table), "throughput": speed,
-            "scene_differences": scene_differences(dirs["lammps"], dirs["liggghts"])}
+            "scene_differences": scene_differences(dirs["lammps"], dirs["liggghts"]),
+            "time_blocks": time_blocks if all(blocks.values()) else 0}
 
 
 def figure(table: pd.DataFrame, names=ENGINES, title: str | None = None):

@@ -6,10 +6,10 @@ step's midpoint radius (Eulerian average).
 """
 from __future__ import annotations
 
-import numpy as np
-import pandas as pd
 import warnings
 
+import numpy as np
+import pandas as pd
 from scipy.optimize import OptimizeWarning, curve_fit
 
 from .tracks import Tracks
@@ -99,7 +99,7 @@ def steps(tracks: Tracks):
 
 
 def velocity_profile(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
-                     pixels_per_d: float = 20.0) -> pd.DataFrame:
+                     pixels_per_d: float = 20.0, n_blocks: int = 4) -> pd.DataFrame:
     """Mean tangential velocity per bin of r, one row per bin (tidy).
 
     Columns: r_lo, r_hi, r_mid, r_mean (d); n (grains that contributed), n_samples (steps);
@@ -107,7 +107,10 @@ def velocity_profile(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray |
     the standard error over grains (each grain's time-mean in the bin); omega (rad/s) = <dtheta>/dt;
     shear_rate (1/s) = -dv_theta/dr (finite differences over non-empty bins);
     shear_rate_polar (1/s) = -R d(omega)/dR; v_min_resolvable, v_max_resolvable (d/s) and
-    resolvable = (1/N)(1/pixels_per_d)(d/dt) <= |v_theta| <= 0.1 d/dt (paper Eq. 9, N = frames).
+    resolvable = (1/N)(1/pixels_per_d)(d/dt) <= |v_theta| <= 0.1 d/dt (paper Eq. 9, N = frames);
+    v_theta_err_blocks (d/s), the standard error of the mean over n_blocks contiguous time blocks (it
+    includes the time correlation and any drift of the flow, which the over-grains error does not: use
+    the larger of the two to compare runs; NaN with fewer than 2 blocks holding the bin).
     Empty bins are NaN with n = 0.
     """
     if edges is None:
@@ -142,6 +145,7 @@ def velocity_profile(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray |
         var = np.maximum(m2 - m1 ** 2, 0.0) * ng / (ng - 1)
         err = np.sqrt(var / ng)
     err[ng < 2] = np.nan
+    err_blocks = _block_error(b, st["R_mid"] * st["dtheta"] / tracks.frame_dt, nb, n_blocks)
     empty = cnt == 0
     vmean[empty] = omean[empty] = rmean[empty] = np.nan
     r_mid = 0.5 * (edges[1:] + edges[:-1])
@@ -158,7 +162,30 @@ def velocity_profile(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray |
         r_lo=edges[:-1], r_hi=edges[1:], r_mid=r_mid, n=ng.astype(np.int64), v_theta=vmean,
         v_theta_err=err, shear_rate=shear, resolvable=resolvable, r_mean=rmean,
         n_samples=cnt.astype(np.int64), omega=omean, shear_rate_polar=shear_p,
-        v_min_resolvable=lo_v, v_max_resolvable=hi_v))
+        v_min_resolvable=lo_v, v_max_resolvable=hi_v, v_theta_err_blocks=err_blocks))
+
+
+def _block_error(b: np.ndarray, v: np.ndarray, nb: int, n_blocks: int) -> np.ndarray:
+    """Standard error (same units as v) of each bin's mean over n_blocks contiguous time blocks of steps.
+
+    b: (steps, grains) bin of each step (-1 outside); v: (steps, grains) values. Each block's bin mean
+    weighs its steps; the error is std(block means, ddof=1) / sqrt(blocks holding the bin)."""
+    T = b.shape[0]
+    if n_blocks < 2 or T < n_blocks:
+        return np.full(nb, np.nan)
+    blk = np.minimum(np.arange(T) * n_blocks // T, n_blocks - 1)[:, None]
+    ok = b >= 0
+    key = (np.broadcast_to(blk, b.shape) * nb + b)[ok]
+    cnt = np.bincount(key, minlength=n_blocks * nb).reshape(n_blocks, nb)
+    tot = np.bincount(key, np.where(ok, v, 0.0)[ok], minlength=n_blocks * nb).reshape(n_blocks, nb)
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # bins held by < 2 blocks: NaN, set below
+        means = np.where(cnt > 0, tot / cnt, np.nan)
+        k = np.isfinite(means).sum(0)
+        err = np.nanstd(means, axis=0, ddof=1) / np.sqrt(k) if k.max() >= 2 else np.full(nb, np.nan)
+    err = np.asarray(err, dtype=np.float64)
+    err[k < 2] = np.nan
+    return err
 
 
 def omega_interpolator(profile: pd.DataFrame):

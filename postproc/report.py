@@ -823,6 +823,10 @@ def _cross_engine_markdown(records: list) -> list:
     for rec in records:
         L += [f"### `{rec['name']}` (LAMMPS) vs `{rec['twin']}` (LIGGGHTS)", "",
               f"Per-bin values, errors and z: [{rec['csv']}]({rec['csv']}).", ""]
+        if rec.get("time_blocks"):
+            L += [f"Errors here are per bin the larger of the over-grains error and the standard error over "
+                  f"{rec['time_blocks']} contiguous time blocks of each run (each block analysed on its own): the "
+                  "over-grains errors miss the time correlation and drift of a run.", ""]
         if rec["scene_differences"]:
             L += [f"**The two scenes differ** beyond run.engine and run.ranks: "
                   + ", ".join(f"`{k}`" for k in rec["scene_differences"]) + ".", ""]

@@ -288,3 +288,45 @@ def test_schema_types_cross_engine_and_defaults_it_to_empty():
         with pytest.raises(WorkflowError) as err:
             validate(dict(base, cross_engine=bad), schema)
         assert "cross_engine" in str(err.value) and words in str(err.value), str(err.value)[:500]
+
+
+def _csv_run(path: Path, slowdown: float, seed: int) -> Path:
+    """A run dir with a trackpy-style CSV trajectory (120 frames of 1 s) of a uniform flow (0.05 d/s) that slows
+    by `slowdown` (relative) over the run, its run.yaml and its analysis tables."""
+    from postproc import analyze as pan
+    from postproc import io as pio
+    from postproc import synthetic
+
+    tr = synthetic.random_walk(n_grains=150, n_frames=120, frame_dt=1.0, D=[[2e-3, 0.0], [0.0, 4e-3]], wheel_radius=20.0,
+                               r_range=(1.0, 4.0), v_profile=lambda r: 0.05 + 0.0 * r, seed=seed)
+    slow = 1.0 - slowdown * np.linspace(0.0, 1.0, tr.n_frames)[:, None]
+    th = tr.theta[:1] + np.cumsum(np.r_[np.zeros((1, tr.n_grains)), np.diff(tr.theta, axis=0) * slow[1:]], axis=0)
+    R = tr.r + 20.0
+    path.mkdir(parents=True)
+    frames, grains = np.meshgrid(np.arange(tr.n_frames), np.arange(tr.n_grains), indexing="ij")
+    pd.DataFrame({"frame": frames.ravel(), "particle": grains.ravel(), "x": (R * np.cos(th)).ravel(),
+                  "y": (R * np.sin(th)).ravel()}).to_csv(path / "tracks.csv", index=False)
+    (path / "run.yaml").write_text("trajectory: tracks.csv\ncenter: [0.0, 0.0]\nwheel_radius: 20.0\nframe_dt: 1.0\n")
+    cfg = pio.load_run_config(str(path / "run.yaml"))
+    tracks = pio.read_tracks(cfg["trajectory"], center=cfg["center"], wheel_radius=20.0, frame_dt=1.0)
+    pan.analyze(tracks, str(path / "analysis"), n_boot=50)
+    return path
+
+
+def test_time_block_errors_catch_a_drifting_run(tmp_path):
+    """A run whose flow slows by 80% while it is recorded: over grains its v_theta error is small, the block
+    error is not, and load(time_blocks=3) takes the larger; a steady run keeps errors of the same size."""
+    drift = _csv_run(tmp_path / "drift", slowdown=0.8, seed=1)
+    steady = _csv_run(tmp_path / "steady", slowdown=0.0, seed=2)
+    plain, blocked = xe.load(drift), xe.load(drift, time_blocks=3)
+    b = xe.block_errors(drift, 3)
+    r0 = 2.0
+    assert b.loc[r0, "v_err"] > 2 * plain.loc[r0, "v_err"]  # the drift shows in the blocks, much less over grains
+    assert blocked.loc[r0, "v_err"] == pytest.approx(b.loc[r0, "v_err"])
+    assert blocked.loc[r0, "v_err_source"] == "3 time blocks"
+    fin = np.isfinite(plain["v_err"])
+    assert np.all(blocked.loc[fin, "v_err"] >= plain.loc[fin, "v_err"] - 1e-15)  # never smaller than over grains
+    assert np.isfinite(b.loc[[1.0, 2.0, 3.0], "Drr_err"]).all()  # 40-frame blocks outlast the 30 s fit window
+    sb, sp = xe.block_errors(steady, 3), xe.load(steady)
+    ratio = (sb["v_err"] / sp["v_err"]).loc[[1.0, 2.0, 3.0]]
+    assert (ratio < 3).all(), ratio  # no drift: the two error estimates are alike

@@ -87,3 +87,24 @@ def test_error_is_standard_error_over_grains():
 def test_bin_width_checked():
     with pytest.raises(ValueError, match="bin_width"):
         pp.bin_edges(np.array([1.0]), 0.0)
+
+
+def test_block_error_sees_a_drift_the_over_grains_error_misses():
+    """A flow that slows down during the run: each grain's time mean is alike, so the error over grains is
+    tiny, but the four time blocks differ, and the block error must show it (and match its formula)."""
+    T, G = 401, 200
+    rng = np.random.default_rng(0)
+    r = rng.uniform(0.2, 0.8, G)[None, :].repeat(T, 0)  # every grain in bin 0, fixed r
+    R = 10.0 + r
+    v = np.linspace(0.2, 0.1, T - 1)[:, None] * np.ones(G)[None, :]  # d/s, slowing from 0.2 to 0.1
+    theta = np.zeros((T, G))
+    theta[1:] = np.cumsum(v / R[1:], axis=0)  # dt = 1 s
+    tr = Tracks(r=r, theta=theta, wheel_radius=10.0, frame_dt=1.0, ids=np.arange(G), diameter=np.ones(G))
+    p = pp.velocity_profile(tr, edges=np.array([0.0, 1.0]), n_blocks=4)
+    assert p.v_theta[0] == pytest.approx(0.15, rel=1e-6)
+    assert p.v_theta_err[0] < 1e-6  # the grains agree with each other
+    means = [v[i * 100:(i + 1) * 100].mean() for i in range(4)]
+    assert p.v_theta_err_blocks[0] == pytest.approx(np.std(means, ddof=1) / 2, rel=1e-6)
+    assert p.v_theta_err_blocks[0] > 0.01
+    one = pp.velocity_profile(tr, edges=np.array([0.0, 1.0]), n_blocks=1)
+    assert np.isnan(one.v_theta_err_blocks[0])
