@@ -136,7 +136,8 @@ def compare(out: Path, n_boot: int) -> dict:
     and cross_engine.png; returns {table, summary}."""
     for e in ENGINES:
         analyze(out / e, n_boot)
-    table = xe.compare(xe.load(out / "lammps"), xe.load(out / "liggghts"))
+    # errors: per bin the larger of over-grains and 3-time-block errors (over grains alone miss time correlation)
+    table = xe.compare(xe.load(out / "lammps", time_blocks=3), xe.load(out / "liggghts", time_blocks=3))
     table.to_csv(out / "cross_engine.csv", index=False)
     try:
         import matplotlib.pyplot as plt
