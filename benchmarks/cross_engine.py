@@ -116,6 +116,9 @@ def stage_from_log(run_dir: Path, stage: str) -> dict:
         verdict = steady_state(text)
         scene = json.loads((run_dir / "scene.json").read_text())
         c = scene["config"]
+        if "pressure" not in verdict:  # not steady by the cap: the last torque-file row's pressure
+            rows = [ln.split() for ln in (run_dir / "torque_shear.dat").read_text().splitlines() if not ln.startswith("#")]
+            verdict["pressure"] = float(rows[-1][2])
         rec.update(pressure=verdict["pressure"], revolutions=verdict["step"] / scene["derived"]["wheel_period"] * scene["derived"]["dt"],
                    inertial_number_wheel=c["drive"]["wheel_speed"] * (c["grains"]["density"] / verdict["pressure"]) ** 0.5)
     return rec
