@@ -226,7 +226,11 @@ def _startup_line(screen_text: str) -> str:
 
 def _launch(cmd: list[str], run_dir: Path, echo: bool, progress: "Progress") -> tuple[int, str]:
     """Run the engine, echoing its screen and progress lines; returns (exit code, screen text)."""
-    proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
+    # one thread per MPI rank: the decks use no OpenMP styles, but LAMMPS starts OMP_NUM_THREADS threads per
+    # rank, and Snakemake sets that to the rule's threads (= ranks): 2 ranks x 2 threads on 2 cores
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace",
+                            env=env)
     screen = []
     assert proc.stdout is not None
     for line in proc.stdout:

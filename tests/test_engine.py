@@ -168,6 +168,8 @@ if sys.argv[2] == "error":
     print("ERROR: Invalid fix style (src/modify.cpp:906)")
     sys.exit(1)
 log = sys.argv[sys.argv.index("-log") + 1]
+import os
+pathlib.Path("omp").write_text(os.environ.get("OMP_NUM_THREADS", "unset"))
 pathlib.Path(log).write_text("LAMMPS (fake engine)\nTotal wall time: 0:00:00\n")
 '''
 
@@ -188,9 +190,11 @@ def test_mpi_startup_failures_are_retried_but_engine_errors_are_not(tmp_path, mo
     (tmp_path / "in.produce.lmp").write_text("# fake deck\n")
     monkeypatch.setattr(engine, "lammps_command", lambda *a, **k: [sys.executable, str(script), str(failures), mode])
     monkeypatch.setattr(engine.time, "sleep", lambda s: None)
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")  # what Snakemake sets for a 2-thread rule
     if ok:
         res = run_stage(tmp_path, "produce", echo=False)
         assert res.log.read_text().startswith("LAMMPS (fake engine)")
+        assert (tmp_path / "omp").read_text() == "1"  # one thread per MPI rank, whatever the caller had
     else:
         with pytest.raises(LammpsError, match="UCX ERROR invalid bandwidth" if mode == "run" else "Invalid fix style"):
             run_stage(tmp_path, "produce", echo=False)
