@@ -4,8 +4,8 @@
     python benchmarks/cross_engine.py --scene small --out /tmp/xs   # the small preset (~30 CPU-min per engine)
     python benchmarks/cross_engine.py --out /tmp/xeng --analyze-only  # re-analyse finished runs
     python benchmarks/cross_engine.py --out /tmp/xeng2 --seed 777     # a second seed, then
-    python benchmarks/cross_engine.py --out /tmp/xeng --analyze-only --scatter /tmp/xeng2
-        # same-engine seed-to-seed differences next to the cross-engine ones, and seed-pooled profiles
+    python benchmarks/cross_engine.py --out /tmp/xeng --analyze-only --scatter /tmp/xeng2 [/tmp/xeng3 ...]
+        # same-engine seed-to-seed differences next to the cross-engine ones, and the seed ensembles compared
 
 Each engine renders the same engine-neutral scene (inputs.scene) with the same material, runs
 prepare -> shear -> produce on one rank (both engines at once with --jobs 2), and is analysed by
@@ -185,49 +185,48 @@ def load(run_dir: Path, n_boot: int) -> pd.DataFrame:
     return xe.load(run_dir).dropna()
 
 
-def z_summary(a: pd.DataFrame, b: pd.DataFrame) -> dict:
-    """(b - a) / sqrt(err_a^2 + err_b^2) per common bin, summarised per quantity (postproc.cross_engine.summary)."""
-    return xe.summary(xe.compare(a, b))
-
-
-def pooled(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
-    """Mean of two seeds with an error that includes their run-to-run scatter:
-    sigma^2 = (err_a^2 + err_b^2) / 4 + ((a - b) / 2)^2."""
-    idx = a.index.intersection(b.index)
-    out = pd.DataFrame({"r_hi": a.loc[idx, "r_hi"]}, index=idx)
-    for q in QUANTITIES:
-        out[q] = (a.loc[idx, q] + b.loc[idx, q]) / 2
-        out[f"{q}_err"] = np.sqrt((a.loc[idx, f"{q}_err"] ** 2 + b.loc[idx, f"{q}_err"] ** 2) / 4
-                                  + ((a.loc[idx, q] - b.loc[idx, q]) / 2) ** 2)
-    return out
-
-
-def scatter_report(out: Path, other: Path, n_boot: int) -> dict:
-    """Same-engine (seed vs seed) against cross-engine differences, and the engines' seed-pooled profiles."""
-    runs = {(e, s): load(d / e, n_boot) for e in ENGINES for s, d in (("A", out), ("B", other))}
-    pairs = {
-        "lammps A vs lammps B (same engine, other seed)": (runs["lammps", "A"], runs["lammps", "B"]),
-        "liggghts A vs liggghts B (same engine, other seed)": (runs["liggghts", "A"], runs["liggghts", "B"]),
-        "lammps A vs liggghts A (cross engine)": (runs["lammps", "A"], runs["liggghts", "A"]),
-        "lammps B vs liggghts B (cross engine)": (runs["lammps", "B"], runs["liggghts", "B"]),
-    }
-    report = {name: z_summary(a, b) for name, (a, b) in pairs.items()}
-    pool = {e: pooled(runs[e, "A"], runs[e, "B"]) for e in ENGINES}
-    report["pooled lammps vs pooled liggghts (errors include run-to-run scatter)"] = z_summary(pool["lammps"], pool["liggghts"])
+def scatter_report(out: Path, others: list, n_boot: int) -> dict:
+    """Seeds of the same scene in OUT and OTHERS (each with lammps/ and liggghts/): the same-engine seed-to-seed
+    z next to the cross-engine z of each pair, then the engines' seed ensembles compared
+    (postproc.cross_engine.compare_ensembles: mean over seeds, error of the mean from the run-to-run scatter)."""
+    dirs = [out] + [Path(o) for o in others]
+    runs = {(e, i): load(d / e, n_boot) for e in ENGINES for i, d in enumerate(dirs)}
+    report = {}
+    for e in ENGINES:
+        for i in range(1, len(dirs)):
+            report[f"{e} {dirs[0].name} vs {e} {dirs[i].name} (same engine, other seed)"] = xe.summary(
+                xe.compare(runs[e, 0], runs[e, i], names=("a", "b")))
+    for i, d in enumerate(dirs):
+        report[f"lammps {d.name} vs liggghts {d.name} (cross engine)"] = xe.summary(xe.compare(runs["lammps", i],
+                                                                                                runs["liggghts", i]))
+    ens = xe.compare_ensembles([(d / "lammps", d / "liggghts") for d in dirs])
+    report[f"ensemble of {len(dirs)} seeds, lammps vs liggghts (errors of the mean over seeds)"] = ens["summary"]
     print("\n run-to-run scatter: z = difference / combined within-run error, per pair of runs")
-    for name, s in report.items():
+    for name, summ in report.items():
         print(f" {name}:")
-        for q, v in s.items():
+        for q, v in summ.items():
             print(f"   {q:4s}: {v['within_2sigma']}/{v['bins']} bins within 2 sigma, max |z| = {v['max_abs_z']:.2f}, "
                   f"mean z^2 = {v['mean_z2']:.2f}")
-    idx = pool["lammps"].index.intersection(pool["liggghts"].index)
-    print("\n seed-pooled profiles (mean of 2 seeds; error includes their scatter)")
-    print(" r (d) | v_theta LAMMPS      LIGGGHTS        | D_rr LAMMPS          LIGGGHTS           | D_tt LAMMPS          LIGGGHTS")
-    for r in idx:
-        a, b = pool["lammps"].loc[r], pool["liggghts"].loc[r]
-        print(f" {r:4.1f}  | {a.v:.4f}+-{a.v_err:.4f} {b.v:.4f}+-{b.v_err:.4f} | {a.Drr:.2e}+-{a.Drr_err:.1e} "
-              f"{b.Drr:.2e}+-{b.Drr_err:.1e} | {a.Dtt:.2e}+-{a.Dtt_err:.1e} {b.Dtt:.2e}+-{b.Dtt_err:.1e}")
-    pd.concat({e: pool[e] for e in ENGINES}, axis=1).to_csv(out / "cross_engine_pooled.csv")
+    t = ens["table"]
+    print(f"\n seed ensembles (mean of {len(dirs)} seeds; error of the mean from their scatter), seeds {ens['seeds']}")
+    print(" r (d) | v_theta LAMMPS      LIGGGHTS           z | D_rr LAMMPS          LIGGGHTS              z "
+          "| D_tt LAMMPS          LIGGGHTS              z")
+    for _, r in t.iterrows():
+        print(f" {r.r_lo:4.1f}  | {r.v_lammps:.4f}+-{r.v_err_lammps:.4f} {r.v_liggghts:.4f}+-{r.v_err_liggghts:.4f} {r.v_z:+5.2f} "
+              f"| {r.Drr_lammps:.2e}+-{r.Drr_err_lammps:.1e} {r.Drr_liggghts:.2e}+-{r.Drr_err_liggghts:.1e} {r.Drr_z:+5.2f} "
+              f"| {r.Dtt_lammps:.2e}+-{r.Dtt_err_lammps:.1e} {r.Dtt_liggghts:.2e}+-{r.Dtt_err_liggghts:.1e} {r.Dtt_z:+5.2f}")
+    sp = ens["throughput"]
+    print(" throughput over all runs: " + ", ".join(f"{e} {sp[e]['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s" for e in ENGINES)
+          + f"; LIGGGHTS/LAMMPS = {sp['liggghts']['atom_steps_per_s'] / sp['lammps']['atom_steps_per_s']:.2f}")
+    t.to_csv(out / "cross_engine_ensemble.csv", index=False)
+    try:
+        import matplotlib.pyplot as plt
+
+        fig = xe.figure(t, title=f"seed ensembles ({len(dirs)} runs per engine): error bars 1σ of the mean over seeds")
+        fig.savefig(out / "cross_engine_ensemble.png", dpi=110)
+        plt.close(fig)
+    except Exception as exc:  # noqa: BLE001 - the printed tables are the benchmark's output
+        print(f"cross_engine: no ensemble figure ({type(exc).__name__}: {exc})")
     return report
 
 
@@ -240,8 +239,8 @@ def main(argv=None) -> int:
     p.add_argument("--analyze-only", action="store_true", help="compare finished runs in --out")
     p.add_argument("--seed", type=int, help="protocol.seed for both engines (default: the scene's); a second seed "
                    "run gives the same-engine, run-to-run scatter to compare the cross-engine differences with")
-    p.add_argument("--scatter", metavar="DIR2", help="a second finished --out (other --seed): compare same-engine "
-                   "seed-to-seed differences with the cross-engine ones, and the seed-pooled profiles")
+    p.add_argument("--scatter", nargs="+", metavar="DIR2", help="finished --out directories of other seeds: same-engine "
+                   "seed-to-seed differences beside the cross-engine ones, and the engines' seed ensembles compared")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scene value on both engines (repeatable), e.g. grains.area_fraction=0.82")
     p.add_argument("--reuse", action="store_true", help="keep stages already finished in --out")
@@ -258,7 +257,7 @@ def main(argv=None) -> int:
     (out / "cross_engine_summary.json").write_text(json.dumps(result["summary"], indent=2) + "\n")
     _print(out, result)
     if args.scatter:
-        report = scatter_report(out, Path(args.scatter), args.n_boot)
+        report = scatter_report(out, args.scatter, args.n_boot)
         (out / "cross_engine_scatter.json").write_text(json.dumps(report, indent=2) + "\n")
     return 0
 

@@ -135,6 +135,102 @@ def compare(a, b, names=ENGINES) -> pd.DataFrame:
     return t
 
 
+def ensemble(runs: list) -> pd.DataFrame:
+    """Mean of n >= 2 independent runs of one engine (seeds of the same scene) per r bin, with its 1-sigma error.
+
+    runs: tables from load() (or run directories). Per bin and quantity, over the k runs that have a value:
+    mean, and error of the mean sigma = sqrt(max(s^2 / k, sum(err_i^2) / k^2)), s the sample standard deviation
+    over runs (ddof 1): the run-to-run scatter (which holds every source of variation between runs: packing,
+    shear history, pressure) unless the runs' own errors say more. Bins with k < 2 get a NaN error. Index r_lo
+    (d); columns r_hi, then per quantity q in v, Drr, Dtt: q, q_err (d/s or d^2/s), q_runs (k), q_scatter (s)."""
+    tabs = [r if isinstance(r, pd.DataFrame) else load(r) for r in runs]
+    if len(tabs) < 2:
+        raise ValueError(f"cross-engine ensemble: needs >= 2 runs (seeds) per engine, got {len(tabs)}")
+    idx = tabs[0].index
+    for t in tabs[1:]:
+        idx = idx.union(t.index)
+    idx = idx.sort_values()
+    r_hi = pd.concat([t["r_hi"] for t in tabs], axis=1).reindex(idx).bfill(axis=1).iloc[:, 0]
+    out = pd.DataFrame({"r_hi": r_hi.to_numpy(float)}, index=idx)
+    out.index.name = "r_lo"
+    for q in QUANTITIES:
+        val = np.column_stack([t[q].reindex(idx).to_numpy(float) for t in tabs])
+        err = np.column_stack([t[f"{q}_err"].reindex(idx).to_numpy(float) for t in tabs])
+        ok = np.isfinite(val)
+        k = ok.sum(1)
+        with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # bins with < 2 runs: NaN, set below
+            mean = np.nanmean(val, axis=1)
+            s = np.nanstd(val, axis=1, ddof=1)
+            own = np.sqrt(np.nansum(np.where(ok, err, np.nan) ** 2, axis=1)) / k
+            sig = np.sqrt(np.fmax(s ** 2 / k, own ** 2))
+        out[q] = np.where(k >= 1, mean, np.nan)
+        out[f"{q}_err"] = np.where(k >= 2, sig, np.nan)
+        out[f"{q}_runs"] = k
+        out[f"{q}_scatter"] = np.where(k >= 2, s, np.nan)
+    return out
+
+
+def seed_groups(run_dirs) -> list[list[int]]:
+    """Indices of run directories whose scenes (scene.json config) differ only in protocol.seed (and run.engine,
+    run.ranks): groups of >= 2 runs, in order of first appearance. Runs without a scene.json are in no group."""
+    keys = []
+    for d in run_dirs:
+        c = json.loads(json.dumps(_scene(d)))
+        if not c:
+            keys.append(None)
+            continue
+        c.get("protocol", {}).pop("seed", None)
+        c.get("run", {}).pop("engine", None)
+        c.get("run", {}).pop("ranks", None)
+        keys.append(json.dumps(c, sort_keys=True))
+    groups: dict = {}
+    for i, k in enumerate(keys):
+        if k is not None:
+            groups.setdefault(k, []).append(i)
+    return [g for g in groups.values() if len(g) >= 2]
+
+
+def compare_ensembles(pairs, time_blocks: int = 3) -> dict:
+    """Seed ensembles of the two engines: pairs = [(lammps_dir, liggghts_dir), ...], one pair per seed of the same
+    scene. Returns table (compare() of the two ensemble() means), summary, runs (per engine, the per-run load()
+    tables), seeds (protocol.seed of each pair's LAMMPS run, None when unknown), throughput {engine: loop totals
+    over every run}, scene_differences (between the pairs' LAMMPS runs, beyond protocol.seed: these pool runs
+    that are not seeds of one scene) and same_engine (summary of the z between the first two runs of each engine:
+    the seed-to-seed scatter a single pair's comparison has to live with)."""
+    pairs = [(Path(a), Path(b)) for a, b in pairs]
+    if len(pairs) < 2:
+        raise ValueError(f"cross-engine ensemble: needs >= 2 (LAMMPS, LIGGGHTS) pairs (seeds), got {len(pairs)}")
+    runs = {e: [] for e in ENGINES}
+    for a, b in pairs:
+        for want, d in (("lammps", a), ("liggghts", b)):
+            got = engine_of(d)
+            if got is not None and got != want:
+                raise ValueError(f"cross-engine: {d} is a {got} run (its scene.json run.engine), given as the "
+                                 f"{ENGINE_LABELS[want]} run; the order is LAMMPS_RUN_DIR LIGGGHTS_RUN_DIR")
+            try:
+                runs[want].append(load(d, time_blocks=time_blocks))
+            except (FileNotFoundError, KeyError, ValueError):
+                runs[want].append(load(d))
+    means = {e: ensemble(runs[e]) for e in ENGINES}
+    table = compare(means["lammps"], means["liggghts"])
+    for q in QUANTITIES:
+        for e in ENGINES:
+            table[f"{q}_runs_{e}"] = means[e][f"{q}_runs"].reindex(table["r_lo"].round(9)).to_numpy()
+    diffs = sorted({k for a, _ in pairs[1:] for k in scene_differences(pairs[0][0], a)} - {"protocol.seed"})
+    speed = {}
+    for i, e in enumerate(ENGINES):
+        tots = [throughput(p[i]) for p in pairs]
+        steps = sum(t["atom_steps"] for t in tots)
+        loop = sum(t["loop_s"] for t in tots)
+        speed[e] = {"atom_steps": steps, "loop_s": loop, "runs": len(tots), "ranks": ranks_of(pairs[0][i]),
+                    "n_atoms": tots[-1]["n_atoms"], "atom_steps_per_s": steps / loop if loop > 0 else None}
+    same = {e: summary(compare(runs[e][0], runs[e][1], names=("a", "b"))) for e in ENGINES}
+    return {"pairs": pairs, "table": table, "summary": summary(table), "runs": runs, "throughput": speed,
+            "seeds": [_scene(a).get("protocol", {}).get("seed") for a, _ in pairs], "scene_differences": diffs,
+            "same_engine": same}
+
+
 def summary(table: pd.DataFrame) -> dict:
     """Per quantity (v, Drr, Dtt): bins with a finite z, how many have |z| <= 1 and <= 2, max |z| and mean z^2
     (None when no bin has a finite z)."""

@@ -799,6 +799,19 @@ def cross_engine_section(pairs, out: Path, dpi: int = 110) -> list:
         fig.savefig(out / rec["file"], dpi=dpi, bbox_inches="tight" if getattr(fig, "_couette_tight", True) else None)
         plt.close(fig)
         records.append(rec)
+    for k, group in enumerate(xe.seed_groups([r["dirs"]["lammps"] for r in records])):
+        # several seeds of one scene: compare the engines' seed ensembles
+        members = [records[i] for i in group]
+        ens = xe.compare_ensembles([(r["dirs"]["lammps"], r["dirs"]["liggghts"]) for r in members])
+        tag = "" if k == 0 else f"_{k + 1}"
+        ens.update(kind="ensemble", name=", ".join(r["name"] for r in members), csv=f"cross_engine_ensemble{tag}.csv",
+                   file=f"figures/cross_engine_ensemble{tag}.png")
+        ens["table"].to_csv(out / ens["csv"], index=False)
+        fig = xe.figure(ens["table"], title=f"seed ensembles ({len(members)} runs per engine), LAMMPS vs LIGGGHTS: mean "
+                                            "over seeds, error bars 1σ of the mean (run-to-run scatter); z per bin")
+        fig.savefig(out / ens["file"], dpi=dpi)
+        plt.close(fig)
+        records.append(ens)
     return records
 
 
@@ -821,6 +834,9 @@ def _cross_engine_markdown(records: list) -> list:
          "bars are 1σ (not 95% CIs). Throughput: atom-steps per wall second over every stage's loops, from the "
          "engines' own `Loop time` lines in log.*.lammps.", ""]
     for rec in records:
+        if rec.get("kind") == "ensemble":
+            L += _ensemble_markdown(rec, z2, mega)
+            continue
         L += [f"### `{rec['name']}` (LAMMPS) vs `{rec['twin']}` (LIGGGHTS)", "",
               f"Per-bin values, errors and z: [{rec['csv']}]({rec['csv']}).", ""]
         if rec.get("time_blocks"):
@@ -852,6 +868,39 @@ def _cross_engine_markdown(records: list) -> list:
         if rec.get("error"):
             L += ["", f"**Placeholder**: {rec['error']}"]
         L += ["", f"![cross-engine {rec['name']}]({rec['file']})", ""]
+    return L
+
+
+def _ensemble_markdown(rec: dict, z2, mega) -> list:
+    """Lines of the seed-ensemble subsection (postproc.cross_engine.compare_ensembles)."""
+    from . import cross_engine as xe
+
+    n = len(rec["pairs"])
+    seeds = ", ".join(str(s) for s in rec["seeds"])
+    L = [f"### Seed ensembles: {n} runs per engine (seeds {seeds}; LAMMPS runs {', '.join(f'`{x}`' for x in rec['name'].split(', '))})", "",
+         "One pair's comparison lives with the scatter between runs of the same engine: a packing that relaxes "
+         "differently under shear changes v_θ and D beyond the errors within one run. Here each engine's runs are "
+         "averaged per r bin and the error is that of the mean over seeds, σ = √(max(s²/k, Σσ_i²/k²)) with s the "
+         "sample standard deviation over the k runs: z = (LIGGGHTS − LAMMPS) / √(σ_LAMMPS² + σ_LIGGGHTS²). "
+         f"Per-bin means, errors, z and run counts: [{rec['csv']}]({rec['csv']}).", ""]
+    if rec["scene_differences"]:
+        L += ["**These runs are not seeds of one scene**: their scenes also differ in "
+              + ", ".join(f"`{k}`" for k in rec["scene_differences"]) + ".", ""]
+    L += ["| quantity | units | bins | within 1σ | within 2σ | max \\|z\\| | mean z² | same engine, two seeds: within 2σ |",
+          "|---|---|---|---|---|---|---|---|"]
+    for q, (label, units, _) in xe.QUANTITIES.items():
+        s = rec["summary"][q]
+        same = " / ".join(f"{xe.ENGINE_LABELS[e]} {rec['same_engine'][e][q]['within_2sigma']}/{rec['same_engine'][e][q]['bins']}"
+                          for e in xe.ENGINES)
+        L.append(f"| {label} | {units} | {s['bins']} | {s['within_1sigma']} | {s['within_2sigma']} | "
+                 f"{z2(s['max_abs_z'])} | {z2(s['mean_z2'])} | {same} |")
+    t = rec["throughput"]
+    rate = {e: t[e]["atom_steps_per_s"] for e in xe.ENGINES}
+    L += ["", "Throughput over all runs: " + ", ".join(
+        f"{xe.ENGINE_LABELS[e]} {mega(rate[e])} M atom-steps/s ({t[e]['runs']} runs, {_fmt(t[e]['loop_s'] or None)} s "
+        f"of loops, {_fmt(t[e]['ranks'])} rank(s))" for e in xe.ENGINES)
+        + (f"; LIGGGHTS/LAMMPS = {rate['liggghts'] / rate['lammps']:.2f}." if rate["lammps"] and rate["liggghts"] else "."),
+        "", f"![cross-engine seed ensembles]({rec['file']})", ""]
     return L
 
 

@@ -151,10 +151,80 @@ def test_benchmark_uses_the_module():
     finally:
         sys.path.remove(str(REPO / "benchmarks"))
     assert bench.throughput is xe.throughput and bench.ENGINES == xe.ENGINES
-    a = pd.DataFrame({"r_hi": [1.0, 2.0], "v": [1.0, 2.0], "v_err": [0.3, 0.3], "Drr": [1.0, 1.0], "Drr_err": [0.1, 0.1],
-                      "Dtt": [1.0, 1.0], "Dtt_err": [0.1, 0.1]}, index=[0.0, 1.0])
-    b = a.assign(v=[1.0 + 0.5 * np.hypot(0.3, 0.3), 2.0])
-    assert bench.z_summary(a, b)["v"]["max_abs_z"] == pytest.approx(0.5)
+    assert bench.xe is xe and not hasattr(bench, "pooled")  # seed pooling is xe.ensemble
+
+
+# -- seed ensembles -------------------------------------------------------------------------------------------
+
+
+def _table(v, v_err, r_lo=(0.0, 1.0, 2.0)):
+    r_lo = np.asarray(r_lo, float)
+    t = pd.DataFrame({"r_hi": r_lo + 1, "v": v, "v_err": v_err, "Drr": 1e-3, "Drr_err": 1e-4, "Dtt": 2e-3,
+                      "Dtt_err": 2e-4}, index=pd.Index(r_lo, name="r_lo"))
+    return t
+
+
+def test_ensemble_error_is_the_larger_of_run_scatter_and_own_errors():
+    runs = [_table([1.0, 2.0, 5.0], [0.01, 0.3, 0.1]),
+            _table([1.3, 2.0], [0.01, 0.3], r_lo=(0.0, 1.0)),
+            _table([0.7, 2.0], [0.01, 0.3], r_lo=(0.0, 1.0))]
+    e = xe.ensemble(runs)
+    np.testing.assert_allclose(e["v"], [1.0, 2.0, 5.0])
+    # bin 0: scatter s = 0.3 over 3 runs -> 0.3 / sqrt(3); bin 1: no scatter, own errors 0.3 -> sqrt(3 * 0.09) / 3
+    np.testing.assert_allclose(e["v_err"].iloc[:2], [0.3 / np.sqrt(3), 0.3 / np.sqrt(3)])
+    np.testing.assert_allclose(e["v_scatter"].iloc[:2], [0.3, 0.0], atol=1e-15)
+    assert list(e["v_runs"]) == [3, 3, 1] and np.isnan(e["v_err"].iloc[2])  # one run: no error, never 0
+    with pytest.raises(ValueError, match=">= 2 runs"):
+        xe.ensemble(runs[:1])
+
+
+def _seed_pairs(tmp_path, seeds, geometry=None):
+    pairs = []
+    for s in seeds:
+        scene = json.loads(json.dumps(SCENE))
+        scene["protocol"] = {"seed": s}
+        if geometry:
+            scene["geometry"] = geometry
+        pairs.append((fake_run(tmp_path / f"s{s}", "lammps", scene), fake_run(tmp_path / f"s{s}-liggghts", "liggghts", scene)))
+    return pairs
+
+
+def test_ensembles_of_identical_seeds_shrink_the_error_by_sqrt_n(tmp_path):
+    pairs = _seed_pairs(tmp_path, (1, 2))
+    res = xe.compare_ensembles(pairs, time_blocks=0)
+    # no scatter between the two seeds: each engine's error of the mean is err / sqrt(2), so z grows by sqrt(2)
+    np.testing.assert_allclose(res["table"]["v_z"], Z["v"] * np.sqrt(2), atol=1e-9)
+    assert res["summary"]["Drr"]["bins"] == 4 and res["seeds"] == [1, 2] and res["scene_differences"] == []
+    assert res["same_engine"]["lammps"]["v"]["max_abs_z"] == 0.0
+    assert res["throughput"]["lammps"]["atom_steps"] == 2 * 6000 * 100 and res["throughput"]["liggghts"]["runs"] == 2
+    with pytest.raises(ValueError, match=">= 2"):
+        xe.compare_ensembles(pairs[:1])
+    with pytest.raises(ValueError, match="is a liggghts run"):
+        xe.compare_ensembles([pairs[0], pairs[1][::-1]])
+
+
+def test_seed_groups_pool_only_seeds_of_one_scene(tmp_path):
+    a = _seed_pairs(tmp_path / "a", (1, 2, 3))
+    b = _seed_pairs(tmp_path / "b", (1, 2), geometry={"wheel_radius": 9.0, "ring_radius": 14.0})
+    lone = _seed_pairs(tmp_path / "c", (5,), geometry={"wheel_radius": 7.0, "ring_radius": 14.0})
+    dirs = [p[0] for p in a[:2] + b[:1] + lone + a[2:] + b[1:]]
+    assert xe.seed_groups(dirs) == [[0, 1, 4], [2, 5]]
+    assert xe.seed_groups([tmp_path / "nowhere", dirs[0]]) == []
+
+
+def test_report_pools_seed_pairs_into_an_ensemble_section(tmp_path):
+    pairs = _seed_pairs(tmp_path, (11, 12, 13))
+    res = report.build_report([pairs[0][0]], tmp_path / "rep", walk=False, forces=False, events=False, figures=["VvsR"],
+                              dpi=50, cross_engine=pairs)
+    md = Path(res["report"]).read_text()
+    sec = md.split("### Seed ensembles: 3 runs per engine (seeds 11, 12, 13", 1)[1].split("\n## ", 1)[0]
+    rows = {l.split("|")[1].strip(): [c.strip() for c in l.split("|")[2:-1]] for l in sec.splitlines() if l.startswith("| ")}
+    z = np.abs(Z["v"]) * np.sqrt(3)
+    assert rows["v_θ"][:4] == ["d/s", "5", str(int((z <= 1).sum())), str(int((z <= 2).sum()))]
+    assert rows["v_θ"][-1] == "LAMMPS 5/5 / LIGGGHTS 6/6"  # LIGGGHTS has an extra outer bin
+    t = pd.read_csv(tmp_path / "rep" / "cross_engine_ensemble.csv")
+    np.testing.assert_allclose(t["v_z"], Z["v"] * np.sqrt(3), atol=1e-9)
+    assert list(t["v_runs_lammps"]) == [3] * 5 and (tmp_path / "rep" / "figures" / "cross_engine_ensemble.png").exists()
 
 
 # -- the report's section ---------------------------------------------------------------------------------
