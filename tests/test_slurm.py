@@ -27,6 +27,7 @@ SLURM_PROFILE = REPO / "workflow" / "profiles" / "slurm"
 DEFAULT_PROFILE = REPO / "workflow" / "profiles" / "default"
 LAMMPS_RULES = ("prepare", "shear", "produce")
 RULES = ("render", *LAMMPS_RULES, "analyze")
+SUBMITTED_RULES = (*RULES, "model", "report")  # the default target's jobs on SLURM (`all` is local)
 TABLES = ("profile", "msd", "diffusivity", "diffusivity_gk", "angles", "phi_min")
 LOCK = Path("/run/lock/couette-slurm-test.lock") if Path("/run/lock").is_dir() else Path("/tmp/couette-slurm-test.lock")
 
@@ -181,14 +182,18 @@ def test_tiny_preset_runs_through_slurm(slurm_cluster, tmp_path):
                           for p in sorted((tmp_path / "results" / "tiny" / "logs").glob("*.log")))
     assert proc.returncode == 0, out[-6000:] + "\n" + rule_logs + "\n" + cluster.logs()
 
-    # every rule went out with sbatch: snakemake's job ids are SLURM's
-    submitted = {}
-    for block in re.split(r"\n(?=\[[^\]]+\]\nrule )", out):
+    # every rule of the default target (all but `all`) went out with sbatch: snakemake's job ids are SLURM's.
+    # A rule's block names its snakemake jobid; submissions may come after later blocks (model and report go
+    # out together), so they are matched by that jobid, not by position
+    job_rule = {}
+    for block in re.split(r"\n(?=\[[^\]]+\]\n(?:local)?rule )", out):
         rule = re.search(r"^rule (\w+):", block, re.M)
-        jobid = re.search(r"has been submitted with SLURM jobid (\d+)", block)
-        if rule and jobid:
-            submitted[rule.group(1)] = jobid.group(1)
-    assert set(submitted) == set(RULES), (submitted, out[-4000:])
+        job = re.search(r"^\s+jobid: (\d+)$", block, re.M)
+        if rule and job:
+            job_rule[job.group(1)] = rule.group(1)
+    submitted = {job_rule[j]: sid for j, sid in re.findall(r"Job (\d+) has been submitted with SLURM jobid (\d+)", out)
+                 if j in job_rule}
+    assert set(submitted) == set(SUBMITTED_RULES), (submitted, out[-4000:])
 
     # slurmctld took and finished each of them, exit 0
     ctld = cluster.ctld_log.read_text(errors="replace")
