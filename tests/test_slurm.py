@@ -128,9 +128,11 @@ def test_default_profile_runs_locally_with_mpirun(tmp_path):
 
 @pytest.fixture(scope="module")
 def slurm_cluster(tmp_path_factory):
+    # COUETTE_SLURM_TEST=1 (CI sets it) asks for the real run: then a machine that cannot host the cluster fails
+    skip = pytest.fail if os.environ.get("COUETTE_SLURM_TEST") == "1" else pytest.skip
     why = why_unusable()
     if why:
-        pytest.skip(why)
+        skip(why)
     ensure_installed()
     LOCK.parent.mkdir(parents=True, exist_ok=True)
     lock = open(LOCK, "w")
@@ -142,7 +144,7 @@ def slurm_cluster(tmp_path_factory):
         except BlockingIOError:
             if time.monotonic() > deadline:
                 lock.close()
-                pytest.skip(f"another test session's SLURM cluster has held {LOCK} for 10 minutes")
+                skip(f"another test session's SLURM cluster has held {LOCK} for 10 minutes")
             time.sleep(2)
     cluster = SlurmCluster(tmp_path_factory.mktemp("slurm"))
     try:
@@ -156,8 +158,9 @@ def slurm_cluster(tmp_path_factory):
 
 @pytest.mark.lammps
 @pytest.mark.skipif(os.environ.get("COUETTE_SLURM_TEST") != "1",
-                    reason="the real one-node SLURM run is opt-in (3-4 min on an idle machine, 20 min loaded; "
-                           "mpich start-up under srun flakes): COUETTE_SLURM_TEST=1 pytest tests/test_slurm.py")
+                    reason="the real one-node SLURM run is opt-in for users (it installs Debian's slurm-wlm and munge "
+                           "and runs daemons as root; 2 min on an idle machine, up to 20 min loaded); CI runs it: "
+                           "COUETTE_SLURM_TEST=1 pytest tests/test_slurm.py")
 def test_tiny_preset_runs_through_slurm(slurm_cluster, tmp_path):
     cluster = slurm_cluster
     t0 = time.monotonic()
