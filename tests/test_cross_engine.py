@@ -400,3 +400,19 @@ def test_time_block_errors_catch_a_drifting_run(tmp_path):
     sb, sp = xe.block_errors(steady, 3), xe.load(steady)
     ratio = (sb["v_err"] / sp["v_err"]).loc[[1.0, 2.0, 3.0]]
     assert (ratio < 3).all(), ratio  # no drift: the two error estimates are alike
+
+
+def test_dry_run_cross_engine_on_a_seed_sweep_sends_every_pair_to_the_report(tmp_path):
+    """Seeds of a sweep in cross_engine: each seed gets its LIGGGHTS twin and the report all pairs, which it pools
+    into the seed-ensemble comparison (test_report_pools_seed_pairs_into_an_ensemble_section)."""
+    cfg = tmp_path / "seeds.yaml"
+    cfg.write_text("runs: []\nsweeps:\n  seeds:\n    preset: tiny\n    rows:\n      - {protocol.seed: 101}\n"
+                   "      - {protocol.seed: 202}\n      - {protocol.seed: 303}\n"
+                   "cross_engine: ['seeds/seed~101', 'seeds/seed~202', 'seeds/seed~303']\n")
+    proc = _snakemake(tmp_path, "--configfile", str(cfg))
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    rep = next(j for j in _jobs(proc.stdout) if j["rule"] == "report")
+    pairs = re.findall(r"--cross-engine (\S+) (\S+)", rep["shell"])
+    assert pairs == [(f"results/seeds/seed~{s}", f"results/seeds/seed~{s}-liggghts") for s in (101, 202, 303)], rep["shell"]
+    produce = {j.get("wildcards") for j in _jobs(proc.stdout) if j["rule"] == "produce_liggghts"}
+    assert produce == {f"run=seeds/seed~{s}-liggghts" for s in (101, 202, 303)}, produce
