@@ -18,6 +18,26 @@ larger of the over-grains and 3-time-block errors (postproc.cross_engine.load); 
 CPU time = the produce loop's CPU seconds from LAMMPS's own accounting (benchmarks/dem_speed_error.py).
 
 Prints a markdown table, writes table.csv and speed_error.png in --out. A benchmark, not a test.
+
+Measured 2026-12-13 from the steady state of a small-preset LAMMPS run (3,192 grains, seed 2004, sheared
+0.6 revolutions on 1 rank, P = 39), 120 paper s of production each, 2 cores (dt = t_c/100 was left out:
+~2,000 CPU s):
+
+| variant | CPU s | speed-up vs ref | err v_θ | err D_rr | mean z² v_θ | mean z² D_rr |
+|---|---|---|---|---|---|---|
+| reference dt=t_c/50 | 541 | 1.0x | 0 | 0 | 0 | 0 |
+| reference on 2 ranks (noise) | 1025 | 0.5x | 0.115 | 0.125 | 0.38 | 0.82 |
+| dt=t_c/10 (preset) | 112 | 4.8x | 0.134 | 0.389 | 1.50 | 1.99 |
+| dt=t_c/20 | 223 | 2.4x | 0.127 | 0.295 | 0.57 | 1.35 |
+| classic gran/hooke/history, t_c/10 | 48 | 11.3x | 0.224 | 0.150 | 3.83 | 1.04 |
+| 2 MPI ranks, t_c/10 | 157 | 3.4x | 0.090 | 0.203 | 0.35 | 0.86 |
+
+Read: the two t_c/10 runs (1 and 2 ranks) differ from the reference by 0.39 and 0.20 in D_rr: that
+spread is the noise of one 120 s production, and the round-off-only run's 0.125 is one draw of it. Every
+mean z^2 is 0.35-2: no time step from t_c/50 to t_c/10 changes v_θ or D_rr beyond the within-run errors,
+which is where the presets' t_c/10 stands. The classic pair style (11x cheaper than the t_c/50 reference,
+2.3x cheaper than pair granular at the same dt) is the one outlier in v_θ (mean z^2 3.8): its contact
+history starts empty after the restart written by pair granular, and it is kept off the presets.
 """
 from __future__ import annotations
 
