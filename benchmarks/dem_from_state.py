@@ -36,8 +36,9 @@ Read: the two t_c/10 runs (1 and 2 ranks) differ from the reference by 0.39 and 
 spread is the noise of one 120 s production, and the round-off-only run's 0.125 is one draw of it. Every
 mean z^2 is 0.35-2: no time step from t_c/50 to t_c/10 changes v_θ or D_rr beyond the within-run errors,
 which is where the presets' t_c/10 stands. The classic pair style (11x cheaper than the t_c/50 reference,
-2.3x cheaper than pair granular at the same dt) is the one outlier in v_θ (mean z^2 3.8): its contact
-history starts empty after the restart written by pair granular, and it is kept off the presets.
+2.3x cheaper than pair granular at the same dt) is the one outlier in v_θ (mean z^2 3.8; not traced: it is
+another code path, and a changed pair style may not carry the restart's contact history); the presets
+keep pair granular.
 """
 from __future__ import annotations
 
