@@ -18,6 +18,20 @@ differences in units of sigma_comb, the fraction within 2 sigma, and each engine
 itself (loading, z per bin, summary, throughput, the figure) is postproc.cross_engine, which
 `couette report --cross-engine` uses too. Nothing is asserted; timings depend on the machine and on
 what else runs on it.
+
+Measured 2026-12-13, small preset (3,192 grains, dt = t_c/10, shear 0.5-0.6 revolutions, 120 paper s of
+production), 1 rank per engine, 8 seeds (2004, 777, 31, 4242, 99, 5, 6, 7), each run as
+  python benchmarks/cross_engine.py --scene small --out /tmp/xs_sN --seed N \
+      --set protocol.shear_revolutions=0.5 --set protocol.max_shear_revolutions=0.5
+and compared with --analyze-only --scatter (16 r bins of 1 d):
+- one pair at a time does not test the engines: a LAMMPS run and its LIGGGHTS twin have 2-15 (mean 7.6) of 16
+  v_θ bins within 2σ of the within-run errors, and two LAMMPS runs of different seeds 1-16 (mean 8.6): each
+  seed's packing relaxes to its own pressure under shear (P = 19-45 in production), which moves v_θ and D;
+- the seed ensembles agree: v_θ 15/16 bins within 2σ (max |z| 2.02, mean z² 0.74), D_rr 16/16 (1.48, 0.48),
+  D_θθ 16/16 (1.02, 0.40), σ the error of the mean over the 8 seeds. At the wheel v_θ = 0.1925 ± 0.0026 d/s
+  (LAMMPS) and 0.1864 ± 0.0044 (LIGGGHTS); with 5 seeds that bin had been at z = -3.0;
+- throughput, loop atom-steps per second over all 8 runs: LAMMPS 2.95 M, LIGGGHTS 3.51 M (1.19x), one rank
+  each, two runs sharing the 2 cores.
 """
 from __future__ import annotations
 
