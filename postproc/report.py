@@ -877,7 +877,9 @@ def _ensemble_markdown(rec: dict, z2, mega) -> list:
 
     n = len(rec["pairs"])
     seeds = ", ".join(str(s) for s in rec["seeds"])
-    L = [f"### Seed ensembles: {n} runs per engine (seeds {seeds}; LAMMPS runs {', '.join(f'`{x}`' for x in rec['name'].split(', '))})", "",
+    names = rec["name"].split(", ")
+    runs = f"; LAMMPS runs {', '.join(f'`{x}`' for x in names)}" if len(set(names)) == len(names) else ""
+    L = [f"### Seed ensembles: {n} runs per engine (seeds {seeds}{runs})", "",
          "One pair's comparison lives with the scatter between runs of the same engine: a packing that relaxes "
          "differently under shear changes v_θ and D beyond the errors within one run. Here each engine's runs are "
          "averaged per r bin and the error is that of the mean over seeds, σ = √(max(s²/k, Σσ_i²/k²)) with s the "
@@ -1068,6 +1070,8 @@ def run_report(args) -> int:
     n = sum(f["status"] != "skipped" for f in res["figures"])
     print(f"couette report: {n - len(res['missing'])}/{n} figures drawn"
           + (f" (placeholders: {', '.join(res['missing'])})" if res["missing"] else "")
-          + (f"; cross-engine: {len(res['cross_engine'])} pair(s)" if res["cross_engine"] else "")
+          + (f"; cross-engine: {sum(r.get('kind') != 'ensemble' for r in res['cross_engine'])} pair(s)"
+             + "".join(f", seed ensemble of {len(r['pairs'])}" for r in res["cross_engine"] if r.get("kind") == "ensemble")
+             if res["cross_engine"] else "")
           + f"; {res['report']}, {res['numbers']}")
     return 0
