@@ -130,11 +130,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("benchmarks/out/dem_from_state"))
     ap.add_argument("--jobs", type=int, default=2, help="variants at once (default 2)")
     ap.add_argument("--only", nargs="*", help="only these variants (the reference and the noise always run)")
+    ap.add_argument("--no-noise", action="store_true", help="skip the noise run (e.g. on a second state, where "
+                    "the first state's noise is known)")
     args = ap.parse_args(argv)
     for f in ("scene.json", "system.data", "steady.restart"):
         if not (args.state / f).exists():
             raise SystemExit(f"--state {args.state}: no {f} (give a finished LAMMPS run directory)")
     names = [n for n in VARIANTS if not args.only or n in (REFERENCE, NOISE) or n in args.only]
+    if args.no_noise:
+        names.remove(NOISE)
     args.out.mkdir(parents=True, exist_ok=True)
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         runs = dict(zip(names, pool.map(lambda n: run_variant(args.state, n, VARIANTS[n][0], args.out), names)))
@@ -146,9 +150,12 @@ def main(argv=None) -> int:
                      "ranks": t["ranks"], **errors(tabs[n], tabs[REFERENCE])})
     table = pd.DataFrame(rows)
     table["speedup_vs_ref"] = table.loc[table.variant == REFERENCE, "cpu_s"].iloc[0] / table["cpu_s"]
-    noise = table.set_index("variant").loc[NOISE]
+    noise = table.set_index("variant").loc[NOISE] if NOISE in runs else pd.Series({"err_v": np.nan, "err_Drr": np.nan})
     table["within_noise_v"] = table["err_v"] <= noise["err_v"]
     table["within_noise_Drr"] = table["err_Drr"] <= noise["err_Drr"]
+    per_bin = pd.DataFrame({n: (tabs[n].loc[BINS, "Drr"] / tabs[REFERENCE].loc[BINS, "Drr"] - 1) for n in runs}).T
+    per_bin.columns = [f"D_rr r={r:g}" for r in BINS]
+    print("D_rr relative to the reference per r bin (d):\n" + per_bin.round(2).to_string() + "\n")
     table.to_csv(args.out / "table.csv", index=False)
     print(f"state: {args.state} (steady.restart); {len(runs)} productions of "
           f"{variant_scene(args.state, {}).config['protocol']['production_s']} paper s each\n")
@@ -169,7 +176,8 @@ def main(argv=None) -> int:
             a.scatter(rest.cpu_s, rest[f"err_{q}"], color="tab:blue")
             for _, r in rest.iterrows():
                 a.annotate(r.variant, (r.cpu_s, r[f"err_{q}"]), fontsize=7.5, xytext=(4, 3), textcoords="offset points")
-            a.axhline(noise[f"err_{q}"], color="tab:red", ls="--", label="noise (reference on 2 ranks)")
+            if np.isfinite(noise[f"err_{q}"]):
+                a.axhline(noise[f"err_{q}"], color="tab:red", ls="--", label="noise (reference on 2 ranks)")
             a.set_xscale("log")
             a.set_xlabel("CPU s of the production (LAMMPS's accounting)")
             a.set_ylabel(f"rms relative error of {label}, r < 6 d")

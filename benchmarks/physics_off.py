@@ -1,0 +1,70 @@
+"""Issue 8 item 3: does physics the presets leave off change the small preset beyond the seed noise?
+
+  python benchmarks/physics_off.py --reference DIR [DIR ...] --noise DIR DIR --variant NAME=DIR,DIR [...]
+
+Each DIR is a finished, analysed LAMMPS run (RUN/analysis/{profile,diffusivity}.csv), e.g. one made by
+  python benchmarks/cross_engine.py --scene small --engines lammps --out OUT --seed S \\
+      --set protocol.shear_revolutions=0.5 --set protocol.max_shear_revolutions=0.5 [--set contact.X=Y]
+(OUT/lammps is the run). --reference: runs of the preset at seeds other than the variants'; --noise: the preset
+at the variants' seeds; each --variant: the changed physics at those seeds. Each set of runs becomes a seed
+ensemble (postproc.cross_engine.ensemble: mean per r bin, error of the mean from the run-to-run scatter) and
+is compared with the reference ensemble (postproc.cross_engine.compare): the "noise" row is what the same
+number of seeds of the preset itself gives, so a variant whose row looks like it changes nothing measurable.
+Errors: rms over r < 6 d of the relative difference; bins within 2 sigma and mean z^2 over all bins.
+Prints a markdown table. A benchmark, not a test.
+
+Measured 2026-12-13, small preset, reference = 6 seeds (31, 4242, 99, 5, 6, 7), noise and variants = seeds
+2004 and 777, 16 bins of 1 d (rolling resistance: see the closing note of the session if absent here):
+
+| set (2 seeds) | rms rel. v_θ | rms rel. D_rr | rms rel. D_θθ | bins within 2σ v / D_rr / D_θθ | mean z² v / D_rr / D_θθ |
+|---|---|---|---|---|---|
+| the preset (noise) | 0.25 | 0.19 | 0.17 | 15 / 13 / 14 | 0.9 / 1.8 / 1.9 |
+| base friction 0.2 (gravity 0.02) | 0.16 | 0.08 | 0.19 | 14 / 16 / 12 | 1.7 / 1.0 / 2.9 |
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from postproc import cross_engine as xe  # noqa: E402
+
+BINS = [float(r) for r in range(6)]
+
+
+def row(name: str, ref, runs) -> str:
+    e = xe.ensemble(runs)
+    t = xe.compare(ref, e, names=("ref", "var"))
+    s = xe.summary(t)
+    near = t.r_lo.isin(BINS)
+    rel = {q: float(np.sqrt(np.nanmean((((t[f"{q}_var"] - t[f"{q}_ref"]) / t[f"{q}_ref"])[near]) ** 2)))
+           for q in xe.QUANTITIES}
+    return (f"| {name} | {rel['v']:.2f} | {rel['Drr']:.2f} | {rel['Dtt']:.2f} | "
+            + " / ".join(str(s[q]["within_2sigma"]) for q in xe.QUANTITIES) + f" (of {s['v']['bins']}) | "
+            + " / ".join(f"{s[q]['mean_z2']:.1f}" for q in xe.QUANTITIES) + " |")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reference", nargs="+", type=Path, required=True)
+    ap.add_argument("--noise", nargs="+", type=Path, required=True)
+    ap.add_argument("--variant", action="append", default=[], metavar="NAME=DIR,DIR")
+    args = ap.parse_args(argv)
+    load = lambda d: xe.load(d, time_blocks=3)  # noqa: E731
+    ref = xe.ensemble([load(d) for d in args.reference])
+    print(f"reference: {len(args.reference)} runs; every other set against it\n")
+    print("| set | rms rel. v_θ | rms rel. D_rr | rms rel. D_θθ | bins within 2σ v / D_rr / D_θθ | mean z² v / D_rr / D_θθ |")
+    print("|---|---|---|---|---|---|")
+    print(row(f"the preset (noise, {len(args.noise)} runs)", ref, [load(d) for d in args.noise]))
+    for spec in args.variant:
+        name, _, dirs = spec.partition("=")
+        print(row(name, ref, [load(Path(d)) for d in dirs.split(",")]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
