@@ -32,15 +32,16 @@ Measured 2026-12-13 from the steady state of a small-preset LAMMPS run (3,192 gr
 | classic gran/hooke/history, t_c/10 | 48 | 11.3x | 0.224 | 0.150 | 3.83 | 1.04 |
 | 2 MPI ranks, t_c/10 | 157 | 3.4x | 0.090 | 0.203 | 0.35 | 0.86 |
 
-Read, per bin (relative to the reference, r = 0, 1, 2 d): D_rr comes out higher in every coarser run,
-t_c/10 +52/+52/+53% and (2 ranks) +36/+22/+24%, t_c/20 +16/+32/+43%, while the second t_c/50 run differs by
-+15/+16/+3%; v_θ moves by 5-11% either way. So D_rr next to the wheel may carry a time-step bias of order
-+20-40% at t_c/10 (and not much less at t_c/20), at the edge of what 120 s of production resolves (mean z^2
-up to 2); it is not settled, and the presets' t_c/10 (chosen on the tiny preset, where seed noise hid
-everything) is under review. More productions per dt from this state would settle it (~540 CPU s per t_c/50
-run). The classic pair style (11x cheaper than the reference, 2.3x cheaper than pair granular at the same
-dt) is the outlier in v_θ (+6 to +30%, mean z^2 3.8; not traced: another code path, and a changed pair
-style may not carry the restart's contact history); the presets keep pair granular.
+Read, per bin (relative to the reference, r = 0, 1, 2 d): on this state D_rr comes out higher in every
+coarser run, t_c/10 +52/+52/+53% and (2 ranks) +36/+22/+24%, t_c/20 +16/+32/+43% (the second t_c/50 run:
++15/+16/+3%). A second state (the seed-777 run, `--no-noise --only "dt=t_c/10 (preset)" "dt=t_c/20"`) gives
+the opposite sign: t_c/10 -35/-17/-12%, t_c/20 +29/-7/-16% (err D_rr 0.18 and 0.16, mean z^2 0.66 and 0.31,
+reference 570 CPU s). So the first state's pattern was its reference run's own fluctuation: averaged over the
+two states t_c/10 is +5/+10/+13% off, inside the +-30% per-bin noise of one 120 s production, and no time
+step from t_c/50 to t_c/10 is told apart; the presets keep t_c/10. A bias below ~20% in D_rr is not excluded.
+The classic pair style (11x cheaper than the reference, 2.3x cheaper than pair granular at the same dt) is
+the outlier in v_θ (+6 to +30%, mean z^2 3.8; not traced: another code path, and a changed pair style may not
+carry the restart's contact history); the presets keep pair granular.
 """
 from __future__ import annotations
 

@@ -14,12 +14,17 @@ Errors: rms over r < 6 d of the relative difference; bins within 2 sigma and mea
 Prints a markdown table. A benchmark, not a test.
 
 Measured 2026-12-13, small preset, reference = 6 seeds (31, 4242, 99, 5, 6, 7), noise and variants = seeds
-2004 and 777, 16 bins of 1 d (rolling resistance: see the closing note of the session if absent here):
+2004 and 777, 16 bins of 1 d (Hertz not run: no time left in that session):
 
 | set (2 seeds) | rms rel. v_θ | rms rel. D_rr | rms rel. D_θθ | bins within 2σ v / D_rr / D_θθ | mean z² v / D_rr / D_θθ |
 |---|---|---|---|---|---|
 | the preset (noise) | 0.25 | 0.19 | 0.17 | 15 / 13 / 14 | 0.9 / 1.8 / 1.9 |
 | base friction 0.2 (gravity 0.02) | 0.16 | 0.08 | 0.19 | 14 / 16 / 12 | 1.7 / 1.0 / 2.9 |
+| rolling resistance 0.1 | 0.41 | 0.33 | 0.40 | 3 / 7 / 5 | 10.1 / 3.7 / 12.6 |
+
+Read: base friction at this level changes nothing the noise of two seeds can see (the tiny preset's 0.96 in
+v_θ was that cell's own noise); rolling resistance 0.1 changes v_θ and D beyond it (mean z² 4-13): leaving it
+off is a modelling choice (the paper's disks roll), not a free simplification.
 """
 from __future__ import annotations
 
