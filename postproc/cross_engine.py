@@ -191,7 +191,7 @@ def seed_groups(run_dirs) -> list[list[int]]:
     return [g for g in groups.values() if len(g) >= 2]
 
 
-def compare_ensembles(pairs, time_blocks: int = 3) -> dict:
+def compare_ensembles(pairs, time_blocks: int = 3, loaded: list | None = None) -> dict:
     """Seed ensembles of the two engines: pairs = [(lammps_dir, liggghts_dir), ...], one pair per seed of the same
     scene. Returns table (compare() of the two ensemble() means), summary, runs (per engine, the per-run load()
     tables), seeds (protocol.seed of each pair's LAMMPS run, None when unknown), throughput {engine: loop totals
@@ -202,7 +202,11 @@ def compare_ensembles(pairs, time_blocks: int = 3) -> dict:
     if len(pairs) < 2:
         raise ValueError(f"cross-engine ensemble: needs >= 2 (LAMMPS, LIGGGHTS) pairs (seeds), got {len(pairs)}")
     runs = {e: [] for e in ENGINES}
-    for a, b in pairs:
+    for k, (a, b) in enumerate(pairs):
+        if loaded is not None:  # the pairs' tables, already loaded by compare_pair (its "runs")
+            for e in ENGINES:
+                runs[e].append(loaded[k][e])
+            continue
         for want, d in (("lammps", a), ("liggghts", b)):
             got = engine_of(d)
             if got is not None and got != want:
@@ -305,7 +309,8 @@ def scene_differences(a_dir, b_dir) -> list[str]:
 
 
 def compare_pair(lammps_dir, liggghts_dir, time_blocks: int = 3) -> dict:
-    """A LAMMPS run and its LIGGGHTS twin: table (compare()), summary, throughput {engine: throughput() + ranks},
+    """A LAMMPS run and its LIGGGHTS twin: runs {engine: load() table}, table (compare()), summary,
+    throughput {engine: throughput() + ranks},
     scene_differences. Raises ValueError when a directory's scene says the other engine (arguments swapped)."""
     dirs = {"lammps": Path(lammps_dir), "liggghts": Path(liggghts_dir)}
     for want, d in dirs.items():
@@ -322,7 +327,7 @@ def compare_pair(lammps_dir, liggghts_dir, time_blocks: int = 3) -> dict:
     table = compare(runs["lammps"], runs["liggghts"])
     blocks = {e: bool(time_blocks >= 2 and "v_err_source" in r) for e, r in runs.items()}
     speed = {e: dict(throughput(d), ranks=ranks_of(d)) for e, d in dirs.items()}
-    return {"dirs": dirs, "table": table, "summary": summary(table), "throughput": speed,
+    return {"dirs": dirs, "runs": runs, "table": table, "summary": summary(table), "throughput": speed,
             "scene_differences": scene_differences(dirs["lammps"], dirs["liggghts"]),
             "time_blocks": time_blocks if all(blocks.values()) else 0}
 

@@ -802,7 +802,8 @@ def cross_engine_section(pairs, out: Path, dpi: int = 110) -> list:
     for k, group in enumerate(xe.seed_groups([r["dirs"]["lammps"] for r in records])):
         # several seeds of one scene: compare the engines' seed ensembles
         members = [records[i] for i in group]
-        ens = xe.compare_ensembles([(r["dirs"]["lammps"], r["dirs"]["liggghts"]) for r in members])
+        ens = xe.compare_ensembles([(r["dirs"]["lammps"], r["dirs"]["liggghts"]) for r in members],
+                                   loaded=[r["runs"] for r in members])  # each trajectory read once
         tag = "" if k == 0 else f"_{k + 1}"
         ens.update(kind="ensemble", name=", ".join(r["name"] for r in members), csv=f"cross_engine_ensemble{tag}.csv",
                    file=f"figures/cross_engine_ensemble{tag}.png")
