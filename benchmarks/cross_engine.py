@@ -267,6 +267,11 @@ def main(argv=None) -> int:
             futures = [pool.submit(run_engine, args.scene, e, str(out), args.reuse, args.seed, args.set) for e in args.engines]
             for f in futures:
                 f.result()
+    if set(args.engines) != set(ENGINES):  # one engine: its analysis is the product, there is nothing to compare
+        for e in args.engines:
+            analyze(out / e, args.n_boot)
+            print(f"cross_engine: {e} analysed in {out / e / 'analysis'}")
+        return 0
     result = compare(out, args.n_boot)
     (out / "cross_engine_summary.json").write_text(json.dumps(result["summary"], indent=2) + "\n")
     _print(out, result)

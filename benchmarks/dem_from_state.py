@@ -77,6 +77,22 @@ VARIANTS = {
     "2 MPI ranks, t_c/10": ({"time.dt_over_tc": 0.1, "run.ranks": 2}, "MPI ranks"),
 }
 REFERENCE, NOISE = "reference dt=t_c/50", "reference on 2 ranks (noise)"
+
+# --set physics: choices that change the state itself. Each first re-shears the state (--reshear revolutions,
+# under its own physics) and then produces; the reference is the preset re-sheared the same way, the noise
+# that on 2 ranks (which is also the MPI-ranks variant). With Hooke contacts and dt = t_c/10, kn/4 is the same
+# dimensionless run as wheel speed x2 to every digit (tests/test_engine.py), so one run covers both.
+PHYSICS = {
+    "preset (reference)": ({}, "reference"),
+    "preset on 2 ranks (noise; MPI ranks)": ({"run.ranks": 2}, "noise: round-off only"),
+    "hertz (kn 2e5: kn_hooke at 1% overlap)": ({"contact.model": "hertz", "contact.kn": 200000.0}, "contact model"),
+    "wheel speed x2 (= kn/4)": ({"drive.wheel_speed": 0.30}, "inertial number / stiffness"),
+    "wheel speed /2 (= kn*4)": ({"drive.wheel_speed": 0.075}, "inertial number / stiffness"),
+    "rolling resistance 0.1": ({"contact.rolling_friction": 0.1}, "physics off by default"),
+    "base friction 0.2 (gravity 0.02)": ({"contact.base_friction": 0.2, "contact.gravity": 0.02}, "physics off by default"),
+}
+SETS = {"integration": (VARIANTS, REFERENCE, NOISE, 0.0),
+        "physics": (PHYSICS, "preset (reference)", "preset on 2 ranks (noise; MPI ranks)", 0.2)}
 BINS = [float(r) for r in range(6)]
 
 
@@ -88,15 +104,22 @@ def variant_scene(state: Path, overrides: dict) -> Scene:
     return Scene(cfg)
 
 
-def run_variant(state: Path, name: str, overrides: dict, out: Path) -> Path:
-    """Production of one variant from the state's steady.restart, analysed; returns its run directory."""
+def run_variant(state: Path, name: str, overrides: dict, out: Path, reshear: float = 0.0) -> Path:
+    """Production of one variant from the state's steady.restart (first re-sheared `reshear` revolutions under
+    the variant's own settings, if > 0), analysed; returns its run directory."""
     run = out / run_dir_name(name)
     if (run / "analysis" / "diffusivity.csv").exists():
         return run
+    if reshear > 0:
+        overrides = {**overrides, "protocol.shear_revolutions": reshear, "protocol.max_shear_revolutions": reshear}
     scene = variant_scene(state, overrides)
     write_run_dir(scene, run, force=True)
-    for f in ("steady.restart", "system.data"):
-        shutil.copy2(state / f, run / f)
+    shutil.copy2(state / "system.data", run / "system.data")
+    shutil.copy2(state / "steady.restart", run / ("prepared.restart" if reshear > 0 else "steady.restart"))
+    if reshear > 0:
+        rec = run_checked_stage(scene, run, "shear", ranks=scene.config["run"]["ranks"], echo=False)
+        rec.pop("result")
+        (run / "timing.shear.json").write_text(json.dumps(rec, default=float))
     rec = run_checked_stage(scene, run, "produce", ranks=scene.config["run"]["ranks"], echo=False)
     rec.pop("result")
     (run / "timing.produce.json").write_text(json.dumps(rec))
@@ -105,86 +128,182 @@ def run_variant(state: Path, name: str, overrides: dict, out: Path) -> Path:
     return run
 
 
-def produce_cpu_seconds(run: Path) -> float:
-    """CPU seconds of the produce loop: 'Loop time' x procs x '% CPU use' (LAMMPS's own accounting)."""
+def stage_cpu_seconds(run: Path, stage: str = "produce") -> float:
+    """CPU seconds of a stage's loops: 'Loop time' x procs x '% CPU use' (LAMMPS's own accounting); 0 if not run."""
     import re
 
-    text = (run / "log.produce.lammps").read_text(errors="replace")
+    log = run / f"log.{stage}.lammps"
+    if not log.exists():
+        return 0.0
+    text = log.read_text(errors="replace")
     return sum(float(m.group(1)) * int(m.group(2)) * float(m.group(3)) / 100.0 for m in re.finditer(
         r"Loop time of ([\d.eE+-]+) on (\d+) procs[^\n]*\n(?:[^\n]*\n){0,3}?([\d.]+)% CPU use", text))
 
 
-def errors(tab: pd.DataFrame, ref: pd.DataFrame) -> dict:
-    """rms relative difference and mean z^2 over BINS, for v_theta and D_rr."""
+produce_cpu_seconds = stage_cpu_seconds  # the name earlier versions used
+
+
+def paired_errors(tabs: list[pd.DataFrame], refs: list[pd.DataFrame], quantities=("v", "Drr", "Dtt")) -> dict:
+    """A variant against the reference from the same states: per state and r bin of BINS the relative
+    difference rel = (x - x_ref) / x_ref and its error hypot(s, s_ref) / x_ref; their mean over the k states,
+    with the error of that mean sqrt(max(var_states(rel) / k, sum(err^2) / k^2)) (the larger of the scatter
+    between states and the within-run errors). Returns per quantity the rms over bins of the mean relative
+    difference ("err_q") and the mean over bins of (mean / its error)^2 ("mean_z2_q": ~1 when within noise).
+    With one state this is the rms relative difference and mean z^2 of that state's pair."""
     out = {}
-    for q in ("v", "Drr"):
-        a, b = tab.loc[BINS, q].to_numpy(float), ref.loc[BINS, q].to_numpy(float)
-        s = np.hypot(tab.loc[BINS, f"{q}_err"].to_numpy(float), ref.loc[BINS, f"{q}_err"].to_numpy(float))
-        out[f"err_{q}"] = float(np.sqrt(np.nanmean(((a - b) / b) ** 2)))
-        out[f"mean_z2_{q}"] = float(np.nanmean(((a - b) / s) ** 2))
+    k = len(tabs)
+    for q in quantities:
+        rel = np.array([(t.loc[BINS, q].to_numpy(float) - r.loc[BINS, q].to_numpy(float)) / r.loc[BINS, q].to_numpy(float)
+                        for t, r in zip(tabs, refs)])
+        sig = np.array([np.hypot(t.loc[BINS, f"{q}_err"].to_numpy(float), r.loc[BINS, f"{q}_err"].to_numpy(float))
+                        / np.abs(r.loc[BINS, q].to_numpy(float)) for t, r in zip(tabs, refs)])
+        mean = rel.mean(axis=0)
+        within = np.sqrt((sig ** 2).sum(axis=0)) / k
+        scatter = rel.std(axis=0, ddof=1) / np.sqrt(k) if k > 1 else np.zeros_like(mean)
+        err = np.maximum(within, scatter)
+        out[f"err_{q}"] = float(np.sqrt(np.nanmean(mean ** 2)))
+        out[f"mean_z2_{q}"] = float(np.nanmean((mean / err) ** 2))
+        out[f"rel_{q}"] = mean
     return out
+
+
+def mean_overlap_percent(run: Path) -> float:
+    """Mean overlap (% of d) over the contacts of a run's contact dump, wall-wall tooth pairs left out:
+    (a_i + a_j - dist) / d. At a fixed area fraction the packing, not kn, sets it (kn sets the pressure)."""
+    from postproc.forces import read_contacts, resolve_run
+    from postproc.io import read_data_atoms
+
+    cfg = resolve_run(str(run))
+    if not Path(cfg["contacts"]).exists():
+        return float("nan")
+    e = read_contacts(cfg["contacts"]).entries
+    atoms = read_data_atoms(cfg["topology"]).set_index("id")
+    radius, wall = atoms["diameter"] / 2, atoms["type"].isin((3, 4))
+    keep = ~(wall.reindex(e.id_i).to_numpy() & wall.reindex(e.id_j).to_numpy())
+    ov = radius.reindex(e.id_i).to_numpy() + radius.reindex(e.id_j).to_numpy() - e.dist.to_numpy()
+    return float(100 * ov[keep].mean() / float(cfg.get("diameter", 1.0)))
+
+
+def consistency_limit(n_bins: int = len(BINS), level: float = 0.95) -> float:
+    """The largest mean z^2 over n_bins independent bins that is consistent with no difference at `level`:
+    chi^2_n(level) / n (2.10 for 6 bins at 95%)."""
+    from scipy.stats import chi2
+
+    return float(chi2.ppf(level, n_bins) / n_bins)
+
+
+def cheapest_within_noise(table: pd.DataFrame, reference: str, noise_name: str, limit: float | None = None) -> dict:
+    """Per choice ("varies"), the cheapest variant consistent with the reference: mean z^2 of v_θ and of D_rr
+    both at most `limit` (default consistency_limit()); the reference itself always qualifies. D_θθ is left
+    out of the verdict: next to the wheel its error bars miss part of the scatter (the round-off-only noise
+    row shows it), so it would reject the reference's own rerun."""
+    limit = consistency_limit() if limit is None else limit
+    ok = ((table.mean_z2_v <= limit) & (table.mean_z2_Drr <= limit)) | (table.variant == reference)
+    out = {}
+    rest = table[(table.variant != noise_name) & (table.variant != reference)]
+    for varies, group in rest.groupby("varies", sort=False):
+        cand = pd.concat([group[ok.loc[group.index]], table[table.variant == reference]]).drop_duplicates("variant")
+        out[varies] = cand.sort_values("cpu_s").variant.iloc[0]
+    return out
+
+
+def state_label(state: Path) -> str:
+    return f"{state.parent.name}-{state.name}" if state.name in ("lammps", "liggghts") else state.name
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--state", required=True, type=Path, help="a finished LAMMPS run directory with steady.restart")
+    ap.add_argument("--state", required=True, type=Path, nargs="+",
+                    help="finished LAMMPS run directories with steady.restart (several: errors paired per state)")
+    ap.add_argument("--set", dest="set_name", choices=sorted(SETS), default="integration",
+                    help="integration: dt, pair style, ranks, production only; physics: choices that change the "
+                    "state, each re-sheared --reshear revolutions first")
+    ap.add_argument("--reshear", type=float, help="revolutions of shear before production (default: 0 for "
+                    "integration, 0.2 for physics)")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/out/dem_from_state"))
     ap.add_argument("--jobs", type=int, default=2, help="variants at once (default 2)")
     ap.add_argument("--only", nargs="*", help="only these variants (the reference and the noise always run)")
     ap.add_argument("--no-noise", action="store_true", help="skip the noise run (e.g. on a second state, where "
                     "the first state's noise is known)")
     args = ap.parse_args(argv)
-    for f in ("scene.json", "system.data", "steady.restart"):
-        if not (args.state / f).exists():
-            raise SystemExit(f"--state {args.state}: no {f} (give a finished LAMMPS run directory)")
-    names = [n for n in VARIANTS if not args.only or n in (REFERENCE, NOISE) or n in args.only]
+    variants, reference, noise_name, reshear = SETS[args.set_name]
+    reshear = reshear if args.reshear is None else args.reshear
+    for state in args.state:
+        for f in ("scene.json", "system.data", "steady.restart"):
+            if not (state / f).exists():
+                raise SystemExit(f"--state {state}: no {f} (give a finished LAMMPS run directory)")
+    unknown = sorted(set(args.only or ()) - set(variants))
+    if unknown:
+        raise SystemExit(f"--only: no variant {unknown} in --set {args.set_name}; choose from {sorted(variants)}")
+    names = [n for n in variants if not args.only or n in (reference, noise_name) or n in args.only]
     if args.no_noise:
-        names.remove(NOISE)
-    args.out.mkdir(parents=True, exist_ok=True)
+        names.remove(noise_name)
+    outs = {st: (args.out if len(args.state) == 1 else args.out / state_label(st)) for st in args.state}
+    for o in outs.values():
+        o.mkdir(parents=True, exist_ok=True)
+    jobs = [(st, n) for st in args.state for n in names]
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        runs = dict(zip(names, pool.map(lambda n: run_variant(args.state, n, VARIANTS[n][0], args.out), names)))
-    tabs = {n: xe.load(r, time_blocks=3) for n, r in runs.items()}
-    rows = []
-    for n, r in runs.items():
-        t = json.loads((r / "timing.produce.json").read_text())
-        rows.append({"variant": n, "varies": VARIANTS[n][1], "cpu_s": produce_cpu_seconds(r), "steps": t["steps"],
-                     "ranks": t["ranks"], **errors(tabs[n], tabs[REFERENCE])})
+        done = list(pool.map(lambda j: run_variant(j[0], j[1], variants[j[1]][0], outs[j[0]], reshear), jobs))
+    runs = dict(zip(jobs, done))
+    tabs = {j: xe.load(r, time_blocks=3) for j, r in runs.items()}
+    rows, per_bin = [], {}
+    for n in names:
+        e = paired_errors([tabs[st, n] for st in args.state], [tabs[st, reference] for st in args.state])
+        per_bin[n] = e.pop("rel_Drr")
+        e.pop("rel_v"), e.pop("rel_Dtt")
+        cpu = [stage_cpu_seconds(runs[st, n], "shear") + stage_cpu_seconds(runs[st, n]) for st in args.state]
+        t = json.loads((runs[args.state[0], n] / "timing.produce.json").read_text())
+        overlap = float(np.mean([mean_overlap_percent(runs[st, n]) for st in args.state]))
+        rows.append({"variant": n, "varies": variants[n][1], "states": len(args.state), "cpu_s": float(np.mean(cpu)),
+                     "overlap_pct_d": overlap,
+                     "produce_steps": t["steps"], "ranks": t["ranks"], **e})
     table = pd.DataFrame(rows)
-    table["speedup_vs_ref"] = table.loc[table.variant == REFERENCE, "cpu_s"].iloc[0] / table["cpu_s"]
-    noise = table.set_index("variant").loc[NOISE] if NOISE in runs else pd.Series({"err_v": np.nan, "err_Drr": np.nan})
-    table["within_noise_v"] = table["err_v"] <= noise["err_v"]
-    table["within_noise_Drr"] = table["err_Drr"] <= noise["err_Drr"]
-    per_bin = pd.DataFrame({n: (tabs[n].loc[BINS, "Drr"] / tabs[REFERENCE].loc[BINS, "Drr"] - 1) for n in runs}).T
+    table["speedup_vs_ref"] = table.loc[table.variant == reference, "cpu_s"].iloc[0] / table["cpu_s"]
+    nan = pd.Series({f"err_{q}": np.nan for q in ("v", "Drr", "Dtt")})
+    noise = table.set_index("variant").loc[noise_name] if noise_name in names else nan
+    for q in ("v", "Drr", "Dtt"):
+        table[f"within_noise_{q}"] = table[f"err_{q}"] <= noise[f"err_{q}"]
+    per_bin = pd.DataFrame(per_bin).T
     per_bin.columns = [f"D_rr r={r:g}" for r in BINS]
-    print("D_rr relative to the reference per r bin (d):\n" + per_bin.round(2).to_string() + "\n")
-    table.to_csv(args.out / "table.csv", index=False)
-    print(f"state: {args.state} (steady.restart); {len(runs)} productions of "
-          f"{variant_scene(args.state, {}).config['protocol']['production_s']} paper s each\n")
-    print("| variant | CPU s | speed-up vs ref | err v_θ | err D_rr | mean z² v_θ | mean z² D_rr |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"D_rr relative to the reference per r bin (d), mean over {len(args.state)} state(s):\n"
+          + per_bin.round(2).to_string() + "\n")
+    print(f"states: {', '.join(map(str, args.state))} (steady.restart); re-sheared {reshear:g} revolutions, then "
+          f"{variant_scene(args.state[0], {}).config['protocol']['production_s']} paper s of production each\n")
+    print("| variant | CPU s | speed-up vs ref | mean overlap (% d) | err v_θ | err D_rr | err D_θθ | mean z² v_θ / D_rr / D_θθ |")
+    print("|---|---|---|---|---|---|---|---|")
     for _, r in table.iterrows():
-        print(f"| {r.variant} | {r.cpu_s:.0f} | {r.speedup_vs_ref:.1f}x | {r.err_v:.3f} | {r.err_Drr:.3f} | "
-              f"{r.mean_z2_v:.2f} | {r.mean_z2_Drr:.2f} |")
+        print(f"| {r.variant} | {r.cpu_s:.0f} | {r.speedup_vs_ref:.1f}x | {r.overlap_pct_d:.2f} | {r.err_v:.3f} | "
+              f"{r.err_Drr:.3f} | {r.err_Dtt:.3f} | {r.mean_z2_v:.2f} / {r.mean_z2_Drr:.2f} / {r.mean_z2_Dtt:.2f} |")
+    limit = consistency_limit()
+    table["consistent"] = (table.mean_z2_v <= limit) & (table.mean_z2_Drr <= limit)
+    verdict = cheapest_within_noise(table, reference, noise_name)
+    if verdict:
+        print(f"\ncheapest setting consistent with the reference, per choice (mean z² of v_θ and D_rr <= "
+              f"{consistency_limit():.2f}, chi² at 95% over {len(BINS)} bins):")
+        for varies, name in verdict.items():
+            print(f"  {varies}: {name}")
+    table.to_csv(args.out / f"table_{args.set_name}.csv" if args.set_name != "integration" else args.out / "table.csv",
+                 index=False)
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-        for a, q, label in ((ax[0], "v", "v_θ"), (ax[1], "Drr", "D_rr")):
-            rest = table[table.variant != REFERENCE]
+        fig, ax = plt.subplots(1, 3, figsize=(15, 4.4), layout="constrained")
+        for a, q, label in ((ax[0], "v", "v_θ"), (ax[1], "Drr", "D_rr"), (ax[2], "Dtt", "D_θθ")):
+            rest = table[table.variant != reference]
             a.scatter(rest.cpu_s, rest[f"err_{q}"], color="tab:blue")
             for _, r in rest.iterrows():
-                a.annotate(r.variant, (r.cpu_s, r[f"err_{q}"]), fontsize=7.5, xytext=(4, 3), textcoords="offset points")
+                a.annotate(r.variant, (r.cpu_s, r[f"err_{q}"]), fontsize=7, xytext=(4, 3), textcoords="offset points")
             if np.isfinite(noise[f"err_{q}"]):
-                a.axhline(noise[f"err_{q}"], color="tab:red", ls="--", label="noise (reference on 2 ranks)")
+                a.axhline(noise[f"err_{q}"], color="tab:red", ls="--", label=f"noise ({noise_name})")
+                a.legend(fontsize=7)
             a.set_xscale("log")
-            a.set_xlabel("CPU s of the production (LAMMPS's accounting)")
+            a.set_xlabel("CPU s per state (LAMMPS's accounting)")
             a.set_ylabel(f"rms relative error of {label}, r < 6 d")
-            a.legend(fontsize=8)
-        fig.suptitle(f"From one sheared state ({args.state.name}): error against the t_c/50 reference")
-        fig.savefig(args.out / "speed_error.png", dpi=110)
+        fig.suptitle(f"{args.set_name}: from {len(args.state)} sheared state(s), error against {reference}")
+        fig.savefig(args.out / f"speed_error_{args.set_name}.png", dpi=110)
     except Exception as exc:  # noqa: BLE001 - the printed table is the output
         print(f"no figure: {type(exc).__name__}: {exc}")
     return 0

@@ -312,6 +312,18 @@ class Scene:
         prepared = p["grow_steps"] + p["relax_steps"]
         return {"prepare": prepared, "shear": self.shear_min_steps, "produce": self.production_steps}[stage]
 
+    def physics(self) -> dict:
+        """Which optional physics the scene turns on: {name: "on (value)" or "off"}. The measured effect of
+        each (issue 8) is in benchmarks/dem_from_state.py and benchmarks/physics_off.py."""
+        c, w = self.config["contact"], self.config["walls"]
+        return {
+            "normal contact": f"{c['model']} ({'pair granular' if c['pair_style'] == 'granular' else 'gran/hooke/history'})",
+            "base friction": f"on (mu_b = {c['base_friction']:g})" if c["base_friction"] > 0 else "off",
+            "rolling resistance": f"on (mu_r = {c['rolling_friction']:g})" if c["rolling_friction"] > 0 else "off",
+            "wall roughness": (f"on (glued teeth of {w['tooth_diameter']:g} d, gap {w['tooth_gap']:g} d, "
+                               f"friction {c['friction']:g})"),
+        }
+
     def summary(self) -> dict:
         """Numbers worth reporting, JSON-ready."""
         return {
