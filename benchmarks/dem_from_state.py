@@ -215,7 +215,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--state", required=True, type=Path, nargs="+",
                     help="finished LAMMPS run directories with steady.restart (several: errors paired per state)")
-    ap.add_argument("--set", dest="set_name", choices=sorted(SETS), default="integration",
+    ap.add_argument("--set", dest="set_name", choices=sorted(SETS) + ["all"], default="integration",
                     help="integration: dt, pair style, ranks, production only; physics: choices that change the "
                     "state, each re-sheared --reshear revolutions first")
     ap.add_argument("--reshear", type=float, help="revolutions of shear before production (default: 0 for "
@@ -225,16 +225,50 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="*", help="only these variants (the reference and the noise always run)")
     ap.add_argument("--no-noise", action="store_true", help="skip the noise run (e.g. on a second state, where "
                     "the first state's noise is known)")
+    ap.add_argument("--analysis", action="store_true", help="also re-analyse the first state's reference "
+                    "trajectory with cheaper analysis choices (frame interval, frames, bins, flow removal, estimator)")
     args = ap.parse_args(argv)
-    variants, reference, noise_name, reshear = SETS[args.set_name]
-    reshear = reshear if args.reshear is None else args.reshear
+    sets = sorted(SETS) if args.set_name == "all" else [args.set_name]
+    known = set().union(*(SETS[n][0] for n in sets))
+    unknown = sorted(set(args.only or ()) - known)
+    if unknown:
+        raise SystemExit(f"--only: no variant {unknown} in --set {args.set_name}; choose from {sorted(known)}")
+    tables = [run_set(args, name) for name in sets]
+    if len(tables) > 1:
+        pd.concat(tables).to_csv(args.out / "table_all.csv", index=False)
+        print(f"all sets: {args.out / 'table_all.csv'}")
+    if args.analysis:
+        analysis_table(args.state[0], args.out, SETS[sets[0]][1])
+    return 0
+
+
+def analysis_table(state: Path, out: Path, reference: str) -> pd.DataFrame:
+    """The analysis choices on the reference trajectory of one state (dem_speed_error.analysis_variants): errors of
+    D_rr, D_θθ against the full analysis, beside the full analysis's own rms relative standard error."""
+    from dem_speed_error import analysis_variants
+
+    run = (out if (out / run_dir_name(reference)).exists() else out / state_label(state)) / run_dir_name(reference)
+    tab = analysis_variants(run)
+    d = xe.load(run, time_blocks=3).loc[BINS]  # 1-sigma: larger of over-grains and 3-time-block errors
+    noise = {q: float(np.sqrt(np.nanmean((d[f"{c}_err"] / d[c]) ** 2))) for q, c in (("D_rr", "Drr"), ("D_tt", "Dtt"))}
+    tab.to_csv(out / "analysis_table.csv", index=False)
+    print(f"\nanalysis choices on {run} (errors: rms over r < 6 d, relative to the full analysis; its own rms "
+          f"relative standard error: D_rr {noise['D_rr']:.3f}, D_θθ {noise['D_tt']:.3f})\n")
+    print("| analysis | CPU s | frame interval (s) | frames | err D_rr | err D_θθ |")
+    print("|---|---|---|---|---|---|")
+    for _, r in tab.iterrows():
+        print(f"| {r.analysis} | {r.cpu_s:.1f} | {r.frame_dt_s:.2f} | {r.frames} | {r.err_D_rr:.3f} | {r.err_D_tt:.3f} |")
+    return tab
+
+
+def run_set(args, set_name: str) -> pd.DataFrame:
+    """Run (or reuse) one set's variants on every state; print and save its table and figure."""
+    variants, reference, noise_name, reshear = SETS[set_name]
+    reshear = reshear if args.reshear is None or set_name != args.set_name else args.reshear
     for state in args.state:
         for f in ("scene.json", "system.data", "steady.restart"):
             if not (state / f).exists():
                 raise SystemExit(f"--state {state}: no {f} (give a finished LAMMPS run directory)")
-    unknown = sorted(set(args.only or ()) - set(variants))
-    if unknown:
-        raise SystemExit(f"--only: no variant {unknown} in --set {args.set_name}; choose from {sorted(variants)}")
     names = [n for n in variants if not args.only or n in (reference, noise_name) or n in args.only]
     if args.no_noise:
         names.remove(noise_name)
@@ -282,7 +316,8 @@ def main(argv=None) -> int:
               f"{consistency_limit():.2f}, chi² at 95% over {len(BINS)} bins):")
         for varies, name in verdict.items():
             print(f"  {varies}: {name}")
-    table.to_csv(args.out / f"table_{args.set_name}.csv" if args.set_name != "integration" else args.out / "table.csv",
+    table.insert(0, "set", set_name)
+    table.to_csv(args.out / f"table_{set_name}.csv" if set_name != "integration" else args.out / "table.csv",
                  index=False)
     try:
         import matplotlib
@@ -302,11 +337,12 @@ def main(argv=None) -> int:
             a.set_xscale("log")
             a.set_xlabel("CPU s per state (LAMMPS's accounting)")
             a.set_ylabel(f"rms relative error of {label}, r < 6 d")
-        fig.suptitle(f"{args.set_name}: from {len(args.state)} sheared state(s), error against {reference}")
-        fig.savefig(args.out / f"speed_error_{args.set_name}.png", dpi=110)
+        fig.suptitle(f"{set_name}: from {len(args.state)} sheared state(s), error against {reference}")
+        fig.savefig(args.out / f"speed_error_{set_name}.png", dpi=110)
     except Exception as exc:  # noqa: BLE001 - the printed table is the output
         print(f"no figure: {type(exc).__name__}: {exc}")
-    return 0
+    return table
+
 
 
 if __name__ == "__main__":
