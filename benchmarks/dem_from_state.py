@@ -144,26 +144,16 @@ produce_cpu_seconds = stage_cpu_seconds  # the name earlier versions used
 
 
 def paired_errors(tabs: list[pd.DataFrame], refs: list[pd.DataFrame], quantities=("v", "Drr", "Dtt")) -> dict:
-    """A variant against the reference from the same states: per state and r bin of BINS the relative
-    difference rel = (x - x_ref) / x_ref and its error hypot(s, s_ref) / x_ref; their mean over the k states,
-    with the error of that mean sqrt(max(var_states(rel) / k, sum(err^2) / k^2)) (the larger of the scatter
-    between states and the within-run errors). Returns per quantity the rms over bins of the mean relative
-    difference ("err_q") and the mean over bins of (mean / its error)^2 ("mean_z2_q": ~1 when within noise).
-    With one state this is the rms relative difference and mean z^2 of that state's pair."""
+    """A variant against the reference from the same states (postproc.cross_engine.paired_relative over BINS):
+    per quantity the rms over bins of the mean relative difference ("err_q"), the mean over bins of z^2
+    ("mean_z2_q": ~1 when within noise) and the per-bin means ("rel_q"). With one state: that pair's rms
+    relative difference and mean z^2."""
+    p = xe.paired_relative(tabs, refs, bins=BINS)
     out = {}
-    k = len(tabs)
     for q in quantities:
-        rel = np.array([(t.loc[BINS, q].to_numpy(float) - r.loc[BINS, q].to_numpy(float)) / r.loc[BINS, q].to_numpy(float)
-                        for t, r in zip(tabs, refs)])
-        sig = np.array([np.hypot(t.loc[BINS, f"{q}_err"].to_numpy(float), r.loc[BINS, f"{q}_err"].to_numpy(float))
-                        / np.abs(r.loc[BINS, q].to_numpy(float)) for t, r in zip(tabs, refs)])
-        mean = rel.mean(axis=0)
-        within = np.sqrt((sig ** 2).sum(axis=0)) / k
-        scatter = rel.std(axis=0, ddof=1) / np.sqrt(k) if k > 1 else np.zeros_like(mean)
-        err = np.maximum(within, scatter)
-        out[f"err_{q}"] = float(np.sqrt(np.nanmean(mean ** 2)))
-        out[f"mean_z2_{q}"] = float(np.nanmean((mean / err) ** 2))
-        out[f"rel_{q}"] = mean
+        out[f"err_{q}"] = float(np.sqrt(np.nanmean(p[f"{q}_rel"] ** 2)))
+        out[f"mean_z2_{q}"] = float(np.nanmean(p[f"{q}_z"] ** 2))
+        out[f"rel_{q}"] = p[f"{q}_rel"].to_numpy()
     return out
 
 

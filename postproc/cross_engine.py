@@ -171,6 +171,40 @@ def ensemble(runs: list) -> pd.DataFrame:
     return out
 
 
+def paired_relative(runs: list, refs: list, bins=None) -> pd.DataFrame:
+    """A variant against a reference run from the same k starting states, per r bin: the mean over states of the
+    relative difference rel_s = (x_s - x_ref,s) / x_ref,s, and its 1-sigma error sqrt(max(var_s(rel) / k,
+    sum(e_s^2) / k^2)) with e_s = hypot(err_s, err_ref,s) / |x_ref,s| (the larger of the scatter between states
+    and the runs' own errors, as in ensemble()). Pairing per state removes what the states differ in (each
+    seed's pressure), so a small systematic change shows through a large seed-to-seed scatter.
+
+    runs, refs: tables from load() (or run directories), state by state. bins: r_lo values to keep (default:
+    those every table has). Index r_lo (d); per quantity q in v, Drr, Dtt: q_rel, q_rel_err, q_z (= rel / err)."""
+    runs = [r if isinstance(r, pd.DataFrame) else load(r) for r in runs]
+    refs = [r if isinstance(r, pd.DataFrame) else load(r) for r in refs]
+    if not runs or len(runs) != len(refs):
+        raise ValueError(f"paired_relative: need one reference per run, got {len(runs)} runs and {len(refs)} references")
+    if bins is None:
+        idx = runs[0].index
+        for t in runs[1:] + refs:
+            idx = idx.intersection(t.index)
+        bins = idx.sort_values()
+    k = len(runs)
+    out = pd.DataFrame(index=pd.Index(list(bins), name="r_lo", dtype=float))
+    for q in QUANTITIES:
+        x = np.array([t[q].reindex(out.index).to_numpy(float) for t in runs])
+        xr = np.array([t[q].reindex(out.index).to_numpy(float) for t in refs])
+        e = np.hypot(np.array([t[f"{q}_err"].reindex(out.index).to_numpy(float) for t in runs]),
+                     np.array([t[f"{q}_err"].reindex(out.index).to_numpy(float) for t in refs])) / np.abs(xr)
+        rel = (x - xr) / xr
+        mean = rel.mean(axis=0)
+        own = np.sqrt((e ** 2).sum(axis=0)) / k
+        scatter = rel.std(axis=0, ddof=1) / np.sqrt(k) if k > 1 else np.zeros_like(mean)
+        err = np.fmax(own, scatter)
+        out[f"{q}_rel"], out[f"{q}_rel_err"], out[f"{q}_z"] = mean, err, mean / err
+    return out
+
+
 def seed_groups(run_dirs) -> list[list[int]]:
     """Indices of run directories whose scenes (scene.json config) differ only in protocol.seed (and run.engine,
     run.ranks): groups of >= 2 runs, in order of first appearance. Runs without a scene.json are in no group."""

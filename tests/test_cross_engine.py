@@ -178,6 +178,47 @@ def test_ensemble_error_is_the_larger_of_run_scatter_and_own_errors():
         xe.ensemble(runs[:1])
 
 
+def _states(scale, v_err, bins=200):
+    """One table per state: a shared profile times a per-state factor (the seed-to-seed scatter)."""
+    r = np.arange(float(bins))
+    return [pd.DataFrame({"r_hi": r + 1, "v": f * np.exp(-r / 50), "v_err": f * v_err * np.exp(-r / 50),
+                          "Drr": f * 1e-3, "Drr_err": f * 1e-4, "Dtt": f * 2e-3, "Dtt_err": f * 2e-4},
+                         index=pd.Index(r, name="r_lo")) for f in scale]
+
+
+def test_pairing_per_state_sees_a_change_the_seed_scatter_hides():
+    rng = np.random.default_rng(7)
+    scale = [0.5, 1.0, 1.5, 2.0]  # the states differ 4x, like seeds whose packings relax to their own pressure
+    refs = _states(scale, 0.01)
+    runs = _states(scale, 0.01)
+    for t, f in zip(runs, scale):  # the variant: +5% everywhere, plus its own noise of 1% (its stated error)
+        t["v"] = t["v"] * 1.05 + rng.normal(0, 0.01, len(t)) * t["v"]
+    p = xe.paired_relative(runs, refs)
+    assert abs(p["v_rel"].mean() - 0.05) < 0.002
+    # own errors: hypot(1%, 1%) / ~1 per state (the +5% sits on 0.01 x_ref errors), over 4 states -> ~0.7%
+    assert 0.006 < p["v_rel_err"].median() < 0.009
+    assert (p["v_z"] > 2).mean() > 0.95
+    # unpaired: the seed ensembles' means differ by 5%, but their errors of the mean are ~ the 4x scatter
+    unpaired = xe.compare(xe.ensemble(refs), xe.ensemble(runs), names=("ref", "var"))
+    assert (unpaired["v_z"].abs() < 2).all()
+
+
+def test_paired_relative_is_calibrated_without_a_change():
+    rng = np.random.default_rng(11)
+    refs, runs = _states([0.7, 1.3, 1.0], 0.02), _states([0.7, 1.3, 1.0], 0.02)
+    for t in refs + runs:
+        t["v"] = t["v"] * (1 + rng.normal(0, 0.02, len(t)))
+    z2 = (xe.paired_relative(runs, refs)["v_z"] ** 2).mean()
+    assert 0.7 < z2 < 1.3, z2  # mean z^2 ~ 1 over 200 bins when nothing changed
+    # the error is the larger of own errors and the scatter between states: widen one state's difference only
+    runs[0]["v"] *= 1.3
+    p = xe.paired_relative(runs, refs)
+    rel = np.array([(a["v"] - b["v"]) / b["v"] for a, b in zip(runs, refs)])  # states x bins
+    np.testing.assert_allclose(p["v_rel_err"], rel.std(axis=0, ddof=1) / np.sqrt(3), rtol=1e-9)
+    with pytest.raises(ValueError, match="one reference per run"):
+        xe.paired_relative(runs, refs[:2])
+
+
 def _seed_pairs(tmp_path, seeds, geometry=None):
     pairs = []
     for s in seeds:
