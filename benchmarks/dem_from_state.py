@@ -182,13 +182,29 @@ def consistency_limit(n_bins: int = len(BINS), level: float = 0.95) -> float:
     return float(chi2.ppf(level, n_bins) / n_bins)
 
 
-def cheapest_within_noise(table: pd.DataFrame, reference: str, noise_name: str, limit: float | None = None) -> dict:
-    """Per choice ("varies"), the cheapest variant consistent with the reference: mean z^2 of v_θ and of D_rr
-    both at most `limit` (default consistency_limit()); the reference itself always qualifies. D_θθ is left
-    out of the verdict: next to the wheel its error bars miss part of the scatter (the round-off-only noise
-    row shows it), so it would reject the reference's own rerun."""
+def noise_scale(table: pd.DataFrame, noise_name: str) -> dict:
+    """Per quantity, max(1, mean z^2 of the noise row): how much the runs' error bars understate the scatter of
+    a rerun that changes only round-off (1 when there is no noise row). On the small preset the v_θ(r)
+    profile of one 120 s production wanders more than its own errors say (the shear band moves)."""
+    if noise_name not in set(table.variant):
+        return {"v": 1.0, "Drr": 1.0, "Dtt": 1.0}
+    row = table.set_index("variant").loc[noise_name]
+    return {q: float(max(1.0, row[f"mean_z2_{q}"])) for q in ("v", "Drr", "Dtt")}
+
+
+def consistent(table: pd.DataFrame, noise_name: str, limit: float | None = None) -> pd.Series:
+    """A variant is consistent with the reference when the mean z^2 of v_θ and of D_rr are both at most
+    `limit` (default consistency_limit()) times the noise row's (noise_scale). D_θθ is left out of the verdict:
+    next to the wheel its error bars miss most of its scatter (the round-off-only rerun shows it)."""
     limit = consistency_limit() if limit is None else limit
-    ok = ((table.mean_z2_v <= limit) & (table.mean_z2_Drr <= limit)) | (table.variant == reference)
+    k = noise_scale(table, noise_name)
+    return (table.mean_z2_v <= limit * k["v"]) & (table.mean_z2_Drr <= limit * k["Drr"])
+
+
+def cheapest_within_noise(table: pd.DataFrame, reference: str, noise_name: str, limit: float | None = None) -> dict:
+    """Per choice ("varies"), the cheapest variant consistent with the reference (consistent()); the reference
+    itself always qualifies."""
+    ok = consistent(table, noise_name, limit) | (table.variant == reference)
     out = {}
     rest = table[(table.variant != noise_name) & (table.variant != reference)]
     for varies, group in rest.groupby("varies", sort=False):
@@ -298,12 +314,15 @@ def run_set(args, set_name: str) -> pd.DataFrame:
     for _, r in table.iterrows():
         print(f"| {r.variant} | {r.cpu_s:.0f} | {r.speedup_vs_ref:.1f}x | {r.overlap_pct_d:.2f} | {r.err_v:.3f} | "
               f"{r.err_Drr:.3f} | {r.err_Dtt:.3f} | {r.mean_z2_v:.2f} / {r.mean_z2_Drr:.2f} / {r.mean_z2_Dtt:.2f} |")
-    limit = consistency_limit()
-    table["consistent"] = (table.mean_z2_v <= limit) & (table.mean_z2_Drr <= limit)
+    table["consistent"] = consistent(table, noise_name)
+    k = noise_scale(table, noise_name)
+    print(f"\nconsistent with the reference: mean z² of v_θ and of D_rr at most {consistency_limit():.2f} (chi² at 95% "
+          f"over {len(BINS)} bins) times the noise row's (v_θ {k['v']:.2f}, D_rr {k['Drr']:.2f}): "
+          + ", ".join(f"{r.variant}: {'yes' if r.consistent else 'NO'}" for _, r in table.iterrows()
+                      if r.variant not in (reference, noise_name)))
     verdict = cheapest_within_noise(table, reference, noise_name)
     if verdict:
-        print(f"\ncheapest setting consistent with the reference, per choice (mean z² of v_θ and D_rr <= "
-              f"{consistency_limit():.2f}, chi² at 95% over {len(BINS)} bins):")
+        print("cheapest setting consistent with the reference, per choice:")
         for varies, name in verdict.items():
             print(f"  {varies}: {name}")
     table.insert(0, "set", set_name)
