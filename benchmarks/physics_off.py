@@ -35,20 +35,28 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from dem_from_state import stage_cpu_seconds  # noqa: E402
 from postproc import cross_engine as xe  # noqa: E402
 
 BINS = [float(r) for r in range(6)]
 
 
-def row(name: str, ref, runs) -> str:
+def cpu_seconds(dirs) -> float:
+    """Mean CPU seconds per run of all three stages' loops (LAMMPS's own accounting)."""
+    return float(np.mean([sum(stage_cpu_seconds(Path(d), st) for st in ("prepare", "shear", "produce")) for d in dirs]))
+
+
+def row(name: str, ref, dirs) -> str:
+    runs = [xe.load(Path(d), time_blocks=3) for d in dirs]
     e = xe.ensemble(runs)
     t = xe.compare(ref, e, names=("ref", "var"))
     s = xe.summary(t)
     near = t.r_lo.isin(BINS)
     rel = {q: float(np.sqrt(np.nanmean((((t[f"{q}_var"] - t[f"{q}_ref"]) / t[f"{q}_ref"])[near]) ** 2)))
            for q in xe.QUANTITIES}
-    return (f"| {name} | {rel['v']:.2f} | {rel['Drr']:.2f} | {rel['Dtt']:.2f} | "
+    return (f"| {name} | {cpu_seconds(dirs):.0f} | {rel['v']:.2f} | {rel['Drr']:.2f} | {rel['Dtt']:.2f} | "
             + " / ".join(str(s[q]["within_2sigma"]) for q in xe.QUANTITIES) + f" (of {s['v']['bins']}) | "
             + " / ".join(f"{s[q]['mean_z2']:.1f}" for q in xe.QUANTITIES) + " |")
 
@@ -62,12 +70,12 @@ def main(argv=None) -> int:
     load = lambda d: xe.load(d, time_blocks=3)  # noqa: E731
     ref = xe.ensemble([load(d) for d in args.reference])
     print(f"reference: {len(args.reference)} runs; every other set against it\n")
-    print("| set | rms rel. v_θ | rms rel. D_rr | rms rel. D_θθ | bins within 2σ v / D_rr / D_θθ | mean z² v / D_rr / D_θθ |")
-    print("|---|---|---|---|---|---|")
-    print(row(f"the preset (noise, {len(args.noise)} runs)", ref, [load(d) for d in args.noise]))
+    print("| set | CPU s per run | rms rel. v_θ | rms rel. D_rr | rms rel. D_θθ | bins within 2σ v / D_rr / D_θθ | mean z² v / D_rr / D_θθ |")
+    print("|---|---|---|---|---|---|---|")
+    print(row(f"the preset (noise, {len(args.noise)} runs)", ref, args.noise))
     for spec in args.variant:
         name, _, dirs = spec.partition("=")
-        print(row(name, ref, [load(Path(d)) for d in dirs.split(",")]))
+        print(row(name, ref, [Path(d) for d in dirs.split(",")]))
     return 0
 
 
