@@ -1,11 +1,18 @@
-"""Speed against error of the integration choices, from one sheared state of the small preset (issue 8).
+"""Speed against error of the DEM choices, from sheared states of the small preset (issue 8).
 
-  python benchmarks/dem_from_state.py --state RUN_DIR [--out DIR] [--jobs 2] [--only NAME ...]
+  python benchmarks/dem_from_state.py --state RUN_DIR [RUN_DIR ...] [--set integration|physics|all]
+      [--analysis] [--out DIR] [--jobs 2] [--only NAME ...]
 
 RUN_DIR is a finished LAMMPS run (scene.json, system.data, steady.restart: e.g. a small-preset run of
 `snakemake` or of benchmarks/cross_engine.py). Every variant renders the same scene with one change, starts
-its production stage from RUN_DIR's steady.restart and runs the same paper-seconds of production, then
-`couette analyze`. Starting from one state removes what dominates the scatter between whole runs (each
+from RUN_DIR's steady.restart and runs the same paper-seconds of production, then `couette analyze`.
+--set integration (time step, pair style, MPI ranks: what leaves the state alone) starts production at once;
+--set physics (Hertz, wheel speed = stiffness, rolling resistance, base friction: what changes the state)
+first re-shears 0.2 revolutions under the variant's own settings. Several RUN_DIRs (seeds): each variant is
+compared with the reference from the same state, and the relative differences are averaged over states
+(postproc.cross_engine.paired_relative), which keeps the seed-to-seed scatter out. --analysis adds the
+analysis choices (frame interval, frames, bins, flow removal, Green-Kubo) on the first state's reference.
+System size cannot start from a state: benchmarks/physics_off.py compares whole-run seed ensembles. Starting from one state removes what dominates the scatter between whole runs (each
 seed's packing relaxes to its own pressure under shear: P differs ~2x between seeds on the small
 preset); the trajectories still decorrelate within a few collisions (the dynamics is chaotic), so each
 variant is an independent sample of the dynamics of one state.
@@ -97,7 +104,10 @@ BINS = [float(r) for r in range(6)]
 
 
 def variant_scene(state: Path, overrides: dict) -> Scene:
+    """The state's scene with the overrides; on 1 MPI rank unless they say otherwise (a state made on 2 ranks,
+    like the workflow's small run, would otherwise make the reference and its 2-rank noise rerun one run)."""
     cfg = json.loads((state / "scene.json").read_text())["config"]
+    cfg["run"]["ranks"] = 1
     for key, value in overrides.items():
         section, name = key.split(".")
         cfg[section][name] = value
