@@ -164,6 +164,7 @@ def paired_errors(tabs: list[pd.DataFrame], refs: list[pd.DataFrame], quantities
         out[f"err_{q}"] = float(np.sqrt(np.nanmean(p[f"{q}_rel"] ** 2)))
         out[f"mean_z2_{q}"] = float(np.nanmean(p[f"{q}_z"] ** 2))
         out[f"rel_{q}"] = p[f"{q}_rel"].to_numpy()
+        out[f"sigma_{q}"] = float(np.sqrt(np.nanmean(p[f"{q}_rel_err"] ** 2)))  # what no change would show
     return out
 
 
@@ -344,18 +345,26 @@ def run_set(args, set_name: str) -> pd.DataFrame:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(1, 3, figsize=(15, 4.4), layout="constrained")
+        from matplotlib.ticker import ScalarFormatter
+
+        fig, ax = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained")
+        rest = table[~table.variant.isin((reference, noise_name))]
         for a, q, label in ((ax[0], "v", "v_θ"), (ax[1], "Drr", "D_rr"), (ax[2], "Dtt", "D_θθ")):
-            rest = table[table.variant != reference]
-            a.scatter(rest.cpu_s, rest[f"err_{q}"], color="tab:blue")
+            for ok, color, tag in ((True, "tab:green", "consistent"), (False, "tab:red", "not consistent")):
+                sel = rest[rest.consistent == ok]
+                if len(sel):
+                    a.errorbar(sel.cpu_s, sel[f"err_{q}"], yerr=sel[f"sigma_{q}"], fmt="o", color=color, capsize=3,
+                               label=f"{tag} (bar: rms 1σ of the difference)")
             for _, r in rest.iterrows():
                 a.annotate(r.variant, (r.cpu_s, r[f"err_{q}"]), fontsize=7, xytext=(4, 3), textcoords="offset points")
             if np.isfinite(noise[f"err_{q}"]):
-                a.axhline(noise[f"err_{q}"], color="tab:red", ls="--", label=f"noise ({noise_name})")
-                a.legend(fontsize=7)
+                a.axhline(noise[f"err_{q}"], color="0.4", ls="--", lw=1, label=f"{noise_name}")
             a.set_xscale("log")
+            a.xaxis.set_major_formatter(ScalarFormatter())
+            a.set_ylim(bottom=0)
             a.set_xlabel("CPU s per state (LAMMPS's accounting)")
-            a.set_ylabel(f"rms relative error of {label}, r < 6 d")
+            a.set_ylabel(f"rms over r < 6 d of the relative change in {label}")
+            a.legend(fontsize=7)
         fig.suptitle(f"{set_name}: from {len(args.state)} sheared state(s), error against {reference}")
         fig.savefig(args.out / f"speed_error_{set_name}.png", dpi=110)
     except Exception as exc:  # noqa: BLE001 - the printed table is the output
