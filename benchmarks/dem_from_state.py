@@ -242,6 +242,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="*", help="only these variants (the reference and the noise always run)")
     ap.add_argument("--no-noise", action="store_true", help="skip the noise run (e.g. on a second state, where "
                     "the first state's noise is known)")
+    ap.add_argument("--finished-only", action="store_true", help="run nothing: tabulate the variants that have "
+                    "finished, each on the states where it and its reference have")
     ap.add_argument("--analysis", action="store_true", help="also re-analyse the first state's reference "
                     "trajectory with cheaper analysis choices (frame interval, frames, bins, flow removal, estimator)")
     args = ap.parse_args(argv)
@@ -293,19 +295,28 @@ def run_set(args, set_name: str) -> pd.DataFrame:
     for o in outs.values():
         o.mkdir(parents=True, exist_ok=True)
     jobs = [(st, n) for st in args.state for n in names]
-    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        done = list(pool.map(lambda j: run_variant(j[0], j[1], variants[j[1]][0], outs[j[0]], reshear), jobs))
-    runs = dict(zip(jobs, done))
+    if args.finished_only:  # tabulate what has finished: each variant on the states where it and the reference have
+        finished = lambda st, n: (outs[st] / run_dir_name(n) / "analysis" / "diffusivity.csv").exists()  # noqa: E731
+        jobs = [(st, n) for st, n in jobs if finished(st, n) and finished(st, reference)]
+        runs = {j: outs[j[0]] / run_dir_name(j[1]) for j in jobs}
+    else:
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            done = list(pool.map(lambda j: run_variant(j[0], j[1], variants[j[1]][0], outs[j[0]], reshear), jobs))
+        runs = dict(zip(jobs, done))
     tabs = {j: xe.load(r, time_blocks=3) for j, r in runs.items()}
     rows, per_bin = [], {}
     for n in names:
-        e = paired_errors([tabs[st, n] for st in args.state], [tabs[st, reference] for st in args.state])
+        states = [st for st in args.state if (st, n) in runs]
+        if not states:
+            print(f"{n}: not finished on any state, left out")
+            continue
+        e = paired_errors([tabs[st, n] for st in states], [tabs[st, reference] for st in states])
         per_bin[n] = e.pop("rel_Drr")
         e.pop("rel_v"), e.pop("rel_Dtt")
-        cpu = [stage_cpu_seconds(runs[st, n], "shear") + stage_cpu_seconds(runs[st, n]) for st in args.state]
-        t = json.loads((runs[args.state[0], n] / "timing.produce.json").read_text())
-        overlap = float(np.mean([mean_overlap_percent(runs[st, n]) for st in args.state]))
-        rows.append({"variant": n, "varies": variants[n][1], "states": len(args.state), "cpu_s": float(np.mean(cpu)),
+        cpu = [stage_cpu_seconds(runs[st, n], "shear") + stage_cpu_seconds(runs[st, n]) for st in states]
+        t = json.loads((runs[states[0], n] / "timing.produce.json").read_text())
+        overlap = float(np.mean([mean_overlap_percent(runs[st, n]) for st in states]))
+        rows.append({"variant": n, "varies": variants[n][1], "states": len(states), "cpu_s": float(np.mean(cpu)),
                      "overlap_pct_d": overlap,
                      "produce_steps": t["steps"], "ranks": t["ranks"], **e})
     table = pd.DataFrame(rows)
@@ -320,10 +331,10 @@ def run_set(args, set_name: str) -> pd.DataFrame:
           + per_bin.round(2).to_string() + "\n")
     print(f"states: {', '.join(map(str, args.state))} (steady.restart); re-sheared {reshear:g} revolutions, then "
           f"{variant_scene(args.state[0], {}).config['protocol']['production_s']} paper s of production each\n")
-    print("| variant | CPU s | speed-up vs ref | mean overlap (% d) | err v_θ | err D_rr | err D_θθ | mean z² v_θ / D_rr / D_θθ |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| variant | states | CPU s | speed-up vs ref | mean overlap (% d) | err v_θ | err D_rr | err D_θθ | mean z² v_θ / D_rr / D_θθ |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for _, r in table.iterrows():
-        print(f"| {r.variant} | {r.cpu_s:.0f} | {r.speedup_vs_ref:.1f}x | {r.overlap_pct_d:.2f} | {r.err_v:.3f} | "
+        print(f"| {r.variant} | {r.states} | {r.cpu_s:.0f} | {r.speedup_vs_ref:.1f}x | {r.overlap_pct_d:.2f} | {r.err_v:.3f} | "
               f"{r.err_Drr:.3f} | {r.err_Dtt:.3f} | {r.mean_z2_v:.2f} / {r.mean_z2_Drr:.2f} / {r.mean_z2_Dtt:.2f} |")
     table["consistent"] = consistent(table, noise_name)
     k = noise_scale(table, noise_name)
