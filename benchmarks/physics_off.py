@@ -13,18 +13,27 @@ number of seeds of the preset itself gives, so a variant whose row looks like it
 Errors: rms over r < 6 d of the relative difference; bins within 2 sigma and mean z^2 over all bins.
 Prints a markdown table. A benchmark, not a test.
 
-Measured 2026-12-13, small preset, reference = 6 seeds (31, 4242, 99, 5, 6, 7), noise and variants = seeds
-2004 and 777, 16 bins of 1 d (Hertz not run: no time left in that session):
+Measured 2026-12-13/14, small preset (3,192 grains), reference = 6 seeds (31, 4242, 99, 5, 6, 7), noise and
+variants = seeds 2004 and 777, 0.5 revolutions of shear, 120 paper s of production, 16 bins of 1 d; CPU s per
+run = all three stages' loops (two or more runs shared the 2 cores):
 
-| set (2 seeds) | rms rel. v_θ | rms rel. D_rr | rms rel. D_θθ | bins within 2σ v / D_rr / D_θθ | mean z² v / D_rr / D_θθ |
-|---|---|---|---|---|---|
-| the preset (noise) | 0.25 | 0.19 | 0.17 | 15 / 13 / 14 | 0.9 / 1.8 / 1.9 |
-| base friction 0.2 (gravity 0.02) | 0.16 | 0.08 | 0.19 | 14 / 16 / 12 | 1.7 / 1.0 / 2.9 |
-| rolling resistance 0.1 | 0.41 | 0.33 | 0.40 | 3 / 7 / 5 | 10.1 / 3.7 / 12.6 |
+| set (2 seeds) | CPU s per run | rms rel. v_θ | rms rel. D_rr | rms rel. D_θθ | bins within 2σ v / D_rr / D_θθ | mean z² v / D_rr / D_θθ |
+|---|---|---|---|---|---|---|
+| the preset (noise) | 442 | 0.25 | 0.19 | 0.17 | 15 / 13 / 14 | 0.9 / 1.8 / 1.9 |
+| hertz (kn 2e5: the Hooke kn at 1% overlap) | 537 | 0.17 | 0.14 | 0.32 | 16 / 15 / 14 | 0.8 / 1.2 / 2.8 |
+| base friction 0.2 (gravity 0.02) | 675 | 0.16 | 0.08 | 0.19 | 14 / 16 / 12 | 1.7 / 1.0 / 2.9 |
+| rolling resistance 0.1 | 617 | 0.41 | 0.33 | 0.40 | 3 / 7 / 5 | 10.1 / 3.7 / 12.6 |
+| annulus 20 d (R_o 40 d, 4,276 grains) | 540 | 0.05 | 0.11 | 0.19 | 16 / 14 / 15 | 0.4 / 2.0 / 1.3 |
+| wheel radius 28 d (R_o 44 d, 4,104 grains) | 643 | 0.90 | 0.60 | 0.85 | 7 / 8 / 14 | 11.5 / 6.2 / 2.1 |
 
-Read: base friction at this level changes nothing the noise of two seeds can see (the tiny preset's 0.96 in
-v_θ was that cell's own noise); rolling resistance 0.1 changes v_θ and D beyond it (mean z² 4-13): leaving it
-off is a modelling choice (the paper's disks roll), not a free simplification.
+Read: Hertz and base friction at these levels change nothing two seeds' noise can see (the tiny preset's 0.96
+in v_θ was that cell's own noise); rolling resistance 0.1 changes v_θ and D beyond it when it acts from the
+preparation on (mean z² 4-13; from a sheared state, benchmarks/dem_from_state.py --set physics, it does not
+show within 0.2 revolutions): leaving it off is a modelling choice, not a free simplification. System size:
+a 20 d annulus reproduces the 16 d one (the band is ~5 d wide), so the ring is far enough; a 28 d wheel
+does not: v_θ decays more slowly (v(3 d) 0.047 against 0.024 d/s, D_rr(3 d) +48%), the curvature of a
+20 d wheel shapes the band. Only the paper preset (R_i = 44.6 d) has the paper's curvature; `small` is a
+fast stand-in whose profile is not size-converged in R_i.
 """
 from __future__ import annotations
 
