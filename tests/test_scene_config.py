@@ -100,3 +100,21 @@ def test_set_overrides_are_validated():
         parse_set(["wheel_speed"])
     with pytest.raises(SceneError, match="section.key=value"):
         parse_set(["drive.wheel_speed.x=1"])
+
+
+def test_readme_states_each_presets_physics():
+    """Issue 8 item 3: the README's "Physics per preset" table is what the presets turn on."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text.split("## Physics per preset", 1)[1].split("\n## ", 1)[0]
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in section.splitlines()
+            if line.startswith("|") and not re.match(r"\|\s*-", line)]
+    header, body = rows[0], rows[1:]
+    presets = header[1:4]
+    assert presets == ["tiny", "small", "paper"]
+    table = {r[0]: dict(zip(presets, r[1:4])) for r in body}
+    for name in presets:
+        stated = {k: v[name] for k, v in table.items()}
+        assert stated == Scene(load_config(name)).physics(), name
