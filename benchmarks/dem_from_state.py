@@ -204,12 +204,13 @@ def noise_scale(table: pd.DataFrame, noise_name: str) -> dict:
 
 
 def consistent(table: pd.DataFrame, noise_name: str, limit: float | None = None) -> pd.Series:
-    """A variant is consistent with the reference when the mean z^2 of v_θ and of D_rr are both at most
-    `limit` (default consistency_limit()) times the noise row's (noise_scale). D_θθ is left out of the verdict:
-    next to the wheel its error bars miss most of its scatter (the round-off-only rerun shows it)."""
+    """A variant is consistent with the reference when the mean z^2 of v_θ, D_rr and D_θθ are each at most
+    `limit` (default consistency_limit()) times the noise row's (noise_scale, which absorbs error bars that
+    understate a quantity's scatter)."""
     limit = consistency_limit() if limit is None else limit
     k = noise_scale(table, noise_name)
-    return (table.mean_z2_v <= limit * k["v"]) & (table.mean_z2_Drr <= limit * k["Drr"])
+    return ((table.mean_z2_v <= limit * k["v"]) & (table.mean_z2_Drr <= limit * k["Drr"])
+            & (table.mean_z2_Dtt <= limit * k["Dtt"]))
 
 
 def cheapest_within_noise(table: pd.DataFrame, reference: str, noise_name: str, limit: float | None = None) -> dict:
@@ -338,8 +339,9 @@ def run_set(args, set_name: str) -> pd.DataFrame:
               f"{r.err_Drr:.3f} | {r.err_Dtt:.3f} | {r.mean_z2_v:.2f} / {r.mean_z2_Drr:.2f} / {r.mean_z2_Dtt:.2f} |")
     table["consistent"] = consistent(table, noise_name)
     k = noise_scale(table, noise_name)
-    print(f"\nconsistent with the reference: mean z² of v_θ and of D_rr at most {consistency_limit():.2f} (chi² at 95% "
-          f"over {len(BINS)} bins) times the noise row's (v_θ {k['v']:.2f}, D_rr {k['Drr']:.2f}): "
+    print(f"\nconsistent with the reference: mean z² of v_θ, D_rr and D_θθ each at most {consistency_limit():.2f} (chi² "
+          f"at 95% over {len(BINS)} bins) times the noise row's (v_θ {k['v']:.2f}, D_rr {k['Drr']:.2f}, D_θθ "
+          f"{k['Dtt']:.2f}): "
           + ", ".join(f"{r.variant}: {'yes' if r.consistent else 'NO'}" for _, r in table.iterrows()
                       if r.variant not in (reference, noise_name)))
     verdict = cheapest_within_noise(table, reference, noise_name)
