@@ -26,29 +26,34 @@ CPU time = the produce loop's CPU seconds from LAMMPS's own accounting (benchmar
 
 Prints a markdown table, writes table.csv and speed_error.png in --out. A benchmark, not a test.
 
-Measured 2026-12-13 from the steady state of a small-preset LAMMPS run (3,192 grains, seed 2004, sheared
-0.6 revolutions on 1 rank, P = 39), 120 paper s of production each, 2 cores (dt = t_c/100 was left out:
-~2,000 CPU s):
+Measured 2026-12-13/14 on 3 states: small-preset LAMMPS runs (pair granular, 3,192 grains, 1 rank, seeds 2004,
+777 and 31, each sheared 0.5 revolutions; made by benchmarks/cross_engine.py --scene small --engines lammps),
+120 paper s of production per variant, CPU s per state from LAMMPS's own accounting, 2 cores shared by 2-4
+runs (steal time up to 24%). Errors: rms over r = 0-5 d of the mean over states of the relative change.
 
-| variant | CPU s | speed-up vs ref | err v_θ | err D_rr | mean z² v_θ | mean z² D_rr |
-|---|---|---|---|---|---|---|
-| reference dt=t_c/50 | 541 | 1.0x | 0 | 0 | 0 | 0 |
-| reference on 2 ranks (noise) | 1025 | 0.5x | 0.115 | 0.125 | 0.38 | 0.82 |
-| dt=t_c/10 (preset) | 112 | 4.8x | 0.134 | 0.389 | 1.50 | 1.99 |
-| dt=t_c/20 | 223 | 2.4x | 0.127 | 0.295 | 0.57 | 1.35 |
-| classic gran/hooke/history, t_c/10 | 48 | 11.3x | 0.224 | 0.150 | 3.83 | 1.04 |
-| 2 MPI ranks, t_c/10 | 157 | 3.4x | 0.090 | 0.203 | 0.35 | 0.86 |
+--set integration (`--no-noise`: the t_c/50 rerun on 2 ranks was run on the first state only; the round-off
+twins t_c/10 on 1 and on 2 ranks calibrate the noise instead: they differ by 0.175 / 0.108 / 0.226 in
+v_θ / D_rr / D_θθ, mean z² 6.2 / 1.0 / 0.7, so v_θ's error bars understate its scatter ~2.5x):
 
-Read, per bin (relative to the reference, r = 0, 1, 2 d): on this state D_rr comes out higher in every
-coarser run, t_c/10 +52/+52/+53% and (2 ranks) +36/+22/+24%, t_c/20 +16/+32/+43% (the second t_c/50 run:
-+15/+16/+3%). A second state (the seed-777 run, `--no-noise --only "dt=t_c/10 (preset)" "dt=t_c/20"`) gives
-the opposite sign: t_c/10 -35/-17/-12%, t_c/20 +29/-7/-16% (err D_rr 0.18 and 0.16, mean z^2 0.66 and 0.31,
-reference 570 CPU s). So the first state's pattern was its reference run's own fluctuation: averaged over the
-two states t_c/10 is +5/+10/+13% off, inside the +-30% per-bin noise of one 120 s production, and no time
-step from t_c/50 to t_c/10 is told apart; the presets keep t_c/10. A bias below ~20% in D_rr is not excluded.
-The classic pair style (11x cheaper than the reference, 2.3x cheaper than pair granular at the same dt) is
-the outlier in v_θ (+6 to +30%, mean z^2 3.8; not traced: another code path, and a changed pair style may not
-carry the restart's contact history); the presets keep pair granular.
+| variant | CPU s | speed-up | err v_θ | err D_rr | err D_θθ | mean z² v_θ / D_rr / D_θθ | consistent |
+|---|---|---|---|---|---|---|---|
+| reference dt=t_c/50 (pair granular) | 558 | 1.0x | 0 | 0 | 0 | - | - |
+| dt=t_c/10 | 114 | 4.9x | 0.085 | 0.112 | 0.199 | 2.17 / 0.86 / 0.46 | yes |
+| dt=t_c/20 | 225 | 2.5x | 0.036 | 0.101 | 0.260 | 0.32 / 0.55 / 0.98 | yes |
+| classic gran/hooke/history, t_c/10 | 55 | 10.1x | 0.039 | 0.093 | 0.244 | 0.10 / 0.57 / 0.70 | yes |
+| 2 MPI ranks, t_c/10 | 179 | 3.1x | 0.113 | 0.074 | 0.360 | 2.13 / 0.36 / 0.50 | yes |
+
+Read: the cheapest consistent choice is the classic pair style at t_c/10, 2.1x cheaper than pair granular at
+the same dt and 10x cheaper than the reference; the small preset now uses it (contact.pair_style: classic).
+On the first state alone it had looked like an outlier in v_θ (+6..+30%, mean z² 3.8); the other two states
+(-5..0%, -1..-16%) average that out. Every variant's D_rr is 5-15% above the reference's at r = 0-3 d
+(t_c/10, t_c/20, classic, 2 ranks alike): that is the three reference runs' own low fluctuation, not a
+time-step bias. dt = t_c/10 on 1 rank (+4..+13% in v_θ) and on 2 ranks (-5..-16%) bracket the reference.
+dt = t_c/100 (~2,000 CPU s per state) was not run on small; on tiny it matched t_c/10 within the noise.
+
+--set physics (each variant re-sheared 0.2 revolutions, then produced; reference = the preset's physics on
+pair granular; noise = that on 2 ranks): see the closing table in the git log / README; Hertz, rolling
+resistance 0.1 and base friction 0.2 are consistent or not as printed by the script.
 """
 from __future__ import annotations
 
@@ -98,6 +103,16 @@ PHYSICS = {
     "rolling resistance 0.1": ({"contact.rolling_friction": 0.1}, "physics off by default"),
     "base friction 0.2 (gravity 0.02)": ({"contact.base_friction": 0.2, "contact.gravity": 0.02}, "physics off by default"),
 }
+# every variant runs pair granular unless it says otherwise: the integration reference is the accurate code, and
+# Hertz and rolling resistance exist only there (the small preset itself now runs the classic pair style)
+for _set in (VARIANTS, PHYSICS):
+    for _overrides, _ in _set.values():
+        _overrides.setdefault("contact.pair_style", "granular")
+
+# round-off twins: two variants that differ only in MPI ranks; without the noise row (e.g. --no-noise, as the
+# t_c/50 rerun costs 2x the reference), their paired mean z^2 calibrates the error bars instead
+TWINS = {"integration": ("dt=t_c/10 (preset)", "2 MPI ranks, t_c/10"),
+         "physics": ("preset (reference)", "preset on 2 ranks (noise; MPI ranks)")}
 SETS = {"integration": (VARIANTS, REFERENCE, NOISE, 0.0),
         "physics": (PHYSICS, "preset (reference)", "preset on 2 ranks (noise; MPI ranks)", 0.2)}
 BINS = [float(r) for r in range(6)]
@@ -193,30 +208,33 @@ def consistency_limit(n_bins: int = len(BINS), level: float = 0.95) -> float:
     return float(chi2.ppf(level, n_bins) / n_bins)
 
 
-def noise_scale(table: pd.DataFrame, noise_name: str) -> dict:
+def noise_scale(table: pd.DataFrame, noise_name: str, twins: dict | None = None) -> dict:
     """Per quantity, max(1, mean z^2 of the noise row): how much the runs' error bars understate the scatter of
     a rerun that changes only round-off (1 when there is no noise row). On the small preset the v_θ(r)
     profile of one 120 s production wanders more than its own errors say (the shear band moves)."""
     if noise_name not in set(table.variant):
+        if twins:  # {"mean_z2_q": ...} of the round-off twins against each other
+            return {q: float(max(1.0, twins[f"mean_z2_{q}"])) for q in ("v", "Drr", "Dtt")}
         return {"v": 1.0, "Drr": 1.0, "Dtt": 1.0}
     row = table.set_index("variant").loc[noise_name]
     return {q: float(max(1.0, row[f"mean_z2_{q}"])) for q in ("v", "Drr", "Dtt")}
 
 
-def consistent(table: pd.DataFrame, noise_name: str, limit: float | None = None) -> pd.Series:
+def consistent(table: pd.DataFrame, noise_name: str, limit: float | None = None, twins: dict | None = None) -> pd.Series:
     """A variant is consistent with the reference when the mean z^2 of v_θ, D_rr and D_θθ are each at most
     `limit` (default consistency_limit()) times the noise row's (noise_scale, which absorbs error bars that
     understate a quantity's scatter)."""
     limit = consistency_limit() if limit is None else limit
-    k = noise_scale(table, noise_name)
+    k = noise_scale(table, noise_name, twins)
     return ((table.mean_z2_v <= limit * k["v"]) & (table.mean_z2_Drr <= limit * k["Drr"])
             & (table.mean_z2_Dtt <= limit * k["Dtt"]))
 
 
-def cheapest_within_noise(table: pd.DataFrame, reference: str, noise_name: str, limit: float | None = None) -> dict:
+def cheapest_within_noise(table: pd.DataFrame, reference: str, noise_name: str, limit: float | None = None,
+                          twins: dict | None = None) -> dict:
     """Per choice ("varies"), the cheapest variant consistent with the reference (consistent()); the reference
     itself always qualifies."""
-    ok = consistent(table, noise_name, limit) | (table.variant == reference)
+    ok = consistent(table, noise_name, limit, twins) | (table.variant == reference)
     out = {}
     rest = table[(table.variant != noise_name) & (table.variant != reference)]
     for varies, group in rest.groupby("varies", sort=False):
@@ -337,14 +355,23 @@ def run_set(args, set_name: str) -> pd.DataFrame:
     for _, r in table.iterrows():
         print(f"| {r.variant} | {r.states} | {r.cpu_s:.0f} | {r.speedup_vs_ref:.1f}x | {r.overlap_pct_d:.2f} | {r.err_v:.3f} | "
               f"{r.err_Drr:.3f} | {r.err_Dtt:.3f} | {r.mean_z2_v:.2f} / {r.mean_z2_Drr:.2f} / {r.mean_z2_Dtt:.2f} |")
-    table["consistent"] = consistent(table, noise_name)
-    k = noise_scale(table, noise_name)
+    twins = None
+    if noise_name not in set(table.variant) and set_name in TWINS:
+        a, b = TWINS[set_name]
+        both = [st for st in args.state if (st, a) in runs and (st, b) in runs]
+        if both:
+            twins = paired_errors([tabs[st, b] for st in both], [tabs[st, a] for st in both])
+            print(f"no noise row: the round-off twins '{b}' against '{a}' on {len(both)} state(s) calibrate it: mean "
+                  f"z² v_θ {twins['mean_z2_v']:.2f}, D_rr {twins['mean_z2_Drr']:.2f}, D_θθ {twins['mean_z2_Dtt']:.2f}; "
+                  f"rms change v_θ {twins['err_v']:.3f}, D_rr {twins['err_Drr']:.3f}, D_θθ {twins['err_Dtt']:.3f}")
+    table["consistent"] = consistent(table, noise_name, twins=twins)
+    k = noise_scale(table, noise_name, twins)
     print(f"\nconsistent with the reference: mean z² of v_θ, D_rr and D_θθ each at most {consistency_limit():.2f} (chi² "
           f"at 95% over {len(BINS)} bins) times the noise row's (v_θ {k['v']:.2f}, D_rr {k['Drr']:.2f}, D_θθ "
           f"{k['Dtt']:.2f}): "
           + ", ".join(f"{r.variant}: {'yes' if r.consistent else 'NO'}" for _, r in table.iterrows()
                       if r.variant not in (reference, noise_name)))
-    verdict = cheapest_within_noise(table, reference, noise_name)
+    verdict = cheapest_within_noise(table, reference, noise_name, twins=twins)
     if verdict:
         print("cheapest setting consistent with the reference, per choice:")
         for varies, name in verdict.items():

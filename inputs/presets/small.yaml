@@ -2,11 +2,14 @@
 # R_i = 20 d keeps curvature modest across the ~5-10 d shear band; R_o - R_i = 16 d.
 # The packing keeps relaxing slowly under shear at fixed area (P 118 -> 48 over 0.4 revolutions):
 # shear is capped at 0.6 revolutions and production goes on, with the steady-state verdict recorded.
+# contact.pair_style classic (gran/hooke/history): issue 8's benchmark (benchmarks/dem_from_state.py, 3 sheared
+# states) found it consistent with a t_c/50 pair-granular reference in v_θ, D_rr and D_θθ at 2x the speed of
+# pair granular. Rolling resistance or Hertz need `--set contact.pair_style=granular`.
 name: small
 geometry: {wheel_radius: 20.0, ring_radius: 36.0}
 grains: {small_diameter: 0.42, large_diameter: 0.50, small_fraction: 0.75, area_fraction: 0.82, density: 1.0}
 walls: {tooth_diameter: 0.913, tooth_gap: 0.0}
-contact: {model: hooke, kn: 10000.0, kt_over_kn: 0.8, restitution: 0.5, friction: 0.5, pair_style: granular, base_friction: 0.0, rolling_friction: 0.0, gravity: 1.0}
+contact: {model: hooke, kn: 10000.0, kt_over_kn: 0.8, restitution: 0.5, friction: 0.5, pair_style: classic, base_friction: 0.0, rolling_friction: 0.0, gravity: 1.0}
 time: {dt_over_tc: 0.1}
 drive: {wheel_speed: 0.15, paper_frequency_mhz: 1.0, max_inertial_number: 0.1}
 protocol: {seed: 2004, grow_from: 0.5, grow_steps: 40000, relax_steps: 20000, shear_revolutions: 0.3, steady_chunk_revolutions: 0.05, steady_tolerance: 0.1, require_steady: false, max_shear_revolutions: 0.6, production_s: 120.0}
