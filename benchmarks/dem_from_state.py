@@ -51,9 +51,26 @@ On the first state alone it had looked like an outlier in v_θ (+6..+30%, mean z
 time-step bias. dt = t_c/10 on 1 rank (+4..+13% in v_θ) and on 2 ranks (-5..-16%) bracket the reference.
 dt = t_c/100 (~2,000 CPU s per state) was not run on small; on tiny it matched t_c/10 within the noise.
 
---set physics (each variant re-sheared 0.2 revolutions, then produced; reference = the preset's physics on
-pair granular; noise = that on 2 ranks): see the closing table in the git log / README; Hertz, rolling
-resistance 0.1 and base friction 0.2 are consistent or not as printed by the script.
+--set physics (each variant first re-sheared 0.2 revolutions under its own settings, then produced; reference =
+the preset's physics on pair granular; noise = that on 2 ranks, which is also the MPI-ranks row):
+
+| variant | CPU s | speed-up | mean overlap (% d) | err v_θ | err D_rr | err D_θθ | mean z² v_θ / D_rr / D_θθ | consistent |
+|---|---|---|---|---|---|---|---|---|
+| preset (reference) | 224 | 1.0x | 0.20 | 0 | 0 | 0 | - | - |
+| preset on 2 ranks (noise; MPI ranks) | 345 | 0.6x | 0.23 | 0.226 | 0.154 | 0.220 | 3.18 / 0.90 / 1.59 | - |
+| hertz (kn 2e5: the Hooke kn at 1% overlap) | 304 | 0.7x | 0.19 | 0.118 | 0.101 | 0.155 | 1.58 / 0.73 / 0.89 | yes |
+| wheel speed x2 (= kn/4) | 121 | 1.9x | 0.22 | 0.105 | 0.040 | 0.099 | 0.71 / 0.07 / 0.31 | yes |
+| wheel speed /2 (= kn*4) | 507 | 0.4x | 0.17 | 0.142 | 0.107 | 0.128 | 1.53 / 0.64 / 0.76 | yes |
+| rolling resistance 0.1 | 333 | 0.7x | 0.52 | 0.199 | 0.193 | 0.162 | 2.59 / 1.47 / 0.45 | yes |
+| base friction 0.2 (gravity 0.02) | 400 | 0.6x | 0.17 | 0.112 | 0.120 | 0.163 | 0.60 / 1.06 / 1.86 | yes |
+
+Read: from a sheared state nothing here moves v_θ, D_rr or D_θθ beyond the noise within 0.2 revolutions plus
+120 s. Rolling resistance still raises the mean overlap 2.5x (0.52% of d: the pressure doubles), and as
+whole runs from the preparation on it does change v_θ and D (benchmarks/physics_off.py). Wheel speed x2 (the
+same run as kn/4) is the cheapest consistent rate/stiffness (1.9x); it is not the default yet: it puts the
+inertial number at the wheel at 0.06-0.08, next to the preset's guard drive.max_inertial_number = 0.1, and its
+combination with the classic pair style was not measured. The mean overlap, 0.2-0.3% of d, is set by the
+packing at fixed area fraction, not by kn (kn sets the pressure, hence the inertial number).
 """
 from __future__ import annotations
 
