@@ -19,7 +19,8 @@ itself (loading, z per bin, summary, throughput, the figure) is postproc.cross_e
 `couette report --cross-engine` uses too. Nothing is asserted; timings depend on the machine and on
 what else runs on it.
 
-Measured 2026-12-13, small preset (3,192 grains, dt = t_c/10, shear 0.5-0.6 revolutions, 120 paper s of
+Measured 2026-12-13, small preset with pair granular (the preset then; it now runs gran/hooke/history: add
+`--set contact.pair_style=granular` to repeat this) (3,192 grains, dt = t_c/10, shear 0.5-0.6 revolutions, 120 paper s of
 production), 1 rank per engine, 8 seeds (2004, 777, 31, 4242, 99, 5, 6, 7), each run as
   python benchmarks/cross_engine.py --scene small --out /tmp/xs_sN --seed N \
       --set protocol.shear_revolutions=0.5 --set protocol.max_shear_revolutions=0.5
