@@ -182,8 +182,6 @@ def stage_cpu_seconds(run: Path, stage: str = "produce") -> float:
         r"Loop time of ([\d.eE+-]+) on (\d+) procs[^\n]*\n(?:[^\n]*\n){0,3}?([\d.]+)% CPU use", text))
 
 
-produce_cpu_seconds = stage_cpu_seconds  # the name earlier versions used
-
 
 def paired_errors(tabs: list[pd.DataFrame], refs: list[pd.DataFrame], quantities=("v", "Drr", "Dtt")) -> dict:
     """A variant against the reference from the same states (postproc.cross_engine.paired_relative over BINS):
@@ -288,7 +286,7 @@ def main(argv=None) -> int:
     unknown = sorted(set(args.only or ()) - known)
     if unknown:
         raise SystemExit(f"--only: no variant {unknown} in --set {args.set_name}; choose from {sorted(known)}")
-    tables = [run_set(args, name) for name in sets]
+    tables = [t for t in (run_set(args, name) for name in sets) if len(t)]
     if len(tables) > 1:
         pd.concat(tables).to_csv(args.out / "table_all.csv", index=False)
         print(f"all sets: {args.out / 'table_all.csv'}")
@@ -355,12 +353,13 @@ def run_set(args, set_name: str) -> pd.DataFrame:
         rows.append({"variant": n, "varies": variants[n][1], "states": len(states), "cpu_s": float(np.mean(cpu)),
                      "overlap_pct_d": overlap,
                      "produce_steps": t["steps"], "ranks": t["ranks"], **e})
+    if not any(r["variant"] == reference for r in rows):
+        print(f"--set {set_name}: its reference '{reference}' has not finished on any state; nothing to tabulate")
+        return pd.DataFrame()
     table = pd.DataFrame(rows)
     table["speedup_vs_ref"] = table.loc[table.variant == reference, "cpu_s"].iloc[0] / table["cpu_s"]
     nan = pd.Series({f"err_{q}": np.nan for q in ("v", "Drr", "Dtt")})
-    noise = table.set_index("variant").loc[noise_name] if noise_name in names else nan
-    for q in ("v", "Drr", "Dtt"):
-        table[f"within_noise_{q}"] = table[f"err_{q}"] <= noise[f"err_{q}"]
+    noise = table.set_index("variant").loc[noise_name] if noise_name in set(table.variant) else nan
     per_bin = pd.DataFrame(per_bin).T
     per_bin.columns = [f"D_rr r={r:g}" for r in BINS]
     print(f"D_rr relative to the reference per r bin (d), mean over {len(args.state)} state(s):\n"
