@@ -89,7 +89,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from dem_speed_error import run_dir_name  # noqa: E402
+from dem_speed_error import run_dir_name, stage_cpu_seconds  # noqa: E402
 from inputs.cli import run_checked_stage  # noqa: E402
 from inputs.render import write_run_dir  # noqa: E402
 from inputs.scene import Scene  # noqa: E402
@@ -168,19 +168,6 @@ def run_variant(state: Path, name: str, overrides: dict, out: Path, reshear: flo
     subprocess.run([sys.executable, "-m", "postproc.cli", "analyze", "--config", str(run / "run.yaml"),
                     "--out", str(run / "analysis")], check=True, capture_output=True)
     return run
-
-
-def stage_cpu_seconds(run: Path, stage: str = "produce") -> float:
-    """CPU seconds of a stage's loops: 'Loop time' x procs x '% CPU use' (LAMMPS's own accounting); 0 if not run."""
-    import re
-
-    log = run / f"log.{stage}.lammps"
-    if not log.exists():
-        return 0.0
-    text = log.read_text(errors="replace")
-    return sum(float(m.group(1)) * int(m.group(2)) * float(m.group(3)) / 100.0 for m in re.finditer(
-        r"Loop time of ([\d.eE+-]+) on (\d+) procs[^\n]*\n(?:[^\n]*\n){0,3}?([\d.]+)% CPU use", text))
-
 
 
 def paired_errors(tabs: list[pd.DataFrame], refs: list[pd.DataFrame], quantities=("v", "Drr", "Dtt")) -> dict:

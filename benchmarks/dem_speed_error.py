@@ -151,18 +151,23 @@ def run_variant(preset: str, name: str, overrides: dict, out: Path) -> dict:
             "diffusivity": pd.read_csv(run / "analysis" / "diffusivity.csv")}
 
 
-def engine_cpu_seconds(run: Path) -> float:
-    """CPU seconds of the LAMMPS loops in a run, from LAMMPS's own accounting: sum over 'Loop time of T on
-    P procs' of T x P x the '% CPU use' that follows. Unlike wall time this does not grow when other
-    processes (or the hypervisor: steal time) share the cores."""
+def stage_cpu_seconds(run: Path, stage: str = "produce") -> float:
+    """CPU seconds of one stage's LAMMPS loops, from LAMMPS's own accounting: sum over 'Loop time of T on P procs'
+    of T x P x the '% CPU use' that follows (0 if the stage has no log). Unlike wall time this does not grow when
+    other processes (or the hypervisor: steal time) share the cores."""
     import re
 
-    total = 0.0
-    for stage in STAGES:
-        text = (run / f"log.{stage}.lammps").read_text(errors="replace")
-        for m in re.finditer(r"Loop time of ([\d.eE+-]+) on (\d+) procs[^\n]*\n(?:[^\n]*\n){0,3}?([\d.]+)% CPU use", text):
-            total += float(m.group(1)) * int(m.group(2)) * float(m.group(3)) / 100.0
-    return total
+    log = run / f"log.{stage}.lammps"
+    if not log.exists():
+        return 0.0
+    text = log.read_text(errors="replace")
+    return sum(float(m.group(1)) * int(m.group(2)) * float(m.group(3)) / 100.0 for m in re.finditer(
+        r"Loop time of ([\d.eE+-]+) on (\d+) procs[^\n]*\n(?:[^\n]*\n){0,3}?([\d.]+)% CPU use", text))
+
+
+def engine_cpu_seconds(run: Path) -> float:
+    """CPU seconds of all the LAMMPS loops in a run (stage_cpu_seconds summed over the stages)."""
+    return sum(stage_cpu_seconds(run, stage) for stage in STAGES)
 
 
 def _rel_err(a: pd.DataFrame, ref: pd.DataFrame, col: str, bins=range(6)) -> float:

@@ -46,7 +46,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from dem_from_state import stage_cpu_seconds  # noqa: E402
+from dem_speed_error import engine_cpu_seconds  # noqa: E402
 from postproc import cross_engine as xe  # noqa: E402
 
 BINS = [float(r) for r in range(6)]
@@ -54,7 +54,7 @@ BINS = [float(r) for r in range(6)]
 
 def cpu_seconds(dirs) -> float:
     """Mean CPU seconds per run of all three stages' loops (LAMMPS's own accounting)."""
-    return float(np.mean([sum(stage_cpu_seconds(Path(d), st) for st in ("prepare", "shear", "produce")) for d in dirs]))
+    return float(np.mean([engine_cpu_seconds(Path(d)) for d in dirs]))
 
 
 def row(name: str, ref, dirs) -> str:
