@@ -63,13 +63,23 @@ the preset's physics on pair granular; noise = that on 2 ranks, which is also th
 | wheel speed /2 (= kn*4) | 507 | 0.4x | 0.17 | 0.142 | 0.107 | 0.128 | 1.53 / 0.64 / 0.76 | yes |
 | rolling resistance 0.1 | 333 | 0.7x | 0.52 | 0.199 | 0.193 | 0.162 | 2.59 / 1.47 / 0.45 | yes |
 | base friction 0.2 (gravity 0.02) | 400 | 0.6x | 0.17 | 0.112 | 0.120 | 0.163 | 0.60 / 1.06 / 1.86 | yes |
+| classic pair style (kn 1e4) | 136 | 1.6x | 0.25 | 0.234 | 0.130 | 0.213 | 2.17 / 0.79 / 1.19 | yes |
+| classic, kn/2 (5e3) | 106 | 2.1x | 0.21 | 0.034 | 0.100 | 0.079 | 0.16 / 0.99 / 0.16 | yes |
+| classic, kn/4 (2.5e3) | 67 | 3.4x | 0.20 | 0.150 | 0.210 | 0.237 | 0.08 / 0.70 / 1.77 | NO: failed on 1 of 3 states |
+
+The last three rows (measured 2026-12-14) combine the cheapest pair style with the cheapest stiffness. Classic
+with kn/4 stopped on the seed-31 state: the guard drive.max_inertial_number = 0.1 fired (I = 0.11 at the wheel
+after the re-shear). On the other two states I was 0.054 and 0.086, and D_rr at r = 0-1 d was 28-34% low. A
+setting that a third of the states cannot run is not a default. Classic with kn/2 is consistent on all
+three, with I = 0.042, 0.051 and 0.054.
 
 Read: from a sheared state nothing here moves v_θ, D_rr or D_θθ beyond the noise within 0.2 revolutions plus
 120 s. Rolling resistance still raises the mean overlap 2.5x (0.52% of d: the pressure doubles), and as
-whole runs from the preparation on it does change v_θ and D (benchmarks/physics_off.py). Wheel speed x2 (the
-same run as kn/4) is the cheapest consistent rate/stiffness (1.9x); it is not the default yet: it puts the
-inertial number at the wheel at 0.06-0.08, next to the preset's guard drive.max_inertial_number = 0.1, and its
-combination with the classic pair style was not measured. The mean overlap, 0.2-0.3% of d, is set by the
+whole runs from the preparation on it does change v_θ and D (benchmarks/physics_off.py). With pair granular,
+wheel speed x2 (the same run as kn/4) is consistent at 1.9x and puts the inertial number at the wheel at
+0.06-0.08. Combined with the classic pair style, kn/4 ran past the guard drive.max_inertial_number = 0.1 on one
+state. kn/2 is consistent on all three states and as whole runs (benchmarks/physics_off.py), so the small preset
+now runs classic with kn 5000. The mean overlap, 0.2-0.3% of d, is set by the
 packing at fixed area fraction, not by kn (kn sets the pressure, hence the inertial number).
 """
 from __future__ import annotations
@@ -91,6 +101,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from dem_speed_error import run_dir_name, stage_cpu_seconds  # noqa: E402
 from inputs.cli import run_checked_stage  # noqa: E402
+from inputs.engine import LammpsError  # noqa: E402
 from inputs.render import write_run_dir  # noqa: E402
 from inputs.scene import Scene  # noqa: E402
 from postproc import cross_engine as xe  # noqa: E402
@@ -119,6 +130,11 @@ PHYSICS = {
     "wheel speed /2 (= kn*4)": ({"drive.wheel_speed": 0.075}, "inertial number / stiffness"),
     "rolling resistance 0.1": ({"contact.rolling_friction": 0.1}, "physics off by default"),
     "base friction 0.2 (gravity 0.02)": ({"contact.base_friction": 0.2, "contact.gravity": 0.02}, "physics off by default"),
+    # the small preset's own contact code, alone and with kn/4: whether the cheapest pair style and the cheapest
+    # stiffness combine (each was consistent alone)
+    "classic pair style": ({"contact.pair_style": "classic"}, "contact code"),
+    "classic, kn/2": ({"contact.pair_style": "classic", "contact.kn": 5000.0}, "contact code + stiffness"),
+    "classic, kn/4": ({"contact.pair_style": "classic", "contact.kn": 2500.0}, "contact code + stiffness"),
 }
 # every variant runs pair granular unless it says otherwise: the integration reference is the accurate code, and
 # Hertz and rolling resistance exist only there (the small preset itself now runs the classic pair style)
@@ -148,10 +164,21 @@ def variant_scene(state: Path, overrides: dict) -> Scene:
 
 def run_variant(state: Path, name: str, overrides: dict, out: Path, reshear: float = 0.0) -> Path:
     """Production of one variant from the state's steady.restart (first re-sheared `reshear` revolutions under
-    the variant's own settings, if > 0), analysed; returns its run directory."""
+    the variant's own settings, if > 0), analysed; returns its run directory. A variant that a check stops
+    (LammpsError: e.g. the inertial-number guard, lost grains) leaves failed.json with the message and is not
+    re-run: it is a result (that setting does not hold on that state), not a crash of the whole set."""
     run = out / run_dir_name(name)
-    if (run / "analysis" / "diffusivity.csv").exists():
+    if (run / "analysis" / "diffusivity.csv").exists() or (run / "failed.json").exists():
         return run
+    try:
+        return _run_variant(state, run, overrides, reshear)
+    except LammpsError as exc:
+        (run / "failed.json").write_text(json.dumps({"variant": name, "state": str(state), "error": str(exc)}) + "\n")
+        print(f"{name} on {state}: failed: {exc}")
+        return run
+
+
+def _run_variant(state: Path, run: Path, overrides: dict, reshear: float) -> Path:
     if reshear > 0:
         overrides = {**overrides, "protocol.shear_revolutions": reshear, "protocol.max_shear_revolutions": reshear}
     scene = variant_scene(state, overrides)
@@ -225,11 +252,12 @@ def noise_scale(table: pd.DataFrame, noise_name: str, twins: dict | None = None)
 def consistent(table: pd.DataFrame, noise_name: str, limit: float | None = None, twins: dict | None = None) -> pd.Series:
     """A variant is consistent with the reference when the mean z^2 of v_θ, D_rr and D_θθ are each at most
     `limit` (default consistency_limit()) times the noise row's (noise_scale, which absorbs error bars that
-    understate a quantity's scatter)."""
+    understate a quantity's scatter), and no state stopped it (failed_states: e.g. the inertial-number guard)."""
     limit = consistency_limit() if limit is None else limit
     k = noise_scale(table, noise_name, twins)
+    held = table.failed_states == 0 if "failed_states" in table else True
     return ((table.mean_z2_v <= limit * k["v"]) & (table.mean_z2_Drr <= limit * k["Drr"])
-            & (table.mean_z2_Dtt <= limit * k["Dtt"]))
+            & (table.mean_z2_Dtt <= limit * k["Dtt"]) & held)
 
 
 def cheapest_within_noise(table: pd.DataFrame, reference: str, noise_name: str, limit: float | None = None,
@@ -324,12 +352,21 @@ def run_set(args, set_name: str) -> pd.DataFrame:
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
             done = list(pool.map(lambda j: run_variant(j[0], j[1], variants[j[1]][0], outs[j[0]], reshear), jobs))
         runs = dict(zip(jobs, done))
+    failed = {j: json.loads((r / "failed.json").read_text())["error"] for j, r in runs.items()
+              if (r / "failed.json").exists()}
+    for (st, n), msg in failed.items():
+        print(f"{n} on {st}: FAILED: {msg}")
+    runs = {j: r for j, r in runs.items() if j not in failed}
     tabs = {j: xe.load(r, time_blocks=3) for j, r in runs.items()}
     rows, per_bin = [], {}
     for n in names:
         states = [st for st in args.state if (st, n) in runs]
+        n_failed = sum((st, n) in failed for st in args.state)
         if not states:
-            print(f"{n}: not finished on any state, left out")
+            if n_failed:
+                rows.append({"variant": n, "varies": variants[n][1], "states": 0, "failed_states": n_failed})
+            else:
+                print(f"{n}: not finished on any state, left out")
             continue
         e = paired_errors([tabs[st, n] for st in states], [tabs[st, reference] for st in states])
         per_bin[n] = e.pop("rel_Drr")
@@ -337,7 +374,8 @@ def run_set(args, set_name: str) -> pd.DataFrame:
         cpu = [stage_cpu_seconds(runs[st, n], "shear") + stage_cpu_seconds(runs[st, n]) for st in states]
         t = json.loads((runs[states[0], n] / "timing.produce.json").read_text())
         overlap = float(np.mean([mean_overlap_percent(runs[st, n]) for st in states]))
-        rows.append({"variant": n, "varies": variants[n][1], "states": len(states), "cpu_s": float(np.mean(cpu)),
+        rows.append({"variant": n, "varies": variants[n][1], "states": len(states),
+                     "failed_states": n_failed, "cpu_s": float(np.mean(cpu)),
                      "overlap_pct_d": overlap,
                      "produce_steps": t["steps"], "ranks": t["ranks"], **e})
     if not any(r["variant"] == reference for r in rows):
@@ -353,10 +391,10 @@ def run_set(args, set_name: str) -> pd.DataFrame:
           + per_bin.round(2).to_string() + "\n")
     print(f"states: {', '.join(map(str, args.state))} (steady.restart); re-sheared {reshear:g} revolutions, then "
           f"{variant_scene(args.state[0], {}).config['protocol']['production_s']} paper s of production each\n")
-    print("| variant | states | CPU s | speed-up vs ref | mean overlap (% d) | err v_θ | err D_rr | err D_θθ | mean z² v_θ / D_rr / D_θθ |")
+    print("| variant | states (failed) | CPU s | speed-up vs ref | mean overlap (% d) | err v_θ | err D_rr | err D_θθ | mean z² v_θ / D_rr / D_θθ |")
     print("|---|---|---|---|---|---|---|---|---|")
     for _, r in table.iterrows():
-        print(f"| {r.variant} | {r.states} | {r.cpu_s:.0f} | {r.speedup_vs_ref:.1f}x | {r.overlap_pct_d:.2f} | {r.err_v:.3f} | "
+        print(f"| {r.variant} | {r.states} ({r.failed_states}) | {r.cpu_s:.0f} | {r.speedup_vs_ref:.1f}x | {r.overlap_pct_d:.2f} | {r.err_v:.3f} | "
               f"{r.err_Drr:.3f} | {r.err_Dtt:.3f} | {r.mean_z2_v:.2f} / {r.mean_z2_Drr:.2f} / {r.mean_z2_Dtt:.2f} |")
     twins = None
     if noise_name not in set(table.variant) and set_name in TWINS:
@@ -367,7 +405,7 @@ def run_set(args, set_name: str) -> pd.DataFrame:
             print(f"no noise row: the round-off twins '{b}' against '{a}' on {len(both)} state(s) calibrate it: mean "
                   f"z² v_θ {twins['mean_z2_v']:.2f}, D_rr {twins['mean_z2_Drr']:.2f}, D_θθ {twins['mean_z2_Dtt']:.2f}; "
                   f"rms change v_θ {twins['err_v']:.3f}, D_rr {twins['err_Drr']:.3f}, D_θθ {twins['err_Dtt']:.3f}")
-    table["consistent"] = consistent(table, noise_name, twins=twins)
+    table["consistent"] = consistent(table, noise_name, twins=twins)  # failed anywhere: not consistent
     k = noise_scale(table, noise_name, twins)
     print(f"\nconsistent with the reference: mean z² of v_θ, D_rr and D_θθ each at most {consistency_limit():.2f} (chi² "
           f"at 95% over {len(BINS)} bins) times the noise row's (v_θ {k['v']:.2f}, D_rr {k['Drr']:.2f}, D_θθ "

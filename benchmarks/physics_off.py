@@ -25,6 +25,12 @@ run = all three stages' loops (two or more runs shared the 2 cores):
 | rolling resistance 0.1 | 617 | 0.41 | 0.33 | 0.40 | 3 / 7 / 5 | 10.1 / 3.7 / 12.6 |
 | annulus 20 d (R_o 40 d, 4,276 grains) | 540 | 0.05 | 0.11 | 0.19 | 16 / 14 / 15 | 0.4 / 2.0 / 1.3 |
 | wheel radius 28 d (R_o 44 d, 4,104 grains) | 643 | 0.90 | 0.60 | 0.85 | 7 / 8 / 14 | 11.5 / 6.2 / 2.1 |
+| classic pair style (gran/hooke/history), kn 1e4 | 263 | 0.08 | 0.13 | 0.17 | 16 / 16 / 15 | 0.3 / 0.6 / 1.1 |
+| classic, kn 5e3 (the small preset since 2026-12-14) | 198 | 0.11 | 0.08 | 0.08 | 16 / 16 / 16 | 0.4 / 0.3 / 0.3 |
+
+(The rows above the last two are all pair granular with kn 1e4, the preset as it then was. The last two rows
+were measured 2026-12-14 with two runs at a time. Their inertial numbers at the wheel after 0.5 revolutions
+were 0.023 and 0.026 for classic, and 0.035 and 0.047 for classic with kn 5e3.)
 
 Read: Hertz and base friction at these levels change nothing two seeds' noise can see (the tiny preset's 0.96
 in v_θ was that cell's own noise); rolling resistance 0.1 changes v_θ and D beyond it when it acts from the
@@ -34,6 +40,8 @@ a 20 d annulus reproduces the 16 d one (the band is ~5 d wide), so the ring is f
 does not: v_θ decays more slowly (v(3 d) 0.047 against 0.024 d/s, D_rr(3 d) +48%), the curvature of a
 20 d wheel shapes the band. Only the paper preset (R_i = 44.6 d) has the paper's curvature; `small` is a
 fast stand-in whose profile is not size-converged in R_i.
+The classic pair style, alone and with kn 5e3, changes nothing two seeds can see (mean z² at most 1.1), at
+1.7x and 2.2x less CPU than pair granular with kn 1e4.
 """
 from __future__ import annotations
 
