@@ -317,7 +317,8 @@ class Scene:
         each (issue 8) is in benchmarks/dem_from_state.py and benchmarks/physics_off.py."""
         c, w = self.config["contact"], self.config["walls"]
         return {
-            "normal contact": f"{c['model']} ({'pair granular' if c['pair_style'] == 'granular' else 'gran/hooke/history'})",
+            "normal contact": (f"{c['model']}, kn {c['kn']:g} "
+                               f"({'pair granular' if c['pair_style'] == 'granular' else 'gran/hooke/history'})"),
             "base friction": f"on (mu_b = {c['base_friction']:g})" if c["base_friction"] > 0 else "off",
             "rolling resistance": f"on (mu_r = {c['rolling_friction']:g})" if c["rolling_friction"] > 0 else "off",
             "wall roughness": (f"on (glued teeth of {w['tooth_diameter']:g} d, gap {w['tooth_gap']:g} d, "
