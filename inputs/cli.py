@@ -47,35 +47,50 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
         else:
             os.replace(run_dir / "traj.partial.dcd", run_dir / "traj.dcd")
     if stage == "shear":
-        text = result.log.read_text(errors="replace")
-        verdict = steady_state(text)
-        record["steady_state"] = verdict
-        from .engine import parse_log
-        last = parse_log(text)["last_step"]
-        if last != verdict["step"]:
-            raise LammpsError(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
-        if not verdict["steady"]:
-            msg = (f"shear stage not steady after {verdict['step']} steps "
-                   f"(protocol.max_shear_revolutions = {scene.config['protocol']['max_shear_revolutions']}); "
-                   f"see {result.log} and torque_shear.dat")
-            if scene.config["protocol"]["require_steady"]:
-                raise LammpsError(msg)
-            print(f"couette run: warning: {msg}; going on (protocol.require_steady = false)")
-            rows = [l.split() for l in (run_dir / "torque_shear.dat").read_text().splitlines() if not l.startswith("#")]
-            verdict["pressure"] = float(rows[-1][2])
-        rho = scene.config["grains"]["density"]
-        if not verdict["pressure"] > 0:
-            raise LammpsError(f"the packing carries no contact pressure under shear (P = {verdict['pressure']}): "
-                              f"too loose to shear; raise grains.area_fraction (now {scene.config['grains']['area_fraction']})")
-        inertial = scene.config["drive"]["wheel_speed"] * (rho / verdict["pressure"]) ** 0.5
-        record["pressure"] = verdict["pressure"]
-        record["inertial_number_wheel"] = inertial
-        record["revolutions"] = verdict["step"] * scene.dt / scene.wheel_period
-        if inertial > scene.config["drive"]["max_inertial_number"]:
-            raise LammpsError(f"inertial number at the wheel I = {inertial:.3g} exceeds drive.max_inertial_number = "
-                              f"{scene.config['drive']['max_inertial_number']}: lower drive.wheel_speed or raise contact.kn")
-        if inertial > 1e-2:
-            print(f"couette run: warning: inertial number at the wheel I = {inertial:.3g} > 1e-2: not quasi-static")
+        try:
+            record.update(_check_shear(scene, run_dir, result))
+        except LammpsError:  # a state the checks reject must not look like a finished shear stage
+            if (run_dir / "steady.restart").exists():
+                os.replace(run_dir / "steady.restart", run_dir / "steady.rejected.restart")
+                print(f"couette run: the rejected state is kept as {run_dir / 'steady.rejected.restart'}")
+            raise
+    return record
+
+
+def _check_shear(scene: Scene, run_dir: Path, result) -> dict:
+    """The shear stage's checks: the steady-state verdict, contact pressure > 0 and the inertial number at the
+    wheel (LammpsError past drive.max_inertial_number); returns steady_state, pressure, inertial_number_wheel and
+    revolutions for the stage's record."""
+    record = {}
+    text = result.log.read_text(errors="replace")
+    verdict = steady_state(text)
+    record["steady_state"] = verdict
+    from .engine import parse_log
+    last = parse_log(text)["last_step"]
+    if last != verdict["step"]:
+        raise LammpsError(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
+    if not verdict["steady"]:
+        msg = (f"shear stage not steady after {verdict['step']} steps "
+               f"(protocol.max_shear_revolutions = {scene.config['protocol']['max_shear_revolutions']}); "
+               f"see {result.log} and torque_shear.dat")
+        if scene.config["protocol"]["require_steady"]:
+            raise LammpsError(msg)
+        print(f"couette run: warning: {msg}; going on (protocol.require_steady = false)")
+        rows = [l.split() for l in (run_dir / "torque_shear.dat").read_text().splitlines() if not l.startswith("#")]
+        verdict["pressure"] = float(rows[-1][2])
+    rho = scene.config["grains"]["density"]
+    if not verdict["pressure"] > 0:
+        raise LammpsError(f"the packing carries no contact pressure under shear (P = {verdict['pressure']}): "
+                          f"too loose to shear; raise grains.area_fraction (now {scene.config['grains']['area_fraction']})")
+    inertial = scene.config["drive"]["wheel_speed"] * (rho / verdict["pressure"]) ** 0.5
+    record["pressure"] = verdict["pressure"]
+    record["inertial_number_wheel"] = inertial
+    record["revolutions"] = verdict["step"] * scene.dt / scene.wheel_period
+    if inertial > scene.config["drive"]["max_inertial_number"]:
+        raise LammpsError(f"inertial number at the wheel I = {inertial:.3g} exceeds drive.max_inertial_number = "
+                          f"{scene.config['drive']['max_inertial_number']}: lower drive.wheel_speed or raise contact.kn")
+    if inertial > 1e-2:
+        print(f"couette run: warning: inertial number at the wheel I = {inertial:.3g} > 1e-2: not quasi-static")
     return record
 
 

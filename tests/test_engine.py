@@ -121,6 +121,9 @@ def test_packing_too_dense_or_too_loose_is_refused(tmp_path):
     assert record["packing"]["contacts_per_grain"] < 1.0
     with pytest.raises(LammpsError, match="too loose to shear|inertial number"):
         run_checked_stage(loose, tmp_path / "loose", "shear", echo=False)
+    # the rejected state is kept, but not under the name that says "sheared and accepted"
+    assert not (tmp_path / "loose" / "steady.restart").exists()
+    assert (tmp_path / "loose" / "steady.rejected.restart").stat().st_size > 0
 
 
 def test_same_seed_same_preparation(tmp_path):
