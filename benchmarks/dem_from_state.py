@@ -126,15 +126,15 @@ PHYSICS = {
     "preset (reference)": ({}, "reference"),
     "preset on 2 ranks (noise; MPI ranks)": ({"run.ranks": 2}, "noise: round-off only"),
     "hertz (kn 2e5: kn_hooke at 1% overlap)": ({"contact.model": "hertz", "contact.kn": 200000.0}, "contact model"),
-    "wheel speed x2 (= kn/4)": ({"drive.wheel_speed": 0.30}, "inertial number / stiffness"),
-    "wheel speed /2 (= kn*4)": ({"drive.wheel_speed": 0.075}, "inertial number / stiffness"),
+    "wheel speed x2 (= kn/4)": ({"drive.wheel_speed*": 2.0}, "inertial number / stiffness"),
+    "wheel speed /2 (= kn*4)": ({"drive.wheel_speed*": 0.5}, "inertial number / stiffness"),
     "rolling resistance 0.1": ({"contact.rolling_friction": 0.1}, "physics off by default"),
     "base friction 0.2 (gravity 0.02)": ({"contact.base_friction": 0.2, "contact.gravity": 0.02}, "physics off by default"),
     # the small preset's own contact code, alone and with kn/4: whether the cheapest pair style and the cheapest
     # stiffness combine (each was consistent alone)
     "classic pair style": ({"contact.pair_style": "classic"}, "contact code"),
-    "classic, kn/2": ({"contact.pair_style": "classic", "contact.kn": 5000.0}, "contact code + stiffness"),
-    "classic, kn/4": ({"contact.pair_style": "classic", "contact.kn": 2500.0}, "contact code + stiffness"),
+    "classic, kn/2": ({"contact.pair_style": "classic", "contact.kn*": 0.5}, "contact code + stiffness"),
+    "classic, kn/4": ({"contact.pair_style": "classic", "contact.kn*": 0.25}, "contact code + stiffness"),
 }
 # every variant runs pair granular unless it says otherwise: the integration reference is the accurate code, and
 # Hertz and rolling resistance exist only there (the small preset itself now runs the classic pair style)
@@ -152,13 +152,15 @@ BINS = [float(r) for r in range(6)]
 
 
 def variant_scene(state: Path, overrides: dict) -> Scene:
-    """The state's scene with the overrides; on 1 MPI rank unless they say otherwise (a state made on 2 ranks,
-    like the workflow's small run, would otherwise make the reference and its 2-rank noise rerun one run)."""
+    """The state's scene with the overrides ("section.key": value; "section.key*": factor multiplies the state's
+    value, so kn/2 halves whatever kn the state ran with); on 1 MPI rank unless they say otherwise (a state made
+    on 2 ranks, like the workflow's small run, would otherwise make the reference and its 2-rank noise rerun one
+    run)."""
     cfg = json.loads((state / "scene.json").read_text())["config"]
     cfg["run"]["ranks"] = 1
     for key, value in overrides.items():
-        section, name = key.split(".")
-        cfg[section][name] = value
+        section, name = key.rstrip("*").split(".")
+        cfg[section][name] = cfg[section][name] * value if key.endswith("*") else value
     return Scene(cfg)
 
 
@@ -346,7 +348,8 @@ def run_set(args, set_name: str) -> pd.DataFrame:
     jobs = [(st, n) for st in args.state for n in names]
     if args.finished_only:  # tabulate what has finished: each variant on the states where it and the reference have
         finished = lambda st, n: (outs[st] / run_dir_name(n) / "analysis" / "diffusivity.csv").exists()  # noqa: E731
-        jobs = [(st, n) for st, n in jobs if finished(st, n) and finished(st, reference)]
+        stopped = lambda st, n: (outs[st] / run_dir_name(n) / "failed.json").exists()  # noqa: E731
+        jobs = [(st, n) for st, n in jobs if (finished(st, n) or stopped(st, n)) and finished(st, reference)]
         runs = {j: outs[j[0]] / run_dir_name(j[1]) for j in jobs}
     else:
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
@@ -410,7 +413,8 @@ def run_set(args, set_name: str) -> pd.DataFrame:
     print(f"\nconsistent with the reference: mean z² of v_θ, D_rr and D_θθ each at most {consistency_limit():.2f} (chi² "
           f"at 95% over {len(BINS)} bins) times the noise row's (v_θ {k['v']:.2f}, D_rr {k['Drr']:.2f}, D_θθ "
           f"{k['Dtt']:.2f}): "
-          + ", ".join(f"{r.variant}: {'yes' if r.consistent else 'NO'}" for _, r in table.iterrows()
+          + ", ".join(f"{r.variant}: {'yes' if r.consistent else 'NO'}"
+                      + (f" (stopped on {r.failed_states} state(s))" if r.failed_states else "") for _, r in table.iterrows()
                       if r.variant not in (reference, noise_name)))
     verdict = cheapest_within_noise(table, reference, noise_name, twins=twins)
     if verdict:
