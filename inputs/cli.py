@@ -5,7 +5,7 @@ import json
 import os
 from pathlib import Path
 
-from .engine import LAUNCHERS, STAGE_OUTPUTS, LammpsError, run_stage, steady_state
+from .engine import LAUNCHERS, STAGE_OUTPUTS, CheckFailed, LammpsError, run_stage, steady_state
 from .render import STAGES, write_run_dir
 from .scene import PRESETS, Scene, load_config, parse_set, validate
 
@@ -29,9 +29,14 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     verdict and the inertial number at the wheel, I = (V_w / d) d sqrt(rho / P) (fails past drive.max_inertial_number)."""
     run_dir = Path(run_dir)
     expect = None if stage == "shear" else scene.stage_end_step("produce" if stage == "resume" else stage)
-    result = run_stage(run_dir, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
-                       expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"],
-                       total_steps=scene.shear_max_steps if stage == "shear" else None)
+    try:
+        result = run_stage(run_dir, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
+                           expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"],
+                           total_steps=scene.shear_max_steps if stage == "shear" else None)
+    except LammpsError:
+        if stage == "shear":
+            _reject_state(run_dir)
+        raise
     record = {"stage": stage, "ranks": ranks, "wall_s": result.wall_s, "steps": result.steps,
               "atoms": result.atoms, "atom_steps_per_s": result.atom_steps_per_s, "result": result}
     if stage == "prepare":
@@ -49,17 +54,23 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     if stage == "shear":
         try:
             record.update(_check_shear(scene, run_dir, result))
-        except LammpsError:  # a state the checks reject must not look like a finished shear stage
-            if (run_dir / "steady.restart").exists():
-                os.replace(run_dir / "steady.restart", run_dir / "steady.rejected.restart")
-                print(f"couette run: the rejected state is kept as {run_dir / 'steady.rejected.restart'}")
+        except LammpsError:
+            _reject_state(run_dir)
             raise
     return record
 
 
+def _reject_state(run_dir: Path) -> None:
+    """A shear stage that failed or whose checks reject its state must not look finished: its steady.restart,
+    if LAMMPS wrote one, is kept as steady.rejected.restart."""
+    if (run_dir / "steady.restart").exists():
+        os.replace(run_dir / "steady.restart", run_dir / "steady.rejected.restart")
+        print(f"couette run: the rejected state is kept as {run_dir / 'steady.rejected.restart'}")
+
+
 def _check_shear(scene: Scene, run_dir: Path, result) -> dict:
     """The shear stage's checks: the steady-state verdict, contact pressure > 0 and the inertial number at the
-    wheel (LammpsError past drive.max_inertial_number); returns steady_state, pressure, inertial_number_wheel and
+    wheel (CheckFailed past drive.max_inertial_number); returns steady_state, pressure, inertial_number_wheel and
     revolutions for the stage's record."""
     record = {}
     text = result.log.read_text(errors="replace")
@@ -68,26 +79,26 @@ def _check_shear(scene: Scene, run_dir: Path, result) -> dict:
     from .engine import parse_log
     last = parse_log(text)["last_step"]
     if last != verdict["step"]:
-        raise LammpsError(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
+        raise CheckFailed(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
     if not verdict["steady"]:
         msg = (f"shear stage not steady after {verdict['step']} steps "
                f"(protocol.max_shear_revolutions = {scene.config['protocol']['max_shear_revolutions']}); "
                f"see {result.log} and torque_shear.dat")
         if scene.config["protocol"]["require_steady"]:
-            raise LammpsError(msg)
+            raise CheckFailed(msg)
         print(f"couette run: warning: {msg}; going on (protocol.require_steady = false)")
         rows = [l.split() for l in (run_dir / "torque_shear.dat").read_text().splitlines() if not l.startswith("#")]
         verdict["pressure"] = float(rows[-1][2])
     rho = scene.config["grains"]["density"]
     if not verdict["pressure"] > 0:
-        raise LammpsError(f"the packing carries no contact pressure under shear (P = {verdict['pressure']}): "
+        raise CheckFailed(f"the packing carries no contact pressure under shear (P = {verdict['pressure']}): "
                           f"too loose to shear; raise grains.area_fraction (now {scene.config['grains']['area_fraction']})")
     inertial = scene.config["drive"]["wheel_speed"] * (rho / verdict["pressure"]) ** 0.5
     record["pressure"] = verdict["pressure"]
     record["inertial_number_wheel"] = inertial
     record["revolutions"] = verdict["step"] * scene.dt / scene.wheel_period
     if inertial > scene.config["drive"]["max_inertial_number"]:
-        raise LammpsError(f"inertial number at the wheel I = {inertial:.3g} exceeds drive.max_inertial_number = "
+        raise CheckFailed(f"inertial number at the wheel I = {inertial:.3g} exceeds drive.max_inertial_number = "
                           f"{scene.config['drive']['max_inertial_number']}: lower drive.wheel_speed or raise contact.kn")
     if inertial > 1e-2:
         print(f"couette run: warning: inertial number at the wheel I = {inertial:.3g} > 1e-2: not quasi-static")

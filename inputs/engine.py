@@ -30,6 +30,12 @@ class LammpsError(RuntimeError):
     """A LAMMPS stage that failed or ended early; the message carries LAMMPS's own line."""
 
 
+class CheckFailed(LammpsError):
+    """A stage that ran to its end but whose result a physics check rejects (grains lost, no contact pressure,
+    not steady when required, the inertial-number guard, a packing far above jamming): a property of the
+    scene, not of the machine (a missing MPI, a crash or an interrupt stay plain LammpsError)."""
+
+
 def mpi_library_dir() -> Path:
     """The folder holding the mpich wheel's libmpi.so.12."""
     try:
@@ -283,7 +289,7 @@ def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "
         raise LammpsError(f"LAMMPS stage {stage} stopped at step {info['last_step']}, expected {expect_steps} "
                           f"(a run that ends early with exit code 0, e.g. fix halt): see {log}")
     if expect_atoms is not None and info["atoms"] - {expect_atoms}:
-        raise LammpsError(f"LAMMPS stage {stage} lost grains: thermo shows atom counts {sorted(info['atoms'])}, "
+        raise CheckFailed(f"LAMMPS stage {stage} lost grains: thermo shows atom counts {sorted(info['atoms'])}, "
                           f"expected {expect_atoms} throughout: see {log}")
     steps = sum(n for _, n, _ in info["loops"])
     loop_t = sum(t for t, _, _ in info["loops"])

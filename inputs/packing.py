@@ -51,7 +51,9 @@ def packing_report(scene: Scene, data_file: str | Path) -> dict:
 def check_packing(report: dict) -> None:
     """Fail on a packing compressed far above jamming, before it is sheared."""
     if report["overlap_mean"] > MAX_MEAN_OVERLAP or report["overlap_max"] > MAX_OVERLAP:
-        raise ValueError(
+        from .engine import CheckFailed
+
+        raise CheckFailed(
             f"prepared packing overlaps by {report['overlap_mean']:.3f} d on average, up to {report['overlap_max']:.3f} d "
             f"(bounds {MAX_MEAN_OVERLAP} and {MAX_OVERLAP} d) at area fraction {report['area_fraction']:.3f}: "
             f"far above jamming; lower grains.area_fraction")

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from inputs.cli import run_checked_stage
-from inputs.engine import LammpsError, run_stage
+from inputs.engine import CheckFailed, LammpsError, run_stage
 from inputs.render import write_run_dir
 from inputs.scene import Scene, load_config
 
@@ -61,7 +61,7 @@ def test_lost_grains_are_a_failure_even_when_lammps_exits_zero(tmp_path):
     grain = scene.n_wheel + scene.n_ring + 1  # the first flowing grain (teeth come first)
     text = text.replace(run, f"set             atom {grain} vx 1000.0\n{run}", 1)
     deck.write_text(text)
-    with pytest.raises(LammpsError, match="lost grains"):
+    with pytest.raises(CheckFailed, match="lost grains"):
         run_stage(tmp_path, "prepare", expect_steps=scene.stage_end_step("prepare"),
                   expect_atoms=scene.n_atoms, echo=False)
 
@@ -112,14 +112,14 @@ def test_packing_too_dense_or_too_loose_is_refused(tmp_path):
     over["grains"] = {"area_fraction": 0.9}
     dense = Scene(load_config("tiny", overrides=over))
     write_run_dir(dense, tmp_path / "dense")
-    with pytest.raises(ValueError, match="far above jamming"):
+    with pytest.raises(CheckFailed, match="far above jamming"):  # a physics check, not a machine failure
         run_checked_stage(dense, tmp_path / "dense", "prepare", echo=False)
     over["grains"] = {"area_fraction": 0.55}
     loose = Scene(load_config("tiny", overrides=over))
     write_run_dir(loose, tmp_path / "loose")
     record = run_checked_stage(loose, tmp_path / "loose", "prepare", echo=False)
     assert record["packing"]["contacts_per_grain"] < 1.0
-    with pytest.raises(LammpsError, match="too loose to shear|inertial number"):
+    with pytest.raises(CheckFailed, match="too loose to shear|inertial number"):
         run_checked_stage(loose, tmp_path / "loose", "shear", echo=False)
     # the rejected state is kept, but not under the name that says "sheared and accepted"
     assert not (tmp_path / "loose" / "steady.restart").exists()
