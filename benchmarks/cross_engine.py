@@ -19,8 +19,8 @@ itself (loading, z per bin, summary, throughput, the figure) is postproc.cross_e
 `couette report --cross-engine` uses too. Nothing is asserted; timings depend on the machine and on
 what else runs on it.
 
-Measured 2026-12-13, small preset with pair granular (the preset then; it now runs gran/hooke/history: add
-`--set contact.pair_style=granular` to repeat this) (3,192 grains, dt = t_c/10, shear 0.5-0.6 revolutions, 120 paper s of
+Measured 2026-12-13, small preset with pair granular and kn 1e4 (the preset then; it now runs gran/hooke/history
+with kn 5000: add `--set contact.pair_style=granular --set contact.kn=10000.0` to repeat this) (3,192 grains, dt = t_c/10, shear 0.5-0.6 revolutions, 120 paper s of
 production), 1 rank per engine, 8 seeds (2004, 777, 31, 4242, 99, 5, 6, 7), each run as
   python benchmarks/cross_engine.py --scene small --out /tmp/xs_sN --seed N \
       --set protocol.shear_revolutions=0.5 --set protocol.max_shear_revolutions=0.5
@@ -57,6 +57,8 @@ MID = {
     "name": "mid",
     "geometry": {"wheel_radius": 10.0, "ring_radius": 18.0},
     "grains": {"area_fraction": 0.82},
+    # mid's numbers above were measured with pair granular at kn 1e4 (small's contact until 2026-12-14): kept
+    "contact": {"pair_style": "granular", "kn": 10000.0},
     "protocol": {"grow_steps": 20000, "relax_steps": 10000, "shear_revolutions": 0.3, "steady_chunk_revolutions": 0.05,
                  "steady_tolerance": 0.15, "max_shear_revolutions": 1.5, "production_s": 60.0},
     "run": {"ranks": 1},

@@ -101,7 +101,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from dem_speed_error import run_dir_name, stage_cpu_seconds  # noqa: E402
 from inputs.cli import run_checked_stage  # noqa: E402
-from inputs.engine import LammpsError  # noqa: E402
+from inputs.engine import CheckFailed  # noqa: E402
 from inputs.render import write_run_dir  # noqa: E402
 from inputs.scene import Scene  # noqa: E402
 from postproc import cross_engine as xe  # noqa: E402
@@ -130,8 +130,8 @@ PHYSICS = {
     "wheel speed /2 (= kn*4)": ({"drive.wheel_speed*": 0.5}, "inertial number / stiffness"),
     "rolling resistance 0.1": ({"contact.rolling_friction": 0.1}, "physics off by default"),
     "base friction 0.2 (gravity 0.02)": ({"contact.base_friction": 0.2, "contact.gravity": 0.02}, "physics off by default"),
-    # the small preset's own contact code, alone and with kn/4: whether the cheapest pair style and the cheapest
-    # stiffness combine (each was consistent alone)
+    # the small preset's own contact code, alone and with kn/2 and kn/4 of the state's kn: whether the cheapest
+    # pair style and the cheapest stiffness combine (each was consistent alone)
     "classic pair style": ({"contact.pair_style": "classic"}, "contact code"),
     "classic, kn/2": ({"contact.pair_style": "classic", "contact.kn*": 0.5}, "contact code + stiffness"),
     "classic, kn/4": ({"contact.pair_style": "classic", "contact.kn*": 0.25}, "contact code + stiffness"),
@@ -166,17 +166,17 @@ def variant_scene(state: Path, overrides: dict) -> Scene:
 
 def run_variant(state: Path, name: str, overrides: dict, out: Path, reshear: float = 0.0) -> Path:
     """Production of one variant from the state's steady.restart (first re-sheared `reshear` revolutions under
-    the variant's own settings, if > 0), analysed; returns its run directory. A variant that a check stops
-    (LammpsError: e.g. the inertial-number guard, lost grains) leaves failed.json with the message and is not
-    re-run: it is a result (that setting does not hold on that state), not a crash of the whole set."""
+    the variant's own settings, if > 0), analysed; returns its run directory. A variant that a physics check
+    stops (CheckFailed: e.g. the inertial-number guard, lost grains) leaves failed.json with the message and is
+    not re-run: it is a result (that setting does not hold on that state). Any other failure (no MPI, a crash,
+    Ctrl-C) stops the set as it should."""
     run = out / run_dir_name(name)
     if (run / "analysis" / "diffusivity.csv").exists() or (run / "failed.json").exists():
         return run
     try:
         return _run_variant(state, run, overrides, reshear)
-    except LammpsError as exc:
+    except CheckFailed as exc:
         (run / "failed.json").write_text(json.dumps({"variant": name, "state": str(state), "error": str(exc)}) + "\n")
-        print(f"{name} on {state}: failed: {exc}")
         return run
 
 
@@ -363,7 +363,7 @@ def run_set(args, set_name: str) -> pd.DataFrame:
     tabs = {j: xe.load(r, time_blocks=3) for j, r in runs.items()}
     rows, per_bin = [], {}
     for n in names:
-        states = [st for st in args.state if (st, n) in runs]
+        states = [st for st in args.state if (st, n) in runs and (st, reference) in runs]
         n_failed = sum((st, n) in failed for st in args.state)
         if not states:
             if n_failed:
@@ -385,6 +385,9 @@ def run_set(args, set_name: str) -> pd.DataFrame:
         print(f"--set {set_name}: its reference '{reference}' has not finished on any state; nothing to tabulate")
         return pd.DataFrame()
     table = pd.DataFrame(rows)
+    if noise_name in set(table.variant) and not table.loc[table.variant == noise_name, "states"].iloc[0]:
+        print(f"the noise run '{noise_name}' was stopped on every state: no noise row")
+        table = table[table.variant != noise_name].reset_index(drop=True)
     table["speedup_vs_ref"] = table.loc[table.variant == reference, "cpu_s"].iloc[0] / table["cpu_s"]
     nan = pd.Series({f"err_{q}": np.nan for q in ("v", "Drr", "Dtt")})
     noise = table.set_index("variant").loc[noise_name] if noise_name in set(table.variant) else nan

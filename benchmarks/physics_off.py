@@ -4,8 +4,10 @@ One command makes the runs (reusing finished ones) and tabulates them:
   python benchmarks/physics_off.py --make OUT --reference-seeds 31 4242 99 5 6 7 --seeds 2004 777 \\
       --vary "annulus 20 d:geometry.ring_radius=40" --vary "hertz:contact.pair_style=granular,contact.model=hertz,contact.kn=200000.0"
 runs the small preset (cross_engine.py's --scene small: 1 rank) at every seed, each --vary at --seeds, all with
---base (default: 0.5 revolutions of shear); a run that a check stops (e.g. the inertial-number guard) is
-reported and left out. Or tabulate finished, analysed LAMMPS runs (RUN/analysis/{profile,diffusivity}.csv):
+0.5 revolutions of shear plus any --base settings; a run that a physics check stops (inputs.engine.CheckFailed:
+the inertial-number guard, lost grains, a packing far above jamming) is reported and left out. A finished run
+in OUT is reused only if its scene.json is the scene asked for. The table below (rows before the last two)
+was measured on the preset as it then was: add --base contact.pair_style=granular --base contact.kn=10000.0. Or tabulate finished, analysed LAMMPS runs (RUN/analysis/{profile,diffusivity}.csv):
   python benchmarks/physics_off.py --reference DIR [DIR ...] --noise DIR DIR --variant NAME=DIR,DIR [...]
 e.g. runs made by
   python benchmarks/cross_engine.py --scene small --engines lammps --out OUT --seed S \\
@@ -92,6 +94,7 @@ def row(name: str, ref, dirs, noise: dict | None = None) -> dict:
     for q in xe.QUANTITIES:
         rel = ((t[f"{q}_var"] - t[f"{q}_ref"]) / t[f"{q}_ref"])[near]
         n, z2 = s[q]["bins"], s[q]["mean_z2"]
+        z2 = float("nan") if z2 is None else z2  # no bin with a finite z
         scale = max(1.0, (noise or {}).get(q, 1.0))
         out.update({f"rel_{q}": float(np.sqrt(np.nanmean(rel ** 2))), f"within2_{q}": s[q]["within_2sigma"],
                     f"bins_{q}": n, f"mean_z2_{q}": z2, f"p_{q}": float(chi2.sf(n * z2 / scale, n))})
@@ -122,8 +125,9 @@ def figure(rows: list[dict], path: Path) -> None:
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained")
     for a, (q, (label, _, _)) in zip(ax, xe.QUANTITIES.items()):
         for r in rest:
-            bad = r[f"p_{q}"] < 0.05
-            a.plot(r["cpu_s"], r[f"rel_{q}"], "o", color="tab:red" if bad else "tab:green")
+            pq = r[f"p_{q}"]
+            a.plot(r["cpu_s"], r[f"rel_{q}"], "o", color="0.6" if not np.isfinite(pq) else
+                   "tab:red" if pq < 0.05 else "tab:green")
             a.annotate(f"{r['set']} (p {r[f'p_{q}']:.2f})", (r["cpu_s"], r[f"rel_{q}"]), fontsize=7,
                        xytext=(4, 3), textcoords="offset points")
         a.axhline(noise[f"rel_{q}"], color="0.4", ls="--", lw=1, label=f"{noise['set']}")
@@ -141,17 +145,30 @@ def figure(rows: list[dict], path: Path) -> None:
 
 
 def slug(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9.]+", "_", name).strip("_")
+    """A directory name for a set; '*' and '/' map apart (kn*2 and kn/2 must not share runs)."""
+    return re.sub(r"[^A-Za-z0-9.*/-]+", "_", name).replace("*", "x").replace("/", "over").strip("_")
 
 
 def make_run(out: Path, scene: str, seed: int, sets: list[str]) -> Path | None:
     """One whole LAMMPS run (cross_engine.py's run_engine + analyze) in OUT, reused when analysed; None when a
-    check stops it (its LAMMPS error is printed and kept in OUT/failed.txt, so a rerun does not try again)."""
-    from cross_engine import analyze, run_engine
+    physics check stops it (its message is printed and kept in OUT/failed.txt, so a rerun does not try again)."""
+    import json
 
-    from inputs.engine import LammpsError
+    from cross_engine import analyze, run_engine, scene_for
+
+    from inputs.engine import CheckFailed
 
     run = out / "lammps"
+    if (run / "scene.json").exists():
+        want = scene_for(scene, "lammps", seed, sets).config
+        have = json.loads((run / "scene.json").read_text())["config"]
+        if have != want:
+            flat = lambda c: {f"{sec}.{k}": v for sec, vals in c.items()  # noqa: E731
+                              for k, v in (vals.items() if isinstance(vals, dict) else [("", vals)])}
+            fh, fw = flat(have), flat(want)
+            diff = sorted(k for k in fh.keys() | fw.keys() if fh.get(k) != fw.get(k))
+            raise SystemExit(f"{run}: made with another scene ({', '.join(diff)} differ); give a new --make "
+                             f"directory or remove it")
     if (run / "analysis" / "diffusivity.csv").exists():
         return run
     if (out / "failed.txt").exists():
@@ -159,7 +176,7 @@ def make_run(out: Path, scene: str, seed: int, sets: list[str]) -> Path | None:
         return None
     try:
         run_engine(scene, "lammps", str(out), reuse=True, seed=seed, sets=sets)
-    except LammpsError as exc:
+    except CheckFailed as exc:
         (out / "failed.txt").write_text(f"{exc}\n")
         print(f"{out} (seed {seed}): failed, left out: {exc}")
         return None
@@ -169,12 +186,20 @@ def make_run(out: Path, scene: str, seed: int, sets: list[str]) -> Path | None:
 
 def make_all(args) -> tuple[list[Path], list[Path], list[tuple[str, list[Path]]]]:
     """Run (or reuse) every seed of the preset and of each --vary; returns (reference, noise, variants) dirs."""
-    jobs = [("preset", s, []) for s in args.reference_seeds + args.seeds]
-    varies = []
+    seeds = args.reference_seeds + args.seeds
+    if len(set(seeds)) != len(seeds):
+        raise SystemExit(f"--reference-seeds {args.reference_seeds} and --seeds {args.seeds}: every seed once (the "
+                         f"reference and the noise must be independent runs)")
+    jobs = [("preset", s, []) for s in seeds]
+    varies, dirs_taken = [], {slug("preset"): "preset"}
     for spec in args.vary:
         name, sep, sets = spec.partition(":")
-        if not sep or not sets:
+        if not sep or not sets or not name.strip():
             raise SystemExit(f"--vary {spec!r}: must be NAME:SECTION.KEY=VALUE[,SECTION.KEY=VALUE...]")
+        if slug(name) in dirs_taken:
+            raise SystemExit(f"--vary {name!r}: its run directories would be those of {dirs_taken[slug(name)]!r}; "
+                             f"rename it")
+        dirs_taken[slug(name)] = name
         varies.append((name, sets.split(",")))
         jobs += [(name, s, sets.split(",")) for s in args.seeds]
     from cross_engine import scene_for
@@ -202,18 +227,19 @@ def main(argv=None) -> int:
     ap.add_argument("--variant", action="append", default=[], metavar="NAME=DIR,DIR")
     ap.add_argument("--make", type=Path, metavar="OUT", help="make the runs in OUT instead (with --reference-seeds, "
                     "--seeds, --vary)")
-    ap.add_argument("--scene", default="small", help="cross_engine.py scene for --make (default small)")
+    ap.add_argument("--scene", default="small", choices=("tiny", "small", "mid"),
+                    help="cross_engine.py scene for --make (default small)")
     ap.add_argument("--reference-seeds", nargs="+", type=int, default=[31, 4242, 99, 5, 6, 7])
     ap.add_argument("--seeds", nargs="+", type=int, default=[2004, 777])
     ap.add_argument("--vary", action="append", default=[], metavar="NAME:SECTION.KEY=VALUE[,...]")
-    ap.add_argument("--base", action="append", default=None, metavar="SECTION.KEY=VALUE",
-                    help=f"applied to every --make run (default: {' '.join(DEFAULT_BASE)})")
+    ap.add_argument("--base", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help=f"applied to every --make run, after {' '.join(DEFAULT_BASE)}")
     ap.add_argument("--jobs", type=int, default=2, help="runs at once for --make (default 2)")
     ap.add_argument("--figure", type=Path, help="figure path (default OUT/physics_off.png or "
                     "benchmarks/out/physics_off.png)")
     args = ap.parse_args(argv)
     if args.make:
-        args.base = DEFAULT_BASE if args.base is None else args.base
+        args.base = DEFAULT_BASE + args.base
         reference, noise_dirs, variants = make_all(args)
     else:
         if not args.reference or not args.noise:
@@ -227,8 +253,8 @@ def main(argv=None) -> int:
         if len(dirs) < 2:
             raise SystemExit(f"{name}: needs >= 2 finished runs (seeds), has {len(dirs)}")
     for name, dirs in [v for v in variants if len(v[1]) < 2]:
-        print(f"{name}: {len(dirs)} finished run(s), an ensemble needs 2: left out of the table (a setting that "
-              f"fails on a seed does not hold)")
+        print(f"{name}: {len(dirs)} run(s), an ensemble needs 2: left out of the table"
+              + (" (a setting a check stops on a seed does not hold)" if args.make else ""))
     variants = [v for v in variants if len(v[1]) >= 2]
     ref = xe.ensemble([xe.load(d, time_blocks=3) for d in reference])
     print(f"reference: {len(reference)} runs; every other set against it\n")

@@ -7,8 +7,9 @@
 # pair granular. Rolling resistance or Hertz need `--set contact.pair_style=granular`.
 # contact.kn 5000 (half the 1e4 it was): with the classic pair style, consistent with the reference from 3 sheared
 # states and as whole runs (2 seeds against a 6-seed ensemble), 1.3x cheaper than kn 1e4 (dt = t_c/10 grows as
-# kn^-1/2). It raises the inertial number at the wheel about 1.4x, to 0.035-0.054; kn/4 reached I = 0.11 on one of
-# 3 states and tripped drive.max_inertial_number = 0.1, so the stiffness stops at kn/2.
+# kn^-1/2). It raises the inertial number at the wheel 1.5-1.8x (whole runs: 0.023 -> 0.035, 0.026 -> 0.047; from
+# re-sheared states 0.042-0.054); kn/4 reached I = 0.11 on one of 3 states and tripped
+# drive.max_inertial_number = 0.1, so the stiffness stops at kn/2.
 name: small
 geometry: {wheel_radius: 20.0, ring_radius: 36.0}
 grains: {small_diameter: 0.42, large_diameter: 0.50, small_fraction: 0.75, area_fraction: 0.82, density: 1.0}
