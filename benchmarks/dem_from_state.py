@@ -433,7 +433,7 @@ def run_set(args, set_name: str) -> pd.DataFrame:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from matplotlib.ticker import ScalarFormatter
+        from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
         fig, ax = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained")
         rest = table[~table.variant.isin((reference, noise_name))]
@@ -444,11 +444,15 @@ def run_set(args, set_name: str) -> pd.DataFrame:
                     a.errorbar(sel.cpu_s, sel[f"err_{q}"], yerr=sel[f"sigma_{q}"], fmt="o", color=color, capsize=3,
                                label=f"{tag} (bar: rms 1σ of the difference)")
             for _, r in rest.iterrows():
-                a.annotate(r.variant, (r.cpu_s, r[f"err_{q}"]), fontsize=7, xytext=(4, 3), textcoords="offset points")
+                name = r.variant + (f" (stopped on {r.failed_states:.0f} state(s))" if r.failed_states else "")
+                a.annotate(name, (r.cpu_s, r[f"err_{q}"]), fontsize=7, xytext=(4, 3), textcoords="offset points")
             if np.isfinite(noise[f"err_{q}"]):
                 a.axhline(noise[f"err_{q}"], color="0.4", ls="--", lw=1, label=f"{noise_name}")
             a.set_xscale("log")
+            a.xaxis.set_major_locator(LogLocator(subs=(1, 2, 5)))
             a.xaxis.set_major_formatter(ScalarFormatter())
+            a.xaxis.set_minor_formatter(NullFormatter())
+            a.margins(x=0.25)
             a.set_ylim(bottom=0)
             a.set_xlabel("CPU s per state (LAMMPS's accounting)")
             a.set_ylabel(f"rms over r < 6 d of the relative change in {label}")
