@@ -40,6 +40,7 @@ v_θ / D_rr / D_θθ, mean z² 6.2 / 1.0 / 0.7, so v_θ's error bars understate 
 | reference dt=t_c/50 (pair granular) | 558 | 1.0x | 0 | 0 | 0 | - | - |
 | dt=t_c/10 | 114 | 4.9x | 0.085 | 0.112 | 0.199 | 2.17 / 0.86 / 0.46 | yes |
 | dt=t_c/20 | 225 | 2.5x | 0.036 | 0.101 | 0.260 | 0.32 / 0.55 / 0.98 | yes |
+| dt=t_c/100 (2026-12-14) | 1108 | 0.5x | 0.030 | 0.085 | 0.284 | 0.04 / 0.30 / 1.02 | yes |
 | classic gran/hooke/history, t_c/10 | 55 | 10.1x | 0.039 | 0.093 | 0.244 | 0.10 / 0.57 / 0.70 | yes |
 | 2 MPI ranks, t_c/10 | 179 | 3.1x | 0.113 | 0.074 | 0.360 | 2.13 / 0.36 / 0.50 | yes |
 
@@ -49,7 +50,9 @@ On the first state alone it had looked like an outlier in v_θ (+6..+30%, mean z
 (-5..0%, -1..-16%) average that out. Every variant's D_rr is 5-15% above the reference's at r = 0-3 d
 (t_c/10, t_c/20, classic, 2 ranks alike): that is the three reference runs' own low fluctuation, not a
 time-step bias. dt = t_c/10 on 1 rank (+4..+13% in v_θ) and on 2 ranks (-5..-16%) bracket the reference.
-dt = t_c/100 (~2,000 CPU s per state) was not run on small; on tiny it matched t_c/10 within the noise.
+dt = t_c/100 agrees with the t_c/50 reference (mean z² 0.04 / 0.30 / 1.02), so the reference is converged in
+dt. Its D_rr is 3-14% above the reference at r = 0-4 d, like every other variant's, which confirms that the
+reference runs' D_rr is low by chance.
 
 --set physics (each variant first re-sheared 0.2 revolutions under its own settings, then produced; reference =
 the preset's physics on pair granular; noise = that on 2 ranks, which is also the MPI-ranks row):
