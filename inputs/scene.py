@@ -97,7 +97,10 @@ def parse_set(items: list[str] | None) -> dict:
         parts = key.strip().split(".")
         if not sep or len(parts) != 2 or not all(p.isidentifier() for p in parts):
             raise SceneError(f"--set {item!r}: must be section.key=value, e.g. drive.wheel_speed=0.1")
-        value = yaml.safe_load(raw)
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:  # e.g. an unclosed bracket: still one line naming the field
+            raise SceneError(f"--set {item!r}: the value must be a single number or name") from None
         if isinstance(value, (dict, list)):
             raise SceneError(f"--set {item!r}: the value must be a single number or name")
         out.setdefault(parts[0], {})[parts[1]] = value

@@ -100,6 +100,8 @@ def test_set_overrides_are_validated():
         parse_set(["wheel_speed"])
     with pytest.raises(SceneError, match="section.key=value"):
         parse_set(["drive.wheel_speed.x=1"])
+    with pytest.raises(SceneError, match="drive.wheel_speed.*single number or name"):
+        parse_set(["drive.wheel_speed=[1"])  # not YAML at all: a SceneError, not a parser traceback
 
 
 def test_readme_states_each_presets_physics():
