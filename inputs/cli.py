@@ -5,7 +5,7 @@ import json
 import os
 from pathlib import Path
 
-from .engine import LAUNCHERS, STAGE_OUTPUTS, CheckFailed, LammpsError, run_stage, steady_state
+from .engine import LAUNCHERS, STAGE_OUTPUTS, CheckFailed, LammpsError, parse_log, run_stage, steady_state
 from .render import STAGES, write_run_dir
 from .scene import PRESETS, Scene, load_config, parse_set, validate
 
@@ -76,10 +76,9 @@ def _check_shear(scene: Scene, run_dir: Path, result) -> dict:
     text = result.log.read_text(errors="replace")
     verdict = steady_state(text)
     record["steady_state"] = verdict
-    from .engine import parse_log
     last = parse_log(text)["last_step"]
     if last != verdict["step"]:
-        raise CheckFailed(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
+        raise LammpsError(f"shear stage stopped at step {last}, but its verdict was at step {verdict['step']}")
     if not verdict["steady"]:
         msg = (f"shear stage not steady after {verdict['step']} steps "
                f"(protocol.max_shear_revolutions = {scene.config['protocol']['max_shear_revolutions']}); "

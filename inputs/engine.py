@@ -31,9 +31,10 @@ class LammpsError(RuntimeError):
 
 
 class CheckFailed(LammpsError):
-    """A stage that ran to its end but whose result a physics check rejects (grains lost, no contact pressure,
-    not steady when required, the inertial-number guard, a packing far above jamming): a property of the
-    scene, not of the machine (a missing MPI, a crash or an interrupt stay plain LammpsError)."""
+    """A stage whose result a physics check rejects (grains lost or blown up by the stability halt, NaN
+    positions, no contact pressure, not steady when required, the inertial-number guard, a packing far above
+    jamming): a property of the scene, not of the machine (a missing MPI, a crash or an interrupt stay plain
+    LammpsError)."""
 
 
 def mpi_library_dir() -> Path:
@@ -281,7 +282,9 @@ def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "
     err = _error_line(log_text, screen_text)
     if rc != 0 or err:
         tail = "\n".join(screen_text.splitlines()[-5:])
-        raise LammpsError(f"LAMMPS stage {stage} failed (exit {rc}) in {run_dir}: {err or tail}{_hint(err or '')}")
+        hint = _hint(err or "")  # a hint names a blow-up or NaN positions: the scene's physics, not the machine
+        raise (CheckFailed if hint else LammpsError)(
+            f"LAMMPS stage {stage} failed (exit {rc}) in {run_dir}: {err or tail}{hint}")
     info = parse_log(log_text)
     if not info["finished"]:
         raise LammpsError(f"LAMMPS stage {stage} ended without 'Total wall time' in {log}: the run stopped early")

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .engine import CheckFailed
 from .scene import FLOW_TYPES, Scene
 
 # beyond these the packing is compressed far above jamming (measured on tiny: mean 2.2% of d at area
@@ -51,8 +52,6 @@ def packing_report(scene: Scene, data_file: str | Path) -> dict:
 def check_packing(report: dict) -> None:
     """Fail on a packing compressed far above jamming, before it is sheared."""
     if report["overlap_mean"] > MAX_MEAN_OVERLAP or report["overlap_max"] > MAX_OVERLAP:
-        from .engine import CheckFailed
-
         raise CheckFailed(
             f"prepared packing overlaps by {report['overlap_mean']:.3f} d on average, up to {report['overlap_max']:.3f} d "
             f"(bounds {MAX_MEAN_OVERLAP} and {MAX_OVERLAP} d) at area fraction {report['area_fraction']:.3f}: "

@@ -102,7 +102,7 @@ def test_time_step_too_large_is_detected_and_explained(tmp_path):
     deck = tmp_path / "in.prepare.lmp"
     # 0.5 t_c: stable enough not to lose grains at once, unstable enough to heat the packing
     deck.write_text(deck.read_text().replace(f"timestep        {scene.dt}", f"timestep        {0.5 * scene.contact_time}"))
-    with pytest.raises(LammpsError, match="blew up: the time step is probably too large"):
+    with pytest.raises(CheckFailed, match="blew up: the time step is probably too large"):
         run_stage(tmp_path, "prepare", expect_steps=scene.stage_end_step("prepare"), echo=False)
 
 
