@@ -102,7 +102,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from dem_speed_error import run_dir_name, stage_cpu_seconds  # noqa: E402
+from dem_speed_error import mark_stopped, run_dir_name, stage_cpu_seconds, stopped  # noqa: E402
 from inputs.cli import run_checked_stage  # noqa: E402
 from inputs.engine import CheckFailed  # noqa: E402
 from inputs.render import write_run_dir  # noqa: E402
@@ -170,16 +170,16 @@ def variant_scene(state: Path, overrides: dict) -> Scene:
 def run_variant(state: Path, name: str, overrides: dict, out: Path, reshear: float = 0.0) -> Path:
     """Production of one variant from the state's steady.restart (first re-sheared `reshear` revolutions under
     the variant's own settings, if > 0), analysed; returns its run directory. A variant that a physics check
-    stops (CheckFailed: e.g. the inertial-number guard, lost grains) leaves failed.json with the message and is
+    stops (CheckFailed: e.g. the inertial-number guard, lost grains) leaves stopped.json with the message and is
     not re-run: it is a result (that setting does not hold on that state). Any other failure (no MPI, a crash,
     Ctrl-C) stops the set as it should."""
     run = out / run_dir_name(name)
-    if (run / "analysis" / "diffusivity.csv").exists() or (run / "failed.json").exists():
+    if (run / "analysis" / "diffusivity.csv").exists() or stopped(run):
         return run
     try:
         return _run_variant(state, run, overrides, reshear)
     except CheckFailed as exc:
-        (run / "failed.json").write_text(json.dumps({"variant": name, "state": str(state), "error": str(exc)}) + "\n")
+        mark_stopped(run, exc, variant=name, state=str(state))
         return run
 
 
@@ -351,15 +351,14 @@ def run_set(args, set_name: str) -> pd.DataFrame:
     jobs = [(st, n) for st in args.state for n in names]
     if args.finished_only:  # tabulate what has finished: each variant on the states where it and the reference have
         finished = lambda st, n: (outs[st] / run_dir_name(n) / "analysis" / "diffusivity.csv").exists()  # noqa: E731
-        stopped = lambda st, n: (outs[st] / run_dir_name(n) / "failed.json").exists()  # noqa: E731
-        jobs = [(st, n) for st, n in jobs if (finished(st, n) or stopped(st, n)) and finished(st, reference)]
+        jobs = [(st, n) for st, n in jobs
+                if (finished(st, n) or stopped(outs[st] / run_dir_name(n))) and finished(st, reference)]
         runs = {j: outs[j[0]] / run_dir_name(j[1]) for j in jobs}
     else:
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
             done = list(pool.map(lambda j: run_variant(j[0], j[1], variants[j[1]][0], outs[j[0]], reshear), jobs))
         runs = dict(zip(jobs, done))
-    failed = {j: json.loads((r / "failed.json").read_text())["error"] for j, r in runs.items()
-              if (r / "failed.json").exists()}
+    failed = {j: stopped(r) for j, r in runs.items() if stopped(r)}
     for (st, n), msg in failed.items():
         print(f"{n} on {st}: FAILED: {msg}")
     runs = {j: r for j, r in runs.items() if j not in failed}

@@ -151,6 +151,18 @@ def run_variant(preset: str, name: str, overrides: dict, out: Path) -> dict:
             "diffusivity": pd.read_csv(run / "analysis" / "diffusivity.csv")}
 
 
+def mark_stopped(run: Path, exc: Exception, **info) -> None:
+    """Record in RUN/stopped.json that a physics check (inputs.engine.CheckFailed) stopped this run: a result
+    (the setting does not hold there), kept so a rerun of the benchmark does not try it again."""
+    (run / "stopped.json").write_text(json.dumps({**info, "error": str(exc)}) + "\n")
+
+
+def stopped(run: Path) -> str | None:
+    """The message of the check that stopped RUN (mark_stopped), None if none did."""
+    f = run / "stopped.json"
+    return json.loads(f.read_text())["error"] if f.exists() else None
+
+
 def stage_cpu_seconds(run: Path, stage: str = "produce") -> float:
     """CPU seconds of one stage's LAMMPS loops, from LAMMPS's own accounting: sum over 'Loop time of T on P procs'
     of T x P x the '% CPU use' that follows (0 if the stage has no log). Unlike wall time this does not grow when

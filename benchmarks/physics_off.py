@@ -58,7 +58,6 @@ The classic pair style, alone and with kn 5e3, changes nothing two seeds can see
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -68,7 +67,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from dem_speed_error import engine_cpu_seconds  # noqa: E402
+from dem_speed_error import engine_cpu_seconds, mark_stopped, run_dir_name, stopped  # noqa: E402
 from postproc import cross_engine as xe  # noqa: E402
 
 BINS = [float(r) for r in range(6)]
@@ -144,14 +143,10 @@ def figure(rows: list[dict], path: Path) -> None:
     print(f"\nfigure: {path}")
 
 
-def slug(name: str) -> str:
-    """A directory name for a set; '*' and '/' map apart (kn*2 and kn/2 must not share runs)."""
-    return re.sub(r"[^A-Za-z0-9.*/-]+", "_", name).replace("*", "x").replace("/", "over").strip("_")
-
-
 def make_run(out: Path, scene: str, seed: int, sets: list[str]) -> Path | None:
     """One whole LAMMPS run (cross_engine.py's run_engine + analyze) in OUT, reused when analysed; None when a
-    physics check stops it (its message is printed and kept in OUT/failed.txt, so a rerun does not try again)."""
+    physics check stops it (its message is printed and kept by dem_speed_error.mark_stopped, so a rerun does not
+    try again)."""
     import json
 
     from cross_engine import analyze, run_engine, scene_for
@@ -160,25 +155,21 @@ def make_run(out: Path, scene: str, seed: int, sets: list[str]) -> Path | None:
 
     run = out / "lammps"
     if (run / "scene.json").exists():
-        want = scene_for(scene, "lammps", seed, sets).config
-        have = json.loads((run / "scene.json").read_text())["config"]
-        if have != want:
-            flat = lambda c: {f"{sec}.{k}": v for sec, vals in c.items()  # noqa: E731
-                              for k, v in (vals.items() if isinstance(vals, dict) else [("", vals)])}
-            fh, fw = flat(have), flat(want)
-            diff = sorted(k for k in fh.keys() | fw.keys() if fh.get(k) != fw.get(k))
+        diff = xe.config_differences(json.loads((run / "scene.json").read_text())["config"],
+                                     scene_for(scene, "lammps", seed, sets).config)
+        if diff:
             raise SystemExit(f"{run}: made with another scene ({', '.join(diff)} differ); give a new --make "
                              f"directory or remove it")
     if (run / "analysis" / "diffusivity.csv").exists():
         return run
-    if (out / "failed.txt").exists():
-        print(f"{out} (seed {seed}): failed before, left out: {(out / 'failed.txt').read_text().strip()}")
+    if stopped(run):
+        print(f"{run} (seed {seed}): stopped before, left out: {stopped(run)}")
         return None
     try:
         run_engine(scene, "lammps", str(out), reuse=True, seed=seed, sets=sets)
     except CheckFailed as exc:
-        (out / "failed.txt").write_text(f"{exc}\n")
-        print(f"{out} (seed {seed}): failed, left out: {exc}")
+        mark_stopped(run, exc, seed=seed)
+        print(f"{run} (seed {seed}): stopped, left out: {exc}")
         return None
     analyze(run, n_boot=200)
     return run
@@ -191,15 +182,15 @@ def make_all(args) -> tuple[list[Path], list[Path], list[tuple[str, list[Path]]]
         raise SystemExit(f"--reference-seeds {args.reference_seeds} and --seeds {args.seeds}: every seed once (the "
                          f"reference and the noise must be independent runs)")
     jobs = [("preset", s, []) for s in seeds]
-    varies, dirs_taken = [], {slug("preset"): "preset"}
+    varies, dirs_taken = [], {run_dir_name("preset"): "preset"}
     for spec in args.vary:
         name, sep, sets = spec.partition(":")
         if not sep or not sets or not name.strip():
             raise SystemExit(f"--vary {spec!r}: must be NAME:SECTION.KEY=VALUE[,SECTION.KEY=VALUE...]")
-        if slug(name) in dirs_taken:
-            raise SystemExit(f"--vary {name!r}: its run directories would be those of {dirs_taken[slug(name)]!r}; "
-                             f"rename it")
-        dirs_taken[slug(name)] = name
+        if run_dir_name(name) in dirs_taken:
+            raise SystemExit(f"--vary {name!r}: its run directories would be those of "
+                             f"{dirs_taken[run_dir_name(name)]!r}; rename it")
+        dirs_taken[run_dir_name(name)] = name
         varies.append((name, sets.split(",")))
         jobs += [(name, s, sets.split(",")) for s in args.seeds]
     from cross_engine import scene_for
@@ -212,7 +203,7 @@ def make_all(args) -> tuple[list[Path], list[Path], list[tuple[str, list[Path]]]
         except SceneError as exc:
             raise SystemExit(f"{name} (seed {seed}): {exc}") from None
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        dirs = list(pool.map(lambda j: make_run(args.make / f"{slug(j[0])}_s{j[1]}", args.scene, j[1],
+        dirs = list(pool.map(lambda j: make_run(args.make / f"{run_dir_name(j[0])}_s{j[1]}", args.scene, j[1],
                                                  args.base + j[2]), jobs))
     got = {(j[0], j[1]): d for j, d in zip(jobs, dirs)}
     pick = lambda name, seeds: [got[name, s] for s in seeds if got[name, s] is not None]  # noqa: E731

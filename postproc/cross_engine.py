@@ -324,22 +324,28 @@ def ranks_of(run_dir) -> int | None:
     return int(r) if r is not None else None
 
 
+def config_differences(a: dict, b: dict, ignore=()) -> list[str]:
+    """section.key (or section, for a top-level value) of every value that differs between two scene configs,
+    except those in `ignore`."""
+    out = []
+    for sec in sorted(set(a) | set(b)):
+        sa, sb = a.get(sec, {}), b.get(sec, {})
+        if not (isinstance(sa, dict) and isinstance(sb, dict)):
+            if sa != sb and sec not in ignore:
+                out.append(sec)
+            continue
+        out += [f"{sec}.{k}" for k in sorted(set(sa) | set(sb))
+                if sa.get(k) != sb.get(k) and f"{sec}.{k}" not in ignore]
+    return out
+
+
 def scene_differences(a_dir, b_dir) -> list[str]:
     """section.key of every scene value (scene.json config) that differs between two runs, except run.engine and
     run.ranks (what a cross-engine pair changes on purpose); [] when either has no scene.json."""
     a, b = _scene(a_dir), _scene(b_dir)
     if not a or not b:
         return []
-    out = []
-    for sec in sorted(set(a) | set(b)):
-        sa, sb = a.get(sec, {}), b.get(sec, {})
-        if not (isinstance(sa, dict) and isinstance(sb, dict)):
-            if sa != sb:
-                out.append(sec)
-            continue
-        out += [f"{sec}.{k}" for k in sorted(set(sa) | set(sb))
-                if sa.get(k) != sb.get(k) and f"{sec}.{k}" not in ("run.engine", "run.ranks")]
-    return out
+    return config_differences(a, b, ignore=("run.engine", "run.ranks"))
 
 
 def compare_pair(lammps_dir, liggghts_dir, time_blocks: int = 3) -> dict:
