@@ -7,15 +7,17 @@ error of msd_rr, msd_tt ("current" and "initial" flow removal) against a fine so
 uses 4x finer steps (start-up); at dt = 5 s its space and time errors partly cancel, so the
 dt = 1 s rows are the conservative ones. The walk's error is its Monte-Carlo error
 plus its time-step bias (dt = tau/substeps). CPU seconds from time.process_time (best of `repeat`
-for the fast solver runs). Prints a table; never asserts on time.
+for the fast solver runs). Prints a table and writes a log-log figure of CPU s against error (--out);
+never asserts on time.
 
-Run: /work/venv/bin/python benchmarks/bench_models.py [--quick]
+Run: /work/venv/bin/python benchmarks/bench_models.py [--quick] [--out DIR]
 """
 from __future__ import annotations
 
 import argparse
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -50,6 +52,7 @@ def _solver(f, h, sub, repeat=3, dt_out=1.0):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip the 1e6-walker run")
+    ap.add_argument("--out", type=Path, default=Path("benchmarks/out/models"), help="folder for the figure")
     args = ap.parse_args(argv)
     f = paper_walk_fields()
     ref_df, ref_cpu = _solver(f, 0.0125, 16, repeat=1)
@@ -84,7 +87,33 @@ def main(argv=None) -> int:
             best = min(ok, key=lambda r: r[2])
             print(f"  walk {w[1]:32s} err {w[3]:.1e} {w[2]:7.3f} s | moments {best[1]:30s} err {best[3]:.1e} "
                   f"{best[2]:.4f} s | {w[2] / max(best[2], 1e-9):6.0f}x less time")
+    figure(rows, args.out / "speed_error_models.png")
     return 0
+
+
+def figure(rows, path: Path) -> None:
+    """CPU s against RMS relative error, log-log: the walk per walker count, the solver per grid."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5), layout="constrained")
+    for method, marker, color in (("walk", "o", "tab:blue"), ("moments", "s", "tab:orange")):
+        sel = [r for r in rows if r[0] == method]
+        ax.plot([r[2] for r in sel], [r[3] for r in sel], marker, color=color,
+                label="random walk (walkers, time step)" if method == "walk" else "moment solver (grid h, dt)")
+        for _, g, c, e in sel:
+            ax.annotate(g.split(" (")[0], (c, e), fontsize=6, xytext=(3, 2), textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("CPU s (time.process_time)")
+    ax.set_ylabel("RMS relative error of the MSDs (bins 0-6 d, lags 5-60 s)")
+    ax.set_title("models: speed against error, against the h = 0.0125 d solver")
+    ax.legend(fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    print(f"\nfigure: {path}")
 
 
 if __name__ == "__main__":

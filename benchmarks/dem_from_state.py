@@ -24,7 +24,8 @@ apart from. Also per variant: mean z^2 over those bins with z = (x - x_ref) / sq
 larger of the over-grains and 3-time-block errors (postproc.cross_engine.load); ~1 means "within noise".
 CPU time = the produce loop's CPU seconds from LAMMPS's own accounting (benchmarks/dem_speed_error.py).
 
-Prints a markdown table, writes table.csv and speed_error.png in --out. A benchmark, not a test.
+Prints markdown tables, writes table.csv and speed_error_<set>.png (and with --analysis analysis_table.csv,
+speed_error_analysis.png) in --out. A benchmark, not a test.
 
 Measured 2026-12-13/14 on 3 states: small-preset LAMMPS runs (pair granular, 3,192 grains, 1 rank, seeds 2004,
 777 and 31, each sheared 0.5 revolutions; made by benchmarks/cross_engine.py --scene small --engines lammps),
@@ -331,7 +332,32 @@ def analysis_table(state: Path, out: Path, reference: str) -> pd.DataFrame:
     print("|---|---|---|---|---|---|")
     for _, r in tab.iterrows():
         print(f"| {r.analysis} | {r.cpu_s:.1f} | {r.frame_dt_s:.2f} | {r.frames} | {r.err_D_rr:.3f} | {r.err_D_tt:.3f} |")
+    analysis_figure(tab, noise, out / "speed_error_analysis.png")
     return tab
+
+
+def analysis_figure(tab: pd.DataFrame, noise: dict, path: Path) -> None:
+    """CPU s of each analysis choice against its error in D_rr and D_θθ, the full analysis's own rms relative
+    standard error as a dashed line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
+    for a, (q, label) in zip(ax, (("D_rr", "D_rr"), ("D_tt", "D_θθ"))):
+        a.plot(tab.cpu_s, tab[f"err_{q}"], "o", color="tab:blue")
+        for _, r in tab.iterrows():
+            a.annotate(r.analysis, (r.cpu_s, r[f"err_{q}"]), fontsize=7, xytext=(4, 3), textcoords="offset points")
+        a.axhline(noise[q], color="0.4", ls="--", lw=1, label="the full analysis's own rms relative error")
+        a.set_ylim(bottom=0)
+        a.margins(x=0.3)
+        a.set_xlabel("CPU s of the analysis")
+        a.set_ylabel(f"rms over r < 6 d of the change in {label}")
+        a.legend(fontsize=7)
+    fig.suptitle("analysis choices on one reference trajectory, against the full analysis")
+    fig.savefig(path, dpi=110)
+    print(f"figure: {path}")
 
 
 def run_set(args, set_name: str) -> pd.DataFrame:
