@@ -1,11 +1,12 @@
 """Parallel scaling of one stage: 1 and 2 MPI ranks against OpenMP threads (LAMMPS's OPENMP package, `-sf omp -pk omp
 T`), on a run directory's shear stage from its prepared packing.
 
-    python benchmarks/scaling.py RUN_DIR [--cases 1x1 2x1 1x2] [--out benchmarks/results/scaling.md]
+    python benchmarks/scaling.py RUN_DIR [--cases 1x1 2x1 1x2] [--steps N] [--out benchmarks/results/scaling.md]
 
 A case RxT is R MPI ranks x T OpenMP threads. Each runs RUN_DIR's in.shear.lmp in a copy of RUN_DIR (prepared.restart
 and the decks only), and reports LAMMPS's loop wall seconds, its CPU seconds, atom-steps per wall second and the
-parallel efficiency against 1x1 (rate / (R x T x rate of 1x1)). Wall time is only meaningful on an idle machine:
+parallel efficiency against 1x1 (rate / (R x T x rate of 1x1)). With --steps N every case runs the deck's set-up
+and its first N steps of shear only (the same steps for every case; the steady-state loop is cut). Wall time is only meaningful on an idle machine:
 the table states the load average when it was measured.
 """
 from __future__ import annotations
@@ -22,12 +23,20 @@ from inputs.runner.launch import lammps_command
 from inputs.runner.logs import loop_totals
 
 
-def run_case(run_dir: Path, work: Path, ranks: int, threads: int) -> dict:
+def fixed_steps_deck(deck: str, steps: int) -> str:
+    """The shear deck up to its first `run`, which becomes `run steps`; the steady-state loop after it is cut."""
+    lines = deck.splitlines()
+    first = next(i for i, line in enumerate(lines) if line.split()[:1] == ["run"])
+    return "\n".join(lines[:first] + [f"run             {steps}"]) + "\n"
+
+
+def run_case(run_dir: Path, work: Path, ranks: int, threads: int, steps: int | None = None) -> dict:
     case = work / f"{ranks}x{threads}"
     shutil.rmtree(case, ignore_errors=True)
     case.mkdir(parents=True)
-    for name in ("in.shear.lmp", "prepared.restart"):
-        shutil.copy(run_dir / name, case / name)
+    shutil.copy(run_dir / "prepared.restart", case / "prepared.restart")
+    deck = (run_dir / "in.shear.lmp").read_text()
+    (case / "in.shear.lmp").write_text(fixed_steps_deck(deck, steps) if steps else deck)
     cmd = lammps_command(ranks) + ["-in", "in.shear.lmp", "-log", "log.shear.lammps", "-screen", "none"]
     if threads > 1:
         cmd += ["-sf", "omp", "-pk", "omp", str(threads)]
@@ -42,17 +51,19 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("run_dir", type=Path)
     p.add_argument("--cases", nargs="+", default=["1x1", "2x1", "1x2"])
+    p.add_argument("--steps", type=int, help="run this many shear steps in every case (default: the whole deck)")
     p.add_argument("--work", type=Path, default=Path("benchmarks/out/scaling"))
     p.add_argument("--out", type=Path)
     args = p.parse_args(argv)
     load = os.getloadavg()[0]
-    rows = [run_case(args.run_dir, args.work, *map(int, c.split("x"))) for c in args.cases]
+    rows = [run_case(args.run_dir, args.work, *map(int, c.split("x")), args.steps) for c in args.cases]
     base = rows[0]["M atom-steps/s"]
     for r in rows:
         r["efficiency"] = round(r["M atom-steps/s"] / (r["ranks"] * r["threads"] * base), 2)
     table = pd.DataFrame(rows).to_markdown(index=False)
     text = (f"# Scaling of the shear stage (benchmarks/scaling.py)\n\nMade with\n\n    python benchmarks/scaling.py "
-            f"{args.run_dir} --cases {' '.join(args.cases)}\n\nLoad average at the start: {load:.1f} on "
+            f"{args.run_dir} --cases {' '.join(args.cases)}"
+            f"{f' --steps {args.steps}' if args.steps else ''}\n\nLoad average at the start: {load:.1f} on "
             f"{os.cpu_count()} cores.\n\n{table}\n")
     print(text)
     if args.out:
