@@ -70,5 +70,5 @@ def add_parsers(sub) -> None:
     p.add_argument("--resume", action="store_true",
                    help="continue a stopped production run from its newest restart (no frame lost or duplicated)")
     p.add_argument("--resume-if-stopped", action="store_true",
-                   help="resume production if a stopped run left traj.partial.dcd and a restart; else run it afresh")
+                   help="resume production if a stopped run left traj.partial.dcd and a restart; else run the stages not yet complete")
     p.set_defaults(func=locked(_run))

@@ -282,3 +282,31 @@ def test_log_parser_counts_steps_atoms_and_cpu_seconds():
     assert tot["steps"] == 300 and tot["n_atoms"] == 608 and tot["loop_s"] == pytest.approx(4.0)
     assert tot["atom_steps_per_s"] == pytest.approx((100 * 610 + 200 * 608) / 4.0)
     assert loop_totals("no loops here")["atom_steps_per_s"] is None
+
+
+def test_a_run_stopped_in_shear_goes_on_from_its_prepared_packing(tmp_path, monkeypatch):
+    """--resume-if-stopped skips complete stages (record + outputs) and runs the rest; a stage that left outputs
+    but no record is still refused, and without the flag a complete stage is refused too."""
+    from inputs.rundir import RunDir
+    from inputs.runner import sequence
+
+    run = tmp_path / "run"
+    write_run_dir(Scene(load_config("tiny")), run)
+    rd = RunDir(run)
+    ran = []
+
+    def fake_stage(scene, path, stage, **kw):
+        for f in rd.stage_outputs()[stage]:
+            (rd.path / f).write_text("x")
+        ran.append(stage)
+        return {"stage": stage}
+
+    monkeypatch.setattr(sequence, "run_checked_stage", fake_stage)
+    list(sequence.run_stages(run, stage="prepare", echo=False))
+    with pytest.raises(FileExistsError, match="stage prepare already wrote"):
+        list(sequence.run_stages(run, echo=False))
+    list(sequence.run_stages(run, resume_if_stopped=True, echo=False))
+    assert ran == ["prepare", "shear", "produce"]
+    rd.timing_file("produce").unlink()  # outputs without a record: a stage that did not finish cleanly
+    with pytest.raises(FileExistsError, match="stage produce already wrote"):
+        list(sequence.run_stages(run, resume_if_stopped=True, echo=False))

@@ -33,7 +33,10 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
     resume : bool
         Continue a stopped production from its newest restart (record written as timing.resume.json).
     resume_if_stopped : bool
-        Resume only if a stopped production left a partial trajectory and a restart, else run normally.
+        Resume only if a stopped production left a partial trajectory and a restart, else run normally,
+        skipping the stages already complete (their record timing.<stage>.json and all their outputs exist): a
+        run stopped in shear goes on from its prepared packing. A stage that left outputs but no record still
+        raises FileExistsError.
     echo : bool
         Echo the engine's screen output.
 
@@ -54,6 +57,8 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
     outputs = rd.stage_outputs()
     for st in stages:
         done = [f for f in outputs[st] if (rd.path / f).exists()]
+        if resume_if_stopped and not force and rd.timing(st) is not None and len(done) == len(outputs[st]):
+            continue
         if done and not force:
             raise FileExistsError(f"{rd.path}: stage {st} already wrote {', '.join(done)}; pass --force to run it again")
         record = run_checked_stage(scene, rd.path, st, ranks=ranks, launcher=launcher, echo=echo)
