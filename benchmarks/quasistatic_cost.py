@@ -5,8 +5,10 @@ inertial numbers at the wheel from 0.03 down to 1e-3, on the paper-radius cell (
     python benchmarks/quasistatic_cost.py [--out benchmarks/results/quasistatic_cost.md]
 
 I = V_w sqrt(rho / P): the wheel speed for a target I is V_w = I sqrt(P / rho), with the pressure of a sheared
-packing at area fraction 0.82 taken as P = KAPPA_INV x kn (Hooke contacts at fixed area: P scales with kn;
-KAPPA_INV from small's whole runs, I = 0.035 at V_w = 0.15, kn = 5000: P = 18.4, stiffness number kn/P = 272).
+packing at area fraction 0.86 taken as P = KAPPA_INV x kn (Hooke contacts at fixed area: P scales with kn;
+KAPPA_INV from the `band` run, seed 2004, after 1.75 revolutions: P = 52.8 at kn = 5000, I = 0.021 at V_w = 0.15,
+stiffness number kn/P = 95). The pressure does not depend on the wheel speed at these I
+(benchmarks/results/rate_cost.md), so I scales as V_w.
 Each row's cost is the plan's (inputs.plan, the measured throughput of inputs.throughput) on 64 ranks (tiled),
 with the preset's protocol in revolutions; a revolution's CPU-hours are production's.
 """
@@ -21,13 +23,13 @@ import pandas as pd
 from inputs.plan import make_plan
 from inputs.scene import Scene, load_config
 
-KAPPA_INV = (0.15 / 0.035) ** 2 / 5000.0  # P / kn of small's sheared packings (rho = 1)
+KAPPA_INV = 52.8 / 5000.0  # P / kn of band's sheared packing (rho = 1; timing.shear.json of band-s2004)
 TARGETS = (0.03, 0.015, 0.0075, 1e-3)
 CELLS = {"paper-radius": {"geometry": {"wheel_radius": 44.6, "ring_radius": 68.6}}, "paper": {}}
 LEVERS = {  # name -> overrides on top of the paper preset (kn and pair style)
-    "granular, kn 1e4 (paper preset)": {},
-    "classic, kn 1e4": {"contact": {"pair_style": "classic"}},
-    "classic, kn 5000": {"contact": {"pair_style": "classic", "kn": 5000.0}},
+    "granular, kn 1e4": {"contact": {"pair_style": "granular", "kn": 10000.0}},
+    "classic, kn 1e4": {"contact": {"pair_style": "classic", "kn": 10000.0}},
+    "classic, kn 5000 (paper preset)": {},
 }
 
 
@@ -48,15 +50,16 @@ def row(cell: str, lever: str, inertial: float, ranks: int) -> dict:
 
 
 READ = """Read: the cost of a revolution is N x steps per revolution, and steps per revolution = 2 pi R_i / (V_w dt)
-grow as 1/I (each halving of I doubles every row). Softer contacts buy nothing at a fixed I: at fixed area fraction
-P scales with kn, so the wheel speed for the same I falls as sqrt(kn) while dt = t_c/10 grows as 1/sqrt(kn) (the
-same dimensionless run: dem_speed_error.md's kn/4 = wheel speed x2); kn 5000 is cheaper only at the faster wheel
-(higher I) it allows. The levers that pay at I <= 1e-3: the pair style (classic gran/hooke/history, 2.2x per
-atom-step), fewer grains far from the band (the paper-radius cell, R_o = R_i + 24 d, 3.6x fewer atoms and CPU
-than `paper`), and the time step (t_c/10 is the largest the speed-against-error work tested). I <= 1e-3 costs
-5.4 CPU-h per revolution on the paper-radius cell and 19 on `paper` (classic), 134 CPU-h for a whole `paper` run
-with its protocol (2.2 h on 64 ranks). Caveat: P = 3.7e-3 kn is small's; the paper-radius probe (probes.md)
-unjammed to P = 0.32 at 0.82, so the wide cells need a packing that stays jammed (area fraction 0.84) for these I.
+grow as 1/I (each halving of I doubles every row; measured at three wheel speeds: benchmarks/results/rate_cost.md).
+Softer contacts buy nothing at a fixed I: at fixed area fraction P scales with kn, so the wheel speed for the same I
+falls as sqrt(kn) while dt = t_c/10 grows as 1/sqrt(kn) (the same dimensionless run: dem_speed_error.md's kn/4 =
+wheel speed x2); kn 5000 is cheaper only at the faster wheel (higher I) it allows. The levers that pay at
+I <= 1e-3: the pair style (classic gran/hooke/history, 2.2x per atom-step against pair granular), fewer grains far
+from the band (the paper-radius cell, R_o = R_i + 24 d, 3.5x fewer atoms and CPU than `paper`), and the time step
+(t_c/10 is the largest the speed-against-error work tested, so it is not a lever yet). I <= 1e-3 costs 3.4 CPU-h per
+revolution on the paper-radius cell and 12 on `paper` (classic), 84 CPU-h for a whole `paper` run with its protocol
+(1.4 h on 64 ranks). Caveat: P/kn is band's after 1.75 revolutions, while its pressure was still falling (-7% per
+half revolution); a lower steady pressure lowers the wheel speed for a given I and raises every cost as 1/sqrt(P).
 """
 
 

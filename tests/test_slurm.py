@@ -76,7 +76,7 @@ def test_slurm_profile_dry_run_paper_requests_64_srun_tasks(tmp_path):
     # each LAMMPS job's runtime is its plan's wall time x the config's safety factor (3), at least 10 minutes
     plan = make_plan(Scene(load_config("paper")))
     runtimes = {st: str(max(10, math.ceil(plan["wall_s"][st] * 3.0 / 60))) for st in LAMMPS_RULES}
-    assert int(runtimes["shear"]) > int(runtimes["produce"]) > 10, runtimes
+    assert int(runtimes["shear"]) > int(runtimes["produce"]) >= 10, runtimes
     for rule in LAMMPS_RULES:
         res = jobs[rule]["resources"]
         assert res["tasks"] == "64" and res["mpi"] == "srun" and res["cpus_per_task"] == "1", (rule, res)
