@@ -11,18 +11,53 @@ from .scene import Scene, validate
 
 
 def render_run(scene: Scene) -> tuple[dict[str, str], dict]:
-    """(deck text per stage, run.yaml contents) of a scene on its engine (run.engine)."""
+    """The decks and run.yaml contents of a scene on its engine (run.engine: LAMMPS or LIGGGHTS).
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+
+    Returns
+    -------
+    decks : dict of str to str
+        Deck text per stage (prepare, shear, produce).
+    meta : dict
+        The run.yaml contents (render.run_metadata or liggghts.run_metadata).
+    """
     if scene.config["run"]["engine"] == "liggghts":
         return liggghts.render_decks(scene), liggghts.run_metadata(scene)
     return render.render_decks(scene), render.run_metadata(scene)
 
 
 def write_run_dir(scene: Scene, out: str | Path, force: bool = False) -> Path:
-    """Write in.<stage>.lmp, scene.json (config + derived numbers), run.yaml and plan.json (inputs.plan, on the
-    scene's run.ranks) into `out`.
+    """Write a scene's run directory: in.<stage>.lmp, scene.json, run.yaml and plan.json.
 
-    The scene is validated again first (a caller may have changed run.ranks); refuses to overwrite a directory
-    that already holds decks unless force=True. Nothing is written when a check fails.
+    scene.json holds the config and the derived numbers (Scene.summary); plan.json is inputs.plan's plan on the
+    scene's run.ranks. The scene is validated again first (a caller may have changed run.ranks). Nothing is
+    written when a check fails.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene to render.
+    out : str or Path
+        The run directory (created if absent).
+    force : bool
+        Overwrite decks (and a rendered scene) already in `out`.
+
+    Returns
+    -------
+    Path
+        The run directory.
+
+    Raises
+    ------
+    FileExistsError
+        `out` already holds decks or a rendered scene and force is False, or force would leave a different
+        scene's run outputs beside the new run.yaml (guards.check_render_target).
+    SceneError
+        The scene's config fails validation.
     """
     validate(scene.config)
     rd = RunDir(out)

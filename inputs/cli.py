@@ -50,6 +50,13 @@ def _stage_line(run_dir, record: dict) -> str:
 
 
 def add_parsers(sub) -> None:
+    """Add the `render` and `run` subcommands, each running under the run directory's lock (runlock.locked).
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The `couette` parser's subparsers (from add_subparsers).
+    """
     p = sub.add_parser("render", help="render a scene preset/config into LAMMPS decks")
     p.add_argument("--preset", choices=PRESETS, help="a built-in preset (default: the config's `base`, else tiny)")
     p.add_argument("--config", help="a YAML scene config; its keys override the preset's")

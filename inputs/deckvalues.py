@@ -30,7 +30,26 @@ def _number(key: str, value):
 
 
 def checked(values: dict) -> dict:
-    """The values, each checked (see the module docstring), plus flow_types ("1 2", the flowing atom types)."""
+    """Deck values checked against the whitelist, ready for a template.
+
+    Parameters
+    ----------
+    values : dict
+        Template values by name, in the engine's units (numbers, tuples of numbers, or names).
+
+    Returns
+    -------
+    dict
+        The same keys, numbers unchanged and tuples as space-separated repr(float) strings, plus flow_types
+        ("1 2", the flowing atom types).
+
+    Raises
+    ------
+    TypeError
+        A value is a bool.
+    ValueError
+        A number is not finite, or a value is neither a number nor a name in ALLOWED_NAMES[key].
+    """
     out = {}
     for key, value in values.items():
         if isinstance(value, Real):

@@ -17,27 +17,37 @@ WHEEL_TYPE, RING_TYPE = 3, 4
 
 @dataclass(frozen=True)
 class Scene:
-    """Derived numbers of a validated config (sim units: length d, lj time)."""
+    """Derived numbers of a validated config (sim units: length d, lj time; the paper's clock in seconds).
+
+    Parameters
+    ----------
+    config : dict
+        A validated scene config (inputs.scene.validate).
+    """
 
     config: dict
 
     # --- grains ---
     @property
     def d_small(self) -> float:
+        """Small-grain diameter d_S in d: 2 d_S / (d_S + d_L) of the configured diameters."""
         g = self.config["grains"]
         return 2.0 * g["small_diameter"] / (g["small_diameter"] + g["large_diameter"])
 
     @property
     def d_large(self) -> float:
+        """Large-grain diameter d_L in d: 2 - d_small."""
         return 2.0 - self.d_small
 
     @property
     def annulus_area(self) -> float:
+        """Area between the wheel's and the ring's surfaces, pi (R_o^2 - R_i^2), in d^2."""
         g = self.config["geometry"]
         return math.pi * (g["ring_radius"] ** 2 - g["wheel_radius"] ** 2)
 
     @property
     def small_fraction(self) -> Fraction:
+        """Number fraction of small grains, as a Fraction of denominator at most 100 (dimensionless)."""
         return Fraction(self.config["grains"]["small_fraction"]).limit_denominator(100)
 
     @property
@@ -51,24 +61,28 @@ class Scene:
 
     @property
     def n_large(self) -> int:
+        """Number of large flowing grains (type 2)."""
         return self.n_flow - int(self.n_flow * self.small_fraction)
 
     @property
     def n_small(self) -> int:
+        """Number of small flowing grains (type 1)."""
         return self.n_flow - self.n_large
 
     @property
     def area_fraction(self) -> float:
-        """Area fraction actually built (differs from the target by the integer rounding of n_flow)."""
+        """Area fraction actually built, dimensionless (differs from the target by the rounding of n_flow)."""
         return math.pi / 4 * (self.n_small * self.d_small ** 2 + self.n_large * self.d_large ** 2) / self.annulus_area
 
     # --- walls ---
     @property
     def wheel_tooth_radius(self) -> float:
+        """Radius of the wheel teeth's centres, R_i - tooth_diameter / 2, in d."""
         return self.config["geometry"]["wheel_radius"] - 0.5 * self.config["walls"]["tooth_diameter"]
 
     @property
     def ring_tooth_radius(self) -> float:
+        """Radius of the ring teeth's centres, R_o + tooth_diameter / 2, in d."""
         return self.config["geometry"]["ring_radius"] + 0.5 * self.config["walls"]["tooth_diameter"]
 
     def _n_teeth(self, radius: float) -> int:
@@ -77,10 +91,12 @@ class Scene:
 
     @property
     def n_wheel(self) -> int:
+        """Number of wheel teeth: whole (tooth diameter + gap) arcs on wheel_tooth_radius."""
         return self._n_teeth(self.wheel_tooth_radius)
 
     @property
     def n_ring(self) -> int:
+        """Number of ring teeth: whole (tooth diameter + gap) arcs on ring_tooth_radius."""
         return self._n_teeth(self.ring_tooth_radius)
 
     @property
@@ -94,22 +110,27 @@ class Scene:
 
     @property
     def wheel_backing_radius(self) -> float:
+        """Radius of the wheel's backing row, one tooth diameter inside its teeth, in d."""
         return self.wheel_tooth_radius - self.config["walls"]["tooth_diameter"]
 
     @property
     def n_wheel_backing(self) -> int:
+        """Number of grains in the wheel's backing row (0 without a backing)."""
         return self._n_backing(self.wheel_backing_radius)
 
     @property
     def ring_backing_radius(self) -> float:
+        """Radius of the ring's backing row, one tooth diameter outside its teeth, in d."""
         return self.ring_tooth_radius + self.config["walls"]["tooth_diameter"]
 
     @property
     def n_ring_backing(self) -> int:
+        """Number of grains in the ring's backing row (0 without a backing)."""
         return self._n_backing(self.ring_backing_radius)
 
     @property
     def n_atoms(self) -> int:
+        """Number of atoms: flowing grains, wheel and ring teeth and their backing rows."""
         return self.n_flow + self.n_wheel + self.n_ring + self.n_wheel_backing + self.n_ring_backing
 
     # --- time ---
@@ -136,6 +157,7 @@ class Scene:
 
     @property
     def dt(self) -> float:
+        """Time step in sim time units: contact_time x time.dt_over_tc."""
         return self.contact_time * self.config["time"]["dt_over_tc"]
 
     @property
@@ -150,6 +172,7 @@ class Scene:
 
     @property
     def paper_seconds_per_sim_time(self) -> float:
+        """Paper seconds per sim time unit: drive.wheel_speed (d per sim time) / paper_v0 (d/s)."""
         return self.config["drive"]["wheel_speed"] / self.paper_v0
 
     @property
@@ -164,15 +187,18 @@ class Scene:
 
     @property
     def production_frames(self) -> int:
+        """Frame intervals in production: protocol.production_s / frame_dt, at least 2 (the
+        trajectory holds production_frames + 1 frames: step 0 is written too)."""
         return max(2, int(round(self.config["protocol"]["production_s"] / self.frame_dt)))
 
     @property
     def production_steps(self) -> int:
+        """Production length in steps: production_frames x frame_every."""
         return self.production_frames * self.frame_every
 
     @property
     def normal_damping_classic(self) -> float:
-        """gamma_n (1/time) of gran/hooke/history giving the configured restitution for two small grains."""
+        """gamma_n (1/sim time) of gran/hooke/history giving the configured restitution for two small grains."""
         c, g = self.config["contact"], self.config["grains"]
         m_eff = g["density"] * math.pi / 4 * self.d_small ** 2 / 2
         ln_e = math.log(c["restitution"])
@@ -211,6 +237,7 @@ class Scene:
 
     @property
     def shear_max_steps(self) -> int:
+        """Most shear steps: shear_min_steps plus shear_max_chunks chunks (not steady by then: the stage gives up)."""
         return self.shear_min_steps + self.shear_max_chunks * self.steady_chunk_steps
 
     def _every(self, seconds: float) -> int:
@@ -221,22 +248,47 @@ class Scene:
 
     @property
     def contact_every(self) -> int:
+        """Steps between production's contact-force dumps: output.contact_dt_s (paper s) in whole
+        frames; 0 = off."""
         return self._every(self.config["output"]["contact_dt_s"])
 
     @property
     def restart_every(self) -> int:
+        """Steps between production's restart files: output.restart_dt_s (paper s) in whole frames;
+        0 = off."""
         return self._every(self.config["output"]["restart_dt_s"])
 
     def stage_end_step(self, stage: str) -> int:
-        """The timestep at which each stage's last run ends; shear and production start their clocks at 0,
-        and shear ends anywhere from this minimum to shear_max_steps (when steady)."""
+        """The timestep at which a stage's last run ends.
+
+        Shear and production start their clocks at 0; shear ends anywhere from this minimum to shear_max_steps
+        (when steady).
+
+        Parameters
+        ----------
+        stage : str
+            prepare, shear or produce.
+
+        Returns
+        -------
+        int
+            The stage's final timestep, in steps (shear: its minimum).
+        """
         p = self.config["protocol"]
         prepared = p["grow_steps"] + p["relax_steps"]
         return {"prepare": prepared, "shear": self.shear_min_steps, "produce": self.production_steps}[stage]
 
     def physics(self) -> dict:
-        """Which optional physics the scene turns on: {name: "on (value)" or "off"}. The measured effect of
-        each is in benchmarks/results/ (dem_from_state.md, physics_off.md)."""
+        """Which optional physics the scene turns on.
+
+        The measured effect of each is in benchmarks/results/ (dem_from_state.md, physics_off.md).
+
+        Returns
+        -------
+        dict of str to str
+            By name (normal contact, base friction, rolling resistance, wall roughness): "off", or "on" with
+            its values (friction coefficients dimensionless, tooth diameter and gap in d).
+        """
         c, w = self.config["contact"], self.config["walls"]
         return {
             "normal contact": (f"{c['model']}, kn {c['kn']:g} "
@@ -248,7 +300,16 @@ class Scene:
         }
 
     def summary(self) -> dict:
-        """Numbers worth reporting, JSON-ready."""
+        """Numbers worth reporting, JSON-ready (written as scene.json's "derived").
+
+        Returns
+        -------
+        dict
+            Counts; d_small, d_large in d; area fractions; contact_time, dt, wheel_period in sim time;
+            wheel_angular_speed in rad per sim time; paper_v0_d_per_s in d/s; paper_seconds_per_sim_time;
+            frame_dt_s in paper s; step counts (frame_every, production, shear min/max, chunk, contact and
+            restart intervals, stage_end_step per stage).
+        """
         return {
             "n_flow": self.n_flow, "n_small": self.n_small, "n_large": self.n_large,
             "n_wheel_teeth": self.n_wheel, "n_ring_teeth": self.n_ring,

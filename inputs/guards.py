@@ -59,20 +59,63 @@ def _walk(value, schema: dict, path: str):
 
 
 def check_values(config, schema: dict) -> None:
-    """Before the schema: refuse NaN/inf anywhere and names that only match up to a newline; turn integral
-    floats in integer fields into ints (in place)."""
+    """Check a config before the schema: NaN/inf anywhere, names matching only up to a newline, integral floats.
+
+    Integral floats in integer fields are turned into ints in place.
+
+    Parameters
+    ----------
+    config : dict
+        The merged scene config (anything else is left alone: the schema reports it).
+    schema : dict
+        The scene's JSON schema (scene.schema.json).
+
+    Raises
+    ------
+    SceneError
+        Naming the field: a non-finite number, a non-whole number in an integer field, a string that does not
+        match its pattern as a whole, or one holding a newline or NUL.
+    """
     if isinstance(config, dict):
         _walk(config, schema, "")
 
 
 def halt_every(config: dict) -> int:
-    """Steps between the kinetic-energy guard's checks: HALT_CONTACT_TIMES binary contact times
-    (HALT_CONTACT_TIMES / time.dt_over_tc steps), fixed by the scene and independent of output.thermo_every."""
+    """Steps between the kinetic-energy guard's checks: HALT_CONTACT_TIMES binary contact times.
+
+    Fixed by the scene and independent of output.thermo_every.
+
+    Parameters
+    ----------
+    config : dict
+        A scene config (uses time.dt_over_tc).
+
+    Returns
+    -------
+    int
+        HALT_CONTACT_TIMES / time.dt_over_tc, rounded, in steps (at least 1).
+    """
     return max(1, int(round(HALT_CONTACT_TIMES / config["time"]["dt_over_tc"])))
 
 
 def ranks_arg(text: str) -> int:
-    """argparse type for --ranks: an integer in RANKS_RANGE."""
+    """argparse type for --ranks: an integer in RANKS_RANGE.
+
+    Parameters
+    ----------
+    text : str
+        The command-line value.
+
+    Returns
+    -------
+    int
+        MPI ranks.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not an integer, or outside RANKS_RANGE.
+    """
     lo, hi = RANKS_RANGE
     try:
         n = int(text)
@@ -92,6 +135,25 @@ class StrictLoader(yaml.SafeLoader):
     """SafeLoader that reads YAML 1.2 exponents (1e9, 2.5E-3) as floats and refuses duplicate keys."""
 
     def construct_mapping(self, node, deep=False):
+        """SafeLoader's mapping, refusing a key that appears twice.
+
+        Parameters
+        ----------
+        node : yaml.MappingNode
+            The mapping's node.
+        deep : bool
+            Construct nested objects at once (as SafeLoader.construct_mapping).
+
+        Returns
+        -------
+        dict
+            The mapping.
+
+        Raises
+        ------
+        yaml.constructor.ConstructorError
+            A duplicate key, naming the line of its first occurrence.
+        """
         seen = {}
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=True)
@@ -117,7 +179,23 @@ def _yaml_problem(exc: yaml.YAMLError, text: str) -> tuple[int | None, str]:
 
 
 def read_yaml(path: str | Path):
-    """Parse a YAML file strictly; any problem is one SceneError line 'FILE:LINE: problem'."""
+    """Parse a YAML file strictly (StrictLoader); any problem is one SceneError line 'FILE:LINE: problem'.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file (a scene config).
+
+    Returns
+    -------
+    object
+        The parsed document (a dict for a scene config; None for an empty file).
+
+    Raises
+    ------
+    SceneError
+        The file is not UTF-8 or not valid YAML, or holds a duplicate key.
+    """
     path = Path(path)
     raw = path.read_bytes()
     try:
@@ -134,7 +212,23 @@ def read_yaml(path: str | Path):
 
 
 def yaml_scalar(raw: str):
-    """A --set value read like the config files (1e9 is a number); raises yaml.YAMLError."""
+    """A --set value read like the config files (1e9 is a number).
+
+    Parameters
+    ----------
+    raw : str
+        The text after '=' of `--set section.key=value`.
+
+    Returns
+    -------
+    object
+        The YAML value (int, float, str, bool, None, or a list / dict the caller refuses).
+
+    Raises
+    ------
+    yaml.YAMLError
+        The text is not valid YAML.
+    """
     return yaml.load(raw, Loader=StrictLoader)  # noqa: S506
 
 
@@ -146,9 +240,26 @@ RUN_OUTPUTS = ("system.data", "prepared.restart", "steady.restart", "steady.reje
 
 
 def check_render_target(out: Path, config: dict, force: bool) -> None:
-    """Refuse a render that would silently replace another scene: into a directory holding scene.json
-    (without --force), or with --force over a different scene's run outputs, which would then sit beside
-    the new scene's run.yaml (an analysis would read the old trajectory with the new geometry and clock)."""
+    """Refuse a render that would silently replace another scene.
+
+    That is a render into a directory holding scene.json (without --force), or with --force over a different
+    scene's run outputs, which would then sit beside the new scene's run.yaml (an analysis would read the old
+    trajectory with the new geometry and clock).
+
+    Parameters
+    ----------
+    out : Path
+        The run directory to render into.
+    config : dict
+        The new scene's validated config.
+    force : bool
+        --force: overwrite a rendered scene (allowed when its run outputs are absent or its config is the same).
+
+    Raises
+    ------
+    FileExistsError
+        The render would replace another scene as above.
+    """
     meta = out / "scene.json"
     if not meta.exists():
         return

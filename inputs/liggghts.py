@@ -63,7 +63,20 @@ N_TYPES = 4
 
 
 def units(scene: Scene) -> dict:
-    """The cgs value of one sim unit of each quantity (length d, mass, time, and derived)."""
+    """The cgs value of one sim unit of each quantity (length d, mass, time, and derived).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (its paper_seconds_per_sim_time is the time unit).
+
+    Returns
+    -------
+    dict of str to float
+        length_cm (cm per d), mass_g (g), time_s (paper s per sim time), velocity (cm/s), acceleration
+        (cm/s^2), force (dyn), stiffness (dyn/cm), rate (1/s), areal_density (g/cm^2), damping (g/s),
+        pressure_2d (dyn/cm), torque (dyn cm), area (cm^2).
+    """
     L0, M0 = LENGTH_UNIT_CM, MASS_UNIT_G
     T0 = scene.paper_seconds_per_sim_time
     return {
@@ -76,8 +89,22 @@ def units(scene: Scene) -> dict:
 
 
 def check_supported(scene: Scene, ranks: int | None = None) -> None:
-    """Raise LiggghtsError, naming the field, for what LIGGGHTS 3.8 cannot run as LAMMPS would (scene.check_engine
-    for a liggghts scene; `ranks` replaces run.ranks)."""
+    """Raise LiggghtsError, naming the field, for what LIGGGHTS 3.8 cannot run as LAMMPS would.
+
+    scene.check_engine as for a liggghts scene, whatever the scene's run.engine.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    ranks : int, optional
+        MPI ranks, replacing run.ranks.
+
+    Raises
+    ------
+    LiggghtsError
+        contact.model is not hooke, or more than one rank.
+    """
     check_engine({**scene.config, "run": {**scene.config["run"], "engine": "liggghts"}}, ranks)
 
 
@@ -89,7 +116,19 @@ def _type_masses(scene: Scene) -> list[float]:
 
 
 def pair_matrices(scene: Scene) -> dict[str, list[list[float]]]:
-    """Per-type-pair kn, kt, gamman, gammat, friction in sim units (gamman: 1/time, eta_n = m_eff gamman)."""
+    """Per-type-pair contact coefficients in sim units, for LIGGGHTS's hooke/stiffness.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene (run.engine = liggghts).
+
+    Returns
+    -------
+    dict of str to list of list of float
+        4 x 4 matrices (types small, large, wheel teeth, ring teeth): kn and kt (force per d), gamman and
+        gammat (1/sim time; eta_n = m_eff gamman; gammat is 0), friction (dimensionless).
+    """
     c = scene.config["contact"]
     kn, kt = c["kn"], c["kn"] * c["kt_over_kn"]
     ln_e = math.log(c["restitution"])
@@ -110,9 +149,29 @@ def pair_matrices(scene: Scene) -> dict[str, list[list[float]]]:
 
 
 def insertion(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """Initial positions (sim units, d) and types of every atom: wheel teeth, ring teeth, then the
-    flowing grains placed by seeded random sequential insertion in the annulus (centre distance
-    >= grow_from d_L, as LAMMPS's create_atoms ... overlap), exactly n_small of type 1."""
+    """Initial positions and types of every atom, placed in this module rather than by the engine.
+
+    Wheel teeth, ring teeth, wheel and ring backing rows, then the flowing grains placed by seeded random
+    sequential insertion in the annulus (centre distance >= grow_from d_L, as LAMMPS's create_atoms ...
+    overlap); n_large of them, chosen at random, are type 2, the rest type 1.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene (run.engine = liggghts).
+
+    Returns
+    -------
+    xy : numpy.ndarray
+        (n_atoms, 2) positions, in d.
+    types : numpy.ndarray
+        (n_atoms,) atom types (int).
+
+    Raises
+    ------
+    LiggghtsError
+        The grains do not fit at protocol.grow_from within 1000 tries per grain.
+    """
     v = render.deck_values(scene)
     xy, types = [], []
     for n, radius, t in ((scene.n_wheel, scene.wheel_tooth_radius, WHEEL_TYPE),
@@ -163,7 +222,26 @@ def insertion(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 
 
 def deck_values(scene: Scene) -> dict:
-    """Every value a LIGGGHTS template uses, in cgs (see the module docstring); steps are plain integers."""
+    """Every value a LIGGGHTS template uses, in cgs (see the module docstring); steps are plain integers.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene (run.engine = liggghts).
+
+    Returns
+    -------
+    dict
+        Lengths in cm, dt and wheel_period in paper s, wheel_speed in cm/s (wheel_speed_sim in d per sim time),
+        density in g/cm^2, damping in g/s, gravity in cm/s^2, annulus_area in cm^2, pressure_unit (dyn/cm)
+        and torque_unit (dyn cm) per sim unit, frame_dt_s in paper s, m_<name> the pair_matrices in cgs
+        (flattened tuples); counts and steps unchanged.
+
+    Raises
+    ------
+    LiggghtsError
+        What LIGGGHTS cannot run (check_supported).
+    """
     check_supported(scene)
     u = units(scene)
     v = render.deck_values(scene)
@@ -222,7 +300,18 @@ def _env() -> jinja2.Environment:
 
 
 def render_decks(scene: Scene) -> dict[str, str]:
-    """LIGGGHTS deck text per stage (prepare, shear, produce), written as in.<stage>.lmp like LAMMPS's."""
+    """LIGGGHTS deck text per stage, written as in.<stage>.lmp like LAMMPS's.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene (run.engine = liggghts).
+
+    Returns
+    -------
+    dict of str to str
+        Deck text per stage (prepare, shear, produce).
+    """
     values = _checked(deck_values(scene))
     values["name"] = scene.config["name"]  # schema: ^[A-Za-z0-9_-]{1,40}$, used only in a comment
     values["atoms"] = _atom_lines(scene)  # built from checked finite floats and integer types only
@@ -231,7 +320,20 @@ def render_decks(scene: Scene) -> dict[str, str]:
 
 
 def run_metadata(scene: Scene) -> dict:
-    """run.yaml for a LIGGGHTS run: the text dump in cm, geometry in cm, diameter = cm per d."""
+    """run.yaml for a LIGGGHTS run: the text dump in cm, geometry in cm, diameter = cm per d.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene (run.engine = liggghts).
+
+    Returns
+    -------
+    dict
+        render.run_metadata's keys with wheel_radius and ring_radius in cm, diameter (cm per d), the engine's
+        units (engine_time_unit_s, engine_dt_s in paper s) and, with contact dumps, their columns and units
+        (length cm, force dyn).
+    """
     meta = render.run_metadata(scene)
     u = units(scene)
     L = u["length_cm"]

@@ -20,14 +20,42 @@ MAX_OVERLAP = 0.20  # d
 
 
 def read_sphere_atoms(path: str | Path) -> dict:
-    """ids, types, diameters, x, y from a write_data file (atom_style sphere), sorted by id (postproc.io's reader)."""
+    """ids, types, diameters, x, y from a write_data file (atom_style sphere), sorted by id (postproc.io's reader).
+
+    Parameters
+    ----------
+    path : str or Path
+        The data file (system.data).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        id, type, diameter, x, y per atom; lengths in the file's unit (d for LAMMPS, cm for LIGGGHTS).
+    """
     from postproc.io import read_data_atoms
 
     return {k: v.to_numpy() for k, v in read_data_atoms(str(path)).items()}
 
 
 def packing_report(scene: Scene, data_file: str | Path) -> dict:
-    """Area fraction of the flowing grains in the annulus, overlap statistics (d) and contacts per grain."""
+    """Area fraction of the flowing grains in the annulus, overlap statistics and contacts per grain.
+
+    Lengths are taken as the data file holds them, in d for a LAMMPS run; a LIGGGHTS system.data is in cm and
+    is not converted here.
+
+    Parameters
+    ----------
+    scene : Scene
+        The run's scene (its annulus_area, d^2).
+    data_file : str or Path
+        The prepared packing (system.data, atom_style sphere).
+
+    Returns
+    -------
+    dict
+        n_flow (flowing grains), area_fraction (dimensionless), overlap_mean (over touching pairs) and
+        overlap_max (d), contacts_per_grain (touching pairs with a flowing grain x 2 / n_flow).
+    """
     atoms = read_sphere_atoms(data_file)
     d, t = atoms["diameter"], atoms["type"]
     xy = np.column_stack([atoms["x"], atoms["y"]])
@@ -46,7 +74,18 @@ def packing_report(scene: Scene, data_file: str | Path) -> dict:
 
 
 def check_packing(report: dict) -> None:
-    """Fail on a packing compressed far above jamming, before it is sheared."""
+    """Fail on a packing compressed far above jamming, before it is sheared.
+
+    Parameters
+    ----------
+    report : dict
+        packing_report's result (overlaps in d).
+
+    Raises
+    ------
+    CheckFailed
+        Mean overlap above MAX_MEAN_OVERLAP or largest above MAX_OVERLAP (d).
+    """
     if report["overlap_mean"] > MAX_MEAN_OVERLAP or report["overlap_max"] > MAX_OVERLAP:
         raise CheckFailed(
             f"prepared packing overlaps by {report['overlap_mean']:.3f} d on average, up to {report['overlap_max']:.3f} d "

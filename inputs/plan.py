@@ -32,14 +32,36 @@ ANALYSIS_BYTES_PER_GRAIN_FRAME = 64
 
 
 def stage_steps(scene: Scene) -> dict[str, int]:
-    """Steps per stage: prepare, shear_min, shear_max, produce (exact: the decks' own numbers)."""
+    """Steps per stage (exact: the decks' own numbers).
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+
+    Returns
+    -------
+    dict of str to int
+        prepare (grow + relax), shear_min, shear_max, produce, in steps.
+    """
     p = scene.config["protocol"]
     return {"prepare": p["grow_steps"] + p["relax_steps"], "shear_min": scene.shear_min_steps,
             "shear_max": scene.shear_max_steps, "produce": scene.production_steps}
 
 
 def disk_bytes(scene: Scene) -> dict[str, int]:
-    """Bytes written: trajectory (exact), contacts and restarts (estimates)."""
+    """Bytes a run writes: trajectory (exact), contacts and restarts (estimates).
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+
+    Returns
+    -------
+    dict of str to int
+        trajectory, contacts (0 without contact dumps), restarts, in bytes.
+    """
     frames = scene.production_frames + 1
     traj = dcd_size(scene.n_atoms, frames)
     contacts = 0
@@ -52,8 +74,7 @@ def disk_bytes(scene: Scene) -> dict[str, int]:
 
 
 def make_plan(scene: Scene, ranks: int | None = None, throughput: Throughput | None = None) -> dict:
-    """The run's plan (JSON-ready): atoms, steps, atom_steps, cpu_s, wall_s, disk_bytes, analysis_memory_bytes,
-    and how the times were predicted (throughput: rates, where measured, ranks, imbalance).
+    """The run's plan (JSON-ready): its size, predicted CPU and wall seconds, disk bytes and analysis memory.
 
     Parameters
     ----------
@@ -63,6 +84,15 @@ def make_plan(scene: Scene, ranks: int | None = None, throughput: Throughput | N
         MPI ranks (default: the scene's run.ranks).
     throughput : Throughput, optional
         The throughput model (default: the measured one, throughput.default_throughput()).
+
+    Returns
+    -------
+    dict
+        scene, engine, ranks, pair_style, atoms, grains; steps (stage_steps) and atom_steps per stage;
+        cpu_s and wall_s per stage and total (seconds; shear at its maximum); disk_bytes (bytes);
+        analysis_memory_bytes; throughput (atom-steps per CPU second per stage, where measured, ghost factor,
+        imbalance, layout); which entries are exact and which estimates; cpu_s_per_revolution (CPU seconds of
+        production per wheel revolution).
     """
     tp = throughput or default_throughput()
     ranks = int(ranks or scene.config["run"]["ranks"])
@@ -109,7 +139,18 @@ def _human_seconds(s: float) -> str:
 
 
 def plan_line(plan: dict) -> str:
-    """The one line the workflow prints for a run: atoms, steps, predicted wall time on its ranks."""
+    """The one line the workflow prints for a run: atoms, steps, predicted wall time on its ranks.
+
+    Parameters
+    ----------
+    plan : dict
+        A plan from make_plan (or plan.json).
+
+    Returns
+    -------
+    str
+        The line (times in s, min or h; trajectory size in B, kB, MB, ...).
+    """
     st = plan["steps"]
     return (f"couette plan: {plan['scene']}: {plan['atoms']} atoms; steps prepare {st['prepare']}, shear "
             f"{st['shear_min']}-{st['shear_max']}, produce {st['produce']}; predicted {_human_seconds(plan['wall_s']['total'])} "
@@ -118,7 +159,18 @@ def plan_line(plan: dict) -> str:
 
 
 def plan_text(plan: dict) -> str:
-    """A human-readable table of the plan."""
+    """A human-readable table of the plan.
+
+    Parameters
+    ----------
+    plan : dict
+        A plan from make_plan (or plan.json).
+
+    Returns
+    -------
+    str
+        The table: steps, atom-steps, CPU and wall time per stage; disk, memory and throughput lines.
+    """
     rows = [f"couette plan: scene {plan['scene']}, {plan['atoms']} atoms ({plan['grains']} grains), "
             f"pair style {plan['pair_style']}, {plan['ranks']} rank(s)",
             f"{'stage':<10}{'steps':>14}{'atom-steps':>14}{'CPU':>12}{'wall':>12}"]
@@ -139,5 +191,22 @@ def plan_text(plan: dict) -> str:
 
 
 def runtime_minutes(plan: dict, stage: str, safety: float, floor: int = 10) -> int:
-    """Minutes a cluster job for `stage` should ask for: the plan's wall seconds x safety, at least `floor`."""
+    """Minutes a cluster job for `stage` should ask for: the plan's wall seconds x safety, at least `floor`.
+
+    Parameters
+    ----------
+    plan : dict
+        A plan from make_plan.
+    stage : str
+        prepare, shear, produce or total.
+    safety : float
+        Factor on the predicted wall time (dimensionless).
+    floor : int
+        Least minutes asked for.
+
+    Returns
+    -------
+    int
+        Minutes, rounded up.
+    """
     return max(floor, int(math.ceil(plan["wall_s"][stage] * safety / 60.0)))

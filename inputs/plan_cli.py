@@ -18,6 +18,13 @@ def _plan(args) -> int:
 
 
 def add_parser(sub) -> None:
+    """Add the `plan` subcommand.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The `couette` parser's subparsers (from add_subparsers).
+    """
     p = sub.add_parser("plan", help="a scene's atoms, steps, predicted CPU/wall time, disk and memory before a run")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--preset", choices=PRESETS, help="a built-in preset")

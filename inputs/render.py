@@ -20,8 +20,20 @@ BALANCE_EVERY = 1000  # steps between fix balance's checks (tiled layout)
 
 
 def layout(config: dict, ranks: int | None = None) -> str:
-    """The processor layout the decks use: run.layout, or for auto (the default) tiled from TILED_FROM_RANKS ranks
-    (`ranks` replaces run.ranks)."""
+    """The processor layout the decks use: run.layout, or for auto (the default) tiled from TILED_FROM_RANKS ranks.
+
+    Parameters
+    ----------
+    config : dict
+        A scene config (run.layout, run.ranks).
+    ranks : int, optional
+        MPI ranks, replacing run.ranks.
+
+    Returns
+    -------
+    str
+        grid or tiled.
+    """
     chosen = config["run"].get("layout", "auto")
     n = config["run"]["ranks"] if ranks is None else ranks
     if chosen == "auto":
@@ -30,7 +42,22 @@ def layout(config: dict, ranks: int | None = None) -> str:
 
 
 def deck_values(scene: Scene) -> dict:
-    """Every value a deck template uses, in sim units (length d, lj time)."""
+    """Every value a deck template uses, in sim units (length d, lj time).
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+
+    Returns
+    -------
+    dict
+        By template name: counts and steps; radii, diameters, skins and box_half in d; annulus_area in d^2;
+        dt and wheel_period in sim time; wheel_speed and base_v_reg in d per sim time; kn, kt (force per d;
+        hertz: force per d^1.5), gamma_n (1/sim time), damp_prepare (fix viscous, mass per sim time),
+        ke_limit (mean kinetic energy per flowing grain, sim units);
+        frame_dt_s in paper s; names (contact_model, pair_style, layout, resume_from "none").
+    """
     c = scene.config
     grow_from = c["protocol"]["grow_from"]
     values = {
@@ -85,14 +112,38 @@ def _env() -> jinja2.Environment:
 
 
 def render_resume_deck(scene: Scene, restart: str) -> str:
-    """The production deck continuing from one of its own restart files (a name from RESUME_FILES)."""
+    """The production deck continuing from one of its own restart files.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+    restart : str
+        The restart file to read, a name from rundir.RESUME_FILES.
+
+    Returns
+    -------
+    str
+        The deck text (written as in.resume.lmp).
+    """
     values = checked({**deck_values(scene), "resume_from": restart})
     values["name"] = scene.config["name"]
     return _env().get_template("produce.in").render(**values)
 
 
 def render_decks(scene: Scene) -> dict[str, str]:
-    """Deck text per stage."""
+    """LAMMPS deck text per stage.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+
+    Returns
+    -------
+    dict of str to str
+        Deck text per stage (prepare, shear, produce).
+    """
     values = checked(deck_values(scene))
     values["name"] = scene.config["name"]  # validated by the schema: ^[A-Za-z0-9_-]{1,40}$, used only in a comment
     env = _env()
@@ -100,7 +151,20 @@ def render_decks(scene: Scene) -> dict[str, str]:
 
 
 def run_metadata(scene: Scene) -> dict:
-    """run.yaml: what an analysis needs to read this run's trajectory (geometry in sim units = d)."""
+    """run.yaml: what an analysis needs to read this run's trajectory (geometry in sim units = d).
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+
+    Returns
+    -------
+    dict
+        trajectory and topology file names, center, wheel_radius and ring_radius (d), diameter (1.0: d per
+        length unit), frame_dt (paper s), sense, flow_types, wall_types, wheel_speed_d_per_s (the paper's V_0,
+        d/s), paper_seconds_per_sim_time, dt_sim (sim time), frame_every (steps), n_flow, n_atoms, scene name.
+    """
     return {
         "trajectory": TRAJECTORY["lammps"],
         "topology": DATA_FILE,

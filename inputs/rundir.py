@@ -33,7 +33,23 @@ RESUME_FILES = ("produce.a.restart", "produce.b.restart")  # production restarts
 
 
 def stage_outputs(engine: str = "lammps") -> dict[str, tuple[str, ...]]:
-    """The files each stage writes on `engine` (a stage whose outputs exist has run)."""
+    """The files each stage writes on `engine` (a stage whose outputs exist has run).
+
+    Parameters
+    ----------
+    engine : str
+        lammps or liggghts.
+
+    Returns
+    -------
+    dict of str to tuple of str
+        File names (relative to the run directory) per stage: prepare, shear, produce.
+
+    Raises
+    ------
+    ValueError
+        An unknown engine.
+    """
     if engine not in ENGINES:
         raise ValueError(f"run.engine = {engine!r}: must be one of {', '.join(ENGINES)}")
     return {"prepare": ("prepared.restart", DATA_FILE), "shear": ("steady.restart",),
@@ -41,7 +57,18 @@ def stage_outputs(engine: str = "lammps") -> dict[str, tuple[str, ...]]:
 
 
 def timing_name(stage: str) -> str:
-    """The file name of a stage's record: timing.<stage>.json."""
+    """The file name of a stage's record: timing.<stage>.json.
+
+    Parameters
+    ----------
+    stage : str
+        A stage name (prepare, shear, produce, resume).
+
+    Returns
+    -------
+    str
+        The file name.
+    """
     return f"timing.{stage}.json"
 
 
@@ -74,29 +101,78 @@ class RunDir:
 
     # ---- readers ----
     def has_scene(self) -> bool:
+        """Whether scene.json exists.
+
+        Returns
+        -------
+        bool
+            True when the directory holds scene.json.
+        """
         return self.scene_file.is_file()
 
     def has_run_info(self) -> bool:
+        """Whether run.yaml exists.
+
+        Returns
+        -------
+        bool
+            True when the directory holds run.yaml.
+        """
         return self.run_file.is_file()
 
     def scene(self) -> dict:
-        """scene.json: {"config": ..., "derived": ...}; FileNotFoundError naming the file if absent."""
+        """The contents of scene.json.
+
+        Returns
+        -------
+        dict
+            {"config": the validated scene config, "derived": Scene.summary()} (sim units: d, lj time).
+
+        Raises
+        ------
+        FileNotFoundError
+            scene.json is absent (the message names it).
+        """
         if not self.scene_file.is_file():
             raise FileNotFoundError(f"{self.scene_file} does not exist; render the scene first "
                                     f"(couette render --out {self.path})")
         return json.loads(self.scene_file.read_text())
 
     def config(self) -> dict:
-        """The scene config stored in scene.json (not re-validated; see inputs.scene.validate)."""
+        """The scene config stored in scene.json (not re-validated; see inputs.scene.validate).
+
+        Returns
+        -------
+        dict
+            The config.
+        """
         return self.scene()["config"]
 
     def config_or_empty(self) -> dict:
-        """The scene config, or {} for a directory without scene.json (e.g. a trajectory from elsewhere)."""
+        """The scene config, or {} for a directory without scene.json (e.g. a trajectory from elsewhere).
+
+        Returns
+        -------
+        dict
+            The config, or {}.
+        """
         return self.scene().get("config", {}) if self.has_scene() else {}
 
     def run_info(self) -> dict:
-        """run.yaml as a dict (file names in it are relative to the run directory); FileNotFoundError if absent,
-        ValueError if it is not a mapping."""
+        """run.yaml as a dict (file names in it are relative to the run directory).
+
+        Returns
+        -------
+        dict
+            The run metadata (render.run_metadata; geometry in trajectory length units, frame_dt in paper s).
+
+        Raises
+        ------
+        FileNotFoundError
+            run.yaml is absent.
+        ValueError
+            run.yaml is not a mapping.
+        """
         if not self.run_file.is_file():
             raise FileNotFoundError(f"{self.run_file} does not exist (give a run directory made by `couette render`)")
         info = yaml.safe_load(self.run_file.read_text()) or {}
@@ -110,7 +186,13 @@ class RunDir:
         return self.engine_or_none() or "lammps"
 
     def engine_or_none(self) -> str | None:
-        """The engine recorded in scene.json (run.engine) or run.yaml (engine); None when neither says."""
+        """The engine recorded in scene.json (run.engine) or run.yaml (engine).
+
+        Returns
+        -------
+        str or None
+            lammps or liggghts; None when neither file says.
+        """
         eng = self.config_or_empty().get("run", {}).get("engine")
         if eng is None and self.has_run_info():
             eng = self.run_info().get("engine")
@@ -127,19 +209,73 @@ class RunDir:
         return self.path / PARTIAL_TRAJECTORY[self.engine]
 
     def stage_outputs(self) -> dict[str, tuple[str, ...]]:
+        """The files each stage writes on this run's engine (the module's stage_outputs).
+
+        Returns
+        -------
+        dict of str to tuple of str
+            File names per stage.
+        """
         return stage_outputs(self.engine)
 
     def deck(self, stage: str) -> Path:
+        """A stage's deck, in.<stage>.lmp.
+
+        Parameters
+        ----------
+        stage : str
+            A stage name (prepare, shear, produce; resume for a resumed production).
+
+        Returns
+        -------
+        Path
+            The deck's path.
+        """
         return self.path / f"in.{stage}.lmp"
 
     def log(self, stage: str) -> Path:
+        """A stage's engine log, log.<stage>.lammps.
+
+        Parameters
+        ----------
+        stage : str
+            A stage name (prepare, shear, produce; resume for a resumed production).
+
+        Returns
+        -------
+        Path
+            The log's path.
+        """
         return self.path / f"log.{stage}.lammps"
 
     def timing_file(self, stage: str) -> Path:
+        """A stage's record file, timing.<stage>.json.
+
+        Parameters
+        ----------
+        stage : str
+            A stage name (prepare, shear, produce; resume for a resumed production).
+
+        Returns
+        -------
+        Path
+            The file's path.
+        """
         return self.path / timing_name(stage)
 
     def timing(self, stage: str) -> dict | None:
-        """The stage record timing.<stage>.json, or None if that stage has none (or it is unreadable)."""
+        """The stage record timing.<stage>.json.
+
+        Parameters
+        ----------
+        stage : str
+            A stage name (prepare, shear, produce; resume for a resumed production).
+
+        Returns
+        -------
+        dict or None
+            The record (wall_s in wall seconds, steps, ...), or None if that stage has none or it is unreadable.
+        """
         f = self.timing_file(stage)
         try:
             return json.loads(f.read_text())
@@ -147,7 +283,13 @@ class RunDir:
             return None
 
     def timings(self) -> dict[str, dict]:
-        """Every readable stage record, by stage name, in sorted file order."""
+        """Every readable stage record, by stage name, in sorted file order.
+
+        Returns
+        -------
+        dict of str to dict
+            Stage records by stage name.
+        """
         out = {}
         for f in sorted(self.path.glob("timing.*.json")):
             record = self.timing(f.stem.split(".", 1)[1])
@@ -157,30 +299,82 @@ class RunDir:
 
     # ---- writers ----
     def write_scene(self, d: dict) -> Path:
-        """Write scene.json ({"config": ..., "derived": ...})."""
+        """Write scene.json, creating the directory if needed.
+
+        Parameters
+        ----------
+        d : dict
+            {"config": ..., "derived": ...}.
+
+        Returns
+        -------
+        Path
+            scene.json.
+        """
         self.path.mkdir(parents=True, exist_ok=True)
         self.scene_file.write_text(_json_text(d))
         return self.scene_file
 
     def write_run_info(self, d: dict) -> Path:
-        """Write run.yaml, keys in the order given."""
+        """Write run.yaml, keys in the order given, creating the directory if needed.
+
+        Parameters
+        ----------
+        d : dict
+            The run metadata (render.run_metadata).
+
+        Returns
+        -------
+        Path
+            run.yaml.
+        """
         self.path.mkdir(parents=True, exist_ok=True)
         self.run_file.write_text(yaml.safe_dump(d, sort_keys=False))
         return self.run_file
 
     def write_plan(self, d: dict) -> Path:
-        """Write plan.json (inputs.plan.make_plan)."""
+        """Write plan.json.
+
+        Parameters
+        ----------
+        d : dict
+            The plan (inputs.plan.make_plan).
+
+        Returns
+        -------
+        Path
+            plan.json.
+        """
         f = self.path / PLAN_JSON
         f.write_text(_json_text(d))
         return f
 
     def plan(self) -> dict | None:
-        """plan.json, or None if the run has none (rendered before plans existed)."""
+        """The contents of plan.json.
+
+        Returns
+        -------
+        dict or None
+            The plan, or None if the run has none (rendered before plans existed).
+        """
         f = self.path / PLAN_JSON
         return json.loads(f.read_text()) if f.is_file() else None
 
     def write_timing(self, stage: str, d: dict) -> Path:
-        """Write timing.<stage>.json (a JSON-serialisable stage record)."""
+        """Write timing.<stage>.json.
+
+        Parameters
+        ----------
+        stage : str
+            The stage name.
+        d : dict
+            A JSON-serialisable stage record.
+
+        Returns
+        -------
+        Path
+            The written file.
+        """
         f = self.timing_file(stage)
         f.write_text(_json_text(d))
         return f

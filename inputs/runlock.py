@@ -18,7 +18,13 @@ class RunDirBusy(RuntimeError):
 
 
 class RunLock:
-    """Context manager: hold run_dir's lock, or raise RunDirBusy naming the holder's pid."""
+    """Context manager: hold run_dir's lock, or raise RunDirBusy naming the holder's pid.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run directory; the lock is its run.lock (nothing is locked if the directory does not exist).
+    """
 
     def __init__(self, run_dir: str | Path):
         self.path = Path(run_dir) / LOCK_NAME
@@ -61,7 +67,18 @@ class RunLock:
 
 
 def locked(func):
-    """Wrap a CLI handler whose args carry run_dir (run) or out (render) so that it runs under the lock."""
+    """Wrap a CLI handler whose args carry run_dir (run) or out (render) so that it runs under the lock.
+
+    Parameters
+    ----------
+    func : callable
+        The handler, func(args) -> int.
+
+    Returns
+    -------
+    callable
+        The handler running inside RunLock of args.run_dir or args.out.
+    """
 
     @functools.wraps(func)
     def wrapper(args):

@@ -32,6 +32,23 @@ def _schema() -> dict:
 
 
 def preset_path(name: str) -> Path:
+    """The YAML file of a built-in preset.
+
+    Parameters
+    ----------
+    name : str
+        One of PRESETS.
+
+    Returns
+    -------
+    Path
+        inputs/presets/<name>.yaml.
+
+    Raises
+    ------
+    SceneError
+        An unknown preset.
+    """
     if name not in PRESETS:
         raise SceneError(f"preset = {name!r}: must be one of {', '.join(PRESETS)}")
     return Path(str(resources.files("inputs").joinpath("presets", f"{name}.yaml")))
@@ -71,8 +88,25 @@ def _describe(error: jsonschema.ValidationError, schema: dict) -> str:
 
 
 def validate(config: dict) -> dict:
-    """Check a merged config against the schema and the cross-field rules (inputs.guards too); return it, with
-    integral floats in integer fields made ints."""
+    """Check a merged config against the schema and the cross-field rules (inputs.guards too).
+
+    Parameters
+    ----------
+    config : dict
+        A merged scene config; integral floats in its integer fields are made ints in place.
+
+    Returns
+    -------
+    dict
+        The same config, valid.
+
+    Raises
+    ------
+    SceneError
+        Naming the field: a value outside the schema, a cross-field rule broken (ring too close to the wheel,
+        tooth gap wider than a small grain, ...), the wheel moving more than guards.MAX_WHEEL_STEP_D d per
+        step or turning more than a quarter turn between frames; LiggghtsError for what LIGGGHTS cannot run.
+    """
     schema = _schema()
     guards.check_values(config, schema)  # NaN/inf, integral floats, whole-string names: what the schema misses
     validator = jsonschema.Draft202012Validator(schema)
@@ -104,8 +138,20 @@ def validate(config: dict) -> dict:
 
 
 def check_engine(config: dict, ranks: int | None = None) -> None:
-    """The engine's limits (LiggghtsError naming the field): run.engine = liggghts runs hooke contacts on one
-    rank. `ranks` replaces run.ranks (a command line's --ranks)."""
+    """The engine's limits: run.engine = liggghts runs hooke contacts on one rank (nothing to check for lammps).
+
+    Parameters
+    ----------
+    config : dict
+        A scene config.
+    ranks : int, optional
+        MPI ranks, replacing run.ranks (a command line's --ranks).
+
+    Raises
+    ------
+    LiggghtsError
+        Naming the field: contact.model is not hooke, or more than one rank.
+    """
     if config["run"]["engine"] != "liggghts":
         return
     c = config["contact"]
@@ -139,7 +185,23 @@ def _check_wheel_motion(config: dict) -> dict:
 
 
 def parse_set(items: list[str] | None) -> dict:
-    """`section.key=value` strings (values read as YAML scalars: numbers, names) -> a nested overrides dict."""
+    """`section.key=value` strings (values read as YAML scalars: numbers, names) as a nested overrides dict.
+
+    Parameters
+    ----------
+    items : list of str or None
+        The --set values (`name=VALUE` for the one top-level key).
+
+    Returns
+    -------
+    dict
+        {section: {key: value}} (and "name": value), in the config's units.
+
+    Raises
+    ------
+    SceneError
+        An item not of the form section.key=value, or a value that is not a single number or name.
+    """
     out: dict = {}
     for item in items or []:
         key, sep, raw = item.partition("=")
@@ -162,7 +224,29 @@ def parse_set(items: list[str] | None) -> dict:
 
 
 def load_config(preset: str | None = None, config_path: str | Path | None = None, overrides: dict | None = None) -> dict:
-    """Merge preset <- config file (its `base` key names the preset) <- overrides, then validate."""
+    """Merge preset <- config file (its `base` key names the preset) <- overrides, then validate.
+
+    Parameters
+    ----------
+    preset : str, optional
+        A built-in preset (default: the config file's `base`, else tiny).
+    config_path : str or Path, optional
+        A YAML scene config whose keys override the preset's.
+    overrides : dict, optional
+        Nested overrides applied last (parse_set).
+
+    Returns
+    -------
+    dict
+        The validated config (validate).
+
+    Raises
+    ------
+    FileNotFoundError
+        config_path does not exist.
+    SceneError
+        The file is not a mapping, or the merged config is invalid.
+    """
     user = {}
     if config_path is not None:
         path = Path(config_path)

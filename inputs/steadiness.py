@@ -28,7 +28,19 @@ MIN_POINTS = 4
 
 
 def read_trace(path: str | Path) -> np.ndarray:
-    """(n, 3) rows of step, torque, pressure from a LAMMPS fix ave/time file (comment lines skipped)."""
+    """Rows of step, torque, pressure from a LAMMPS fix ave/time file (comment lines skipped).
+
+    Parameters
+    ----------
+    path : str or Path
+        The trace file (shear_trace.dat).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3): timestep, wheel torque (force d, sim units), grain pressure (force per d, sim units); (0, 3)
+        for a file without rows.
+    """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # an empty file (no row yet) is an empty trace
         rows = np.loadtxt(path, comments="#", ndmin=2)
@@ -45,10 +57,25 @@ def trend(trace: np.ndarray, steps_per_revolution: float, tolerance: float,
           window_revolutions: float = WINDOW_REVOLUTIONS) -> dict:
     """The trend verdict for a shear trace (rows step, torque, pressure).
 
-    Returns {'flat': bool, 'window_revolutions', 'n_points', 'torque': {...}, 'pressure': {...}} with, per
-    quantity, 'mean', 'change' (fitted change over the window), 'change_err' (1 sigma), 'relative_change'
-    and 'flat'. With fewer than MIN_POINTS trace rows in the window, 'flat' is False and 'reason' says why; with a
-    window under MIN_WINDOW_REVOLUTIONS, 'flat' is None (not judged) and 'reason' says so.
+    Parameters
+    ----------
+    trace : numpy.ndarray
+        (n, 3) rows of timestep, torque (force d), pressure (force per d), sim units (read_trace).
+    steps_per_revolution : float
+        Steps per wheel revolution (wheel_period / dt).
+    tolerance : float
+        A quantity is also flat when its fitted change is below this fraction of its mean (dimensionless).
+    window_revolutions : float
+        Length of the fitted window at the end of the trace, in wheel revolutions (at most half the trace).
+
+    Returns
+    -------
+    dict
+        'flat' (bool, or None when not judged), 'window_revolutions' (revolutions), 'n_points', and per
+        quantity 'torque' / 'pressure' a dict of 'mean', 'change' (fitted change over the window), 'change_err'
+        (1 sigma), in the quantity's sim units, 'relative_change' (dimensionless) and 'flat'. With fewer than
+        MIN_POINTS trace rows in the window 'flat' is False, with a window under MIN_WINDOW_REVOLUTIONS it is
+        None, and 'reason' says why (the per-quantity entries are then absent).
     """
     if len(trace) == 0:
         return {"flat": False, "reason": "empty shear trace", "n_points": 0}
@@ -75,7 +102,22 @@ def trend(trace: np.ndarray, steps_per_revolution: float, tolerance: float,
 
 
 def shear_trend(run_dir: str | Path, steps_per_revolution: float, tolerance: float) -> dict:
-    """trend() of run_dir/shear_trace.dat; {'flat': False, 'reason': ...} when the file is missing."""
+    """trend() of run_dir/shear_trace.dat.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run directory.
+    steps_per_revolution : float
+        Steps per wheel revolution.
+    tolerance : float
+        As for trend (protocol.steady_tolerance, dimensionless).
+
+    Returns
+    -------
+    dict
+        trend's verdict; {'flat': False, 'reason': ..., 'n_points': 0} when the file is missing.
+    """
     path = Path(run_dir) / TRACE_FILE
     if not path.is_file():
         return {"flat": False, "reason": f"{path} does not exist", "n_points": 0}
@@ -83,7 +125,18 @@ def shear_trend(run_dir: str | Path, steps_per_revolution: float, tolerance: flo
 
 
 def trend_words(trend: dict) -> str:
-    """One line for a log: each quantity's relative change over the window and its 1-sigma error."""
+    """One line for a log: each quantity's relative change over the window and its 1-sigma error.
+
+    Parameters
+    ----------
+    trend : dict
+        A verdict from trend or shear_trend.
+
+    Returns
+    -------
+    str
+        E.g. 'torque +1.2% +- 0.8%, pressure -0.3% +- 0.5%', or the verdict's reason.
+    """
     if "reason" in trend:
         return trend["reason"]
     return ", ".join(f"{q} {trend[q]['relative_change']:+.1%} +- {trend[q]['change_err'] / abs(trend[q]['mean']):.1%}"

@@ -43,19 +43,56 @@ MEASURED_WHERE = ("measured 2026-12-15 on the project's 2-core machine: tiny pre
 
 
 def ghost_factor(atoms: int, ranks: int) -> float:
-    """CPU per atom-step on `ranks` relative to one rank: 1 + GHOST / sqrt(atoms per rank) (1 on one rank)."""
+    """CPU per atom-step on `ranks` relative to one rank: 1 + GHOST / sqrt(atoms per rank) (1 on one rank).
+
+    Parameters
+    ----------
+    atoms : int
+        Atoms in the run.
+    ranks : int
+        MPI ranks.
+
+    Returns
+    -------
+    float
+        The factor (dimensionless, >= 1).
+    """
     if ranks <= 1:
         return 1.0
     return 1.0 + GHOST / math.sqrt(max(atoms / ranks, 1.0))
 
 
 def size_factor(atoms: int, ranks: int) -> float:
-    """Throughput per atom relative to REF_ATOMS atoms on a rank (below 1 for more atoms per rank)."""
+    """Throughput per atom relative to REF_ATOMS atoms on a rank (below 1 for more atoms per rank).
+
+    Parameters
+    ----------
+    atoms : int
+        Atoms in the run.
+    ranks : int
+        MPI ranks.
+
+    Returns
+    -------
+    float
+        (1 + REF_ATOMS / CACHE_ATOMS) / (1 + atoms per rank / CACHE_ATOMS), dimensionless.
+    """
     return (1.0 + REF_ATOMS / CACHE_ATOMS) / (1.0 + atoms / max(ranks, 1) / CACHE_ATOMS)
 
 
 def processor_grid(ranks: int) -> tuple[int, int]:
-    """LAMMPS's px x py for a square 2D box: the factor pair of `ranks` closest to square."""
+    """LAMMPS's px x py for a square 2D box: the factor pair of `ranks` closest to square.
+
+    Parameters
+    ----------
+    ranks : int
+        MPI ranks.
+
+    Returns
+    -------
+    tuple of int
+        (px, py), px >= py, px py = ranks.
+    """
     best = (ranks, 1)
     for px in range(1, int(math.isqrt(ranks)) + 1):
         if ranks % px == 0:
@@ -64,8 +101,27 @@ def processor_grid(ranks: int) -> tuple[int, int]:
 
 
 def grid_imbalance(wheel_radius: float, ring_radius: float, box_half: float, ranks: int, raster: int = 800) -> float:
-    """max/mean grains per rank of a regular px x py grid over the square box [-box_half, box_half]^2 when the
-    grains fill the annulus wheel_radius < r < ring_radius uniformly (a raster of raster^2 points)."""
+    """max/mean grains per rank of a regular px x py grid over the square box [-box_half, box_half]^2.
+
+    The grains are taken to fill the annulus wheel_radius < r < ring_radius uniformly (a raster of raster^2
+    points).
+
+    Parameters
+    ----------
+    wheel_radius, ring_radius : float
+        The annulus' radii, d.
+    box_half : float
+        Half the box's side, d.
+    ranks : int
+        MPI ranks (processor_grid).
+    raster : int
+        Raster points per side.
+
+    Returns
+    -------
+    float
+        The imbalance (dimensionless, >= 1; 1 on one rank).
+    """
     if ranks <= 1:
         return 1.0
     px, py = processor_grid(ranks)
@@ -81,21 +137,74 @@ def grid_imbalance(wheel_radius: float, ring_radius: float, box_half: float, ran
 
 @dataclass
 class Throughput:
-    """Atom-steps per CPU second per pair style and stage (one rank), and where they were measured."""
+    """Atom-steps per CPU second per pair style and stage (one rank), and where they were measured.
+
+    Parameters
+    ----------
+    rates : dict
+        {pair_style: {stage: atom-steps per CPU second of one rank with REF_ATOMS atoms}} (default MEASURED).
+    source : str
+        Where the rates were measured.
+    """
 
     rates: dict = field(default_factory=lambda: {s: dict(r) for s, r in MEASURED.items()})
     source: str = MEASURED_WHERE
 
     def cpu_seconds(self, style: str, stage: str, atom_steps: float, atoms: int, ranks: int) -> float:
-        """CPU seconds (summed over ranks) for `atom_steps` of `stage` with `atoms` atoms on `ranks`."""
+        """CPU seconds (summed over ranks) for `atom_steps` of `stage` with `atoms` atoms on `ranks`.
+
+        Parameters
+        ----------
+        style : str
+            contact.pair_style (granular or classic).
+        stage : str
+            prepare, shear or produce.
+        atom_steps : float
+            Atoms x steps of the stage.
+        atoms : int
+            Atoms in the run.
+        ranks : int
+            MPI ranks.
+
+        Returns
+        -------
+        float
+            CPU seconds.
+        """
         return atom_steps * ghost_factor(atoms, ranks) / (self.rates[style][stage] * size_factor(atoms, ranks))
 
     def ghost_factor(self, atoms: int, ranks: int) -> float:
+        """The module's ghost_factor: CPU per atom-step on `ranks` relative to one rank.
+
+        Parameters
+        ----------
+        atoms : int
+            Atoms in the run.
+        ranks : int
+            MPI ranks.
+
+        Returns
+        -------
+        float
+            The factor (dimensionless).
+        """
         return ghost_factor(atoms, ranks)
 
     def imbalance(self, scene, ranks: int) -> float:
-        """max/mean atoms per rank of the scene's layout on `ranks` (render.layout: grid, or tiled = rcb-balanced,
-        TILED_IMBALANCE)."""
+        """max/mean atoms per rank of the scene's layout on `ranks`.
+
+        Parameters
+        ----------
+        scene : Scene
+            The scene (its geometry and render.layout: grid, or tiled = rcb-balanced).
+        ranks : int
+            MPI ranks.
+
+        Returns
+        -------
+        float
+            The imbalance (dimensionless): 1 on one rank, TILED_IMBALANCE when tiled, else grid_imbalance.
+        """
         from .render import deck_values, layout  # the box and the layout the decks use
         if ranks <= 1:
             return 1.0
@@ -106,14 +215,32 @@ class Throughput:
 
 
 def default_throughput() -> Throughput:
+    """The throughput measured on the project's machine (MEASURED).
+
+    Returns
+    -------
+    Throughput
+        A new Throughput with the default rates.
+    """
     return Throughput()
 
 
 def measured_rates(run_dirs) -> list[dict]:
-    """One row per stage of each run directory with a timing record (CPU seconds from its log.<stage>.lammps, or
-    without one the record's wall seconds x ranks): pair_style, stage, ranks, atoms,
-    atom_steps, cpu_s, wall_s and rate (atom-steps per CPU second of one rank with REF_ATOMS atoms: ghosts and
-    size taken out)."""
+    """One row per stage of each run directory with a timing record.
+
+    CPU seconds come from its log.<stage>.lammps, or without one from the record's wall seconds x ranks.
+
+    Parameters
+    ----------
+    run_dirs : iterable of str or Path
+        Rendered and run directories.
+
+    Returns
+    -------
+    list of dict
+        run, pair_style, stage, ranks, atoms, atom_steps, cpu_s (CPU seconds), wall_s (wall seconds) and rate
+        (atom-steps per CPU second of one rank with REF_ATOMS atoms: ghosts and size taken out).
+    """
     rows = []
     for path in run_dirs:
         rd = RunDir(path)
@@ -138,9 +265,28 @@ def measured_rates(run_dirs) -> list[dict]:
 
 
 def calibrate(run_dirs, base: Throughput | None = None) -> Throughput:
-    """The throughput of `base` (default: the measured one) with the rates of the given run directories: per
-    pair style and stage the atom-steps-weighted rate of their stages; a stage none of them ran is scaled by the
-    style's mean ratio of calibrated to base rates. ValueError when no directory holds a usable timing record."""
+    """The throughput of `base` with the rates measured in the given run directories.
+
+    Per pair style and stage the rate is the atom-steps-weighted rate of their stages; a stage none of them ran
+    is scaled by the style's mean ratio of calibrated to base rates.
+
+    Parameters
+    ----------
+    run_dirs : iterable of str or Path
+        Run directories with timing.<stage>.json (and log.<stage>.lammps) files.
+    base : Throughput, optional
+        The rates to start from (default: the measured one).
+
+    Returns
+    -------
+    Throughput
+        Rates in atom-steps per CPU second of one rank, and their source.
+
+    Raises
+    ------
+    ValueError
+        No directory holds a usable timing record.
+    """
     base = base or default_throughput()
     rows = measured_rates(run_dirs)
     if not rows:
