@@ -19,12 +19,45 @@ LAMMPS_HEADER = 92 + 4 + (4 + 2 * 80) + 4 + 12  # 276: CORD record, title record
 
 
 def dcd_size(natoms: int, frames: int) -> int:
-    """Bytes of a complete LAMMPS DCD file of `frames` frames of `natoms` atoms, each frame with its cell record."""
+    """Bytes of a complete LAMMPS DCD file of `frames` frames of `natoms` atoms, each frame with its cell record.
+
+    Parameters
+    ----------
+    natoms : int
+        Atoms per frame.
+    frames : int
+        Frames in the file.
+
+    Returns
+    -------
+    int
+        The file size, bytes.
+    """
     return LAMMPS_HEADER + frames * (CELL_RECORD + 3 * (4 + 4 * natoms + 4))
 
 
 def dcd_layout(path: Path) -> tuple[int, int, int]:
-    """(header bytes, frame bytes, natoms) of a LAMMPS DCD file; LammpsError if it is not a little-endian DCD."""
+    """The byte layout of a LAMMPS DCD file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A LAMMPS DCD file.
+
+    Returns
+    -------
+    header : int
+        Bytes before the first frame.
+    frame : int
+        Bytes per frame.
+    natoms : int
+        Atoms per frame.
+
+    Raises
+    ------
+    LammpsError
+        Not a little-endian DCD file.
+    """
     with open(path, "rb") as f:
         head = f.read(4 + HEADER_RECORD + 4)
         if len(head) < 92 or struct.unpack("<i", head[:4])[0] != HEADER_RECORD or head[4:8] != b"CORD":
@@ -41,13 +74,37 @@ def dcd_layout(path: Path) -> tuple[int, int, int]:
 
 
 def dcd_frames(path: Path) -> int:
-    """Number of complete frames in a DCD file (a frame cut short by a kill is not counted)."""
+    """Number of complete frames in a DCD file (a frame cut short by a kill is not counted).
+
+    Parameters
+    ----------
+    path : str or Path
+        A LAMMPS DCD file.
+
+    Returns
+    -------
+    int
+        Complete frames.
+    """
     return frame_count(path)[0]
 
 
 def frame_count(path: str | Path) -> tuple[int, int]:
-    """(complete frames, bytes after the last complete frame) of a DCD file; the second is 0 for a complete
-    file and > 0 when its last frame was cut short (a run still writing, or killed)."""
+    """Complete frames of a DCD file, and the bytes after the last of them.
+
+    Parameters
+    ----------
+    path : str or Path
+        A LAMMPS DCD file.
+
+    Returns
+    -------
+    frames : int
+        Complete frames.
+    rest : int
+        Bytes after the last complete frame: 0 for a complete file, > 0 when its last frame was cut short (a
+        run still writing, or killed).
+    """
     path = Path(path)
     header, frame, _ = dcd_layout(path)
     body = max(0, path.stat().st_size - header)
@@ -55,7 +112,19 @@ def frame_count(path: str | Path) -> tuple[int, int]:
 
 
 def set_frame_count(f, n: int, first_step: int, every: int) -> None:
-    """Rewrite the header of an open DCD file (mode r+b or wb) for n frames from first_step every `every` steps."""
+    """Rewrite the header of an open DCD file (mode r+b or wb) for n frames from first_step every `every` steps.
+
+    Parameters
+    ----------
+    f : file object
+        The DCD file, open for binary writing.
+    n : int
+        Frames.
+    first_step : int
+        Timestep of the first frame.
+    every : int
+        Steps between frames.
+    """
     f.seek(8)
     f.write(struct.pack("<3i", n, first_step, every))
     f.seek(8 + 12)

@@ -7,7 +7,9 @@ class LammpsError(RuntimeError):
 
 
 class CheckFailed(LammpsError):
-    """A stage whose result a physics check rejects (grains lost or blown up by the stability halt, NaN
-    positions, no contact pressure, not steady when required, the inertial-number guard, a packing far above
-    jamming): a property of the scene, not of the machine (a missing MPI, a crash or an interrupt stay plain
-    LammpsError)."""
+    """A stage whose result a physics check rejects: a property of the scene, not of the machine.
+
+    Grains lost or blown up by the stability halt, NaN positions, no contact pressure, not steady when
+    required, the inertial-number guard, a packing far above jamming. A missing MPI, a crash or an interrupt
+    stay plain LammpsError.
+    """

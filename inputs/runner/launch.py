@@ -27,7 +27,18 @@ ENGINES = ("lammps", "liggghts")
 
 
 def mpi_library_dir() -> Path:
-    """The folder holding the mpich wheel's libmpi.so.12."""
+    """The folder holding the mpich wheel's libmpi.so.12.
+
+    Returns
+    -------
+    Path
+        The library folder.
+
+    Raises
+    ------
+    LammpsError
+        The mpich wheel is not installed or has no libmpi.so.
+    """
     try:
         files = metadata.files("mpich") or []
     except metadata.PackageNotFoundError as exc:
@@ -45,7 +56,18 @@ def load_mpi() -> None:
 
 
 def lammps_library(*cmdargs: str):
-    """An in-process LAMMPS instance (python module), with MPI found from the mpich wheel."""
+    """An in-process LAMMPS instance (python module), with MPI found from the mpich wheel.
+
+    Parameters
+    ----------
+    *cmdargs : str
+        LAMMPS command-line arguments (default: -log none -screen none).
+
+    Returns
+    -------
+    lammps.lammps
+        The instance; its caller closes it.
+    """
     load_mpi()
     import lammps  # import after libmpi is loaded
 
@@ -63,7 +85,25 @@ def _bin(name: str) -> str:
 
 
 def engine_binary(engine: str = "lammps") -> str:
-    """The executable of an engine: the lammps wheel's `lmp`, or Debian's /usr/bin/liggghts."""
+    """The executable of an engine: the lammps wheel's `lmp`, or Debian's /usr/bin/liggghts.
+
+    Parameters
+    ----------
+    engine : str
+        lammps or liggghts.
+
+    Returns
+    -------
+    str
+        The executable's path.
+
+    Raises
+    ------
+    LammpsError
+        The executable is not found.
+    ValueError
+        An unknown engine.
+    """
     if engine == "lammps":
         return _bin("lmp")
     if engine == "liggghts":
@@ -75,7 +115,30 @@ def engine_binary(engine: str = "lammps") -> str:
 
 
 def lammps_command(ranks: int = 1, launcher: str = "mpirun", engine: str = "lammps") -> list[str]:
-    """The command line that starts the engine (LAMMPS by default) on `ranks` MPI ranks."""
+    """The command line that starts the engine (LAMMPS by default) on `ranks` MPI ranks.
+
+    With mpirun on more than one rank, the mpich wheel's library folder is appended to LD_LIBRARY_PATH in
+    os.environ.
+
+    Parameters
+    ----------
+    ranks : int
+        MPI ranks (>= 1).
+    launcher : str
+        mpirun or srun (used when ranks > 1).
+    engine : str
+        lammps or liggghts.
+
+    Returns
+    -------
+    list of str
+        The command, without the deck's arguments.
+
+    Raises
+    ------
+    ValueError
+        ranks is not an integer >= 1, or an unknown launcher or engine.
+    """
     if not isinstance(ranks, int) or ranks < 1:
         raise ValueError(f"ranks = {ranks!r}: must be an integer >= 1")
     if launcher not in LAUNCHERS:
@@ -94,7 +157,17 @@ STARTUP_ATTEMPTS = 3  # MPI start-ups that fail before the engine's banner are r
 
 
 class Progress:
-    """Turns LAMMPS thermo lines into 'couette: <stage> step S/N (p%), ETA t s' lines, at most every 10%."""
+    """Turns LAMMPS thermo lines into 'couette: <stage> step S/N (p%), ETA t s' lines, at most every 10%.
+
+    Parameters
+    ----------
+    stage : str
+        The stage's name, for the lines.
+    total : int or None
+        The stage's final timestep (None or 0: no progress lines).
+    t0 : float
+        The stage's start on time.perf_counter's clock, wall seconds.
+    """
 
     def __init__(self, stage: str, total: int | None, t0: float):
         self.stage, self.total, self.t0 = stage, total, t0
@@ -103,6 +176,18 @@ class Progress:
         self.next_pct = 10
 
     def update(self, line: str) -> str | None:
+        """Read one screen line; a progress line when it is a thermo line past the next tenth of the stage.
+
+        Parameters
+        ----------
+        line : str
+            A line of the engine's screen output.
+
+        Returns
+        -------
+        str or None
+            'couette: <stage> step S/N (p%), E s elapsed, ETA t s' (wall seconds), or None.
+        """
         parts = line.split()
         if not self.total or len(parts) < 2 or not parts[0].isdigit():
             return None

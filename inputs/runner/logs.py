@@ -15,7 +15,18 @@ _CPU_USE = re.compile(r"^([0-9.]+)% CPU use")
 
 
 def error_line(*texts: str) -> str | None:
-    """LAMMPS's own error line ('ERROR: ...' or 'ERROR on proc N: ...'), or a couette deck check's."""
+    """LAMMPS's own error line ('ERROR: ...' or 'ERROR on proc N: ...'), or a couette deck check's.
+
+    Parameters
+    ----------
+    *texts : str
+        Logs or screen outputs, searched in order.
+
+    Returns
+    -------
+    str or None
+        The first line starting with ERROR, stripped; None if there is none.
+    """
     for text in texts:
         for line in text.splitlines():
             if line.startswith("ERROR"):
@@ -24,7 +35,19 @@ def error_line(*texts: str) -> str | None:
 
 
 def error_hint(error: str) -> str:
-    """What a LAMMPS error usually means in this scene ('' when it names no blow-up or NaN positions)."""
+    """What a LAMMPS error usually means in this scene.
+
+    Parameters
+    ----------
+    error : str
+        An error line (error_line).
+
+    Returns
+    -------
+    str
+        ' -- ' and the likely cause with the config fields to change, or '' when it names no blow-up or NaN
+        positions.
+    """
     if "Lost atoms" in error or "Fix halt condition" in error or "keflow" in error:
         return (" -- the grains blew up: the time step is probably too large for the stiffness "
                 "(lower time.dt_over_tc or contact.kn), or the packing was created overlapping; in the prepare "
@@ -36,11 +59,19 @@ def error_hint(error: str) -> str:
 
 
 def parse_log(text: str) -> dict:
-    """Last thermo step, atom counts seen in thermo, loop timings, CPU seconds, and whether the engine reached
-    its end.
+    """Thermo steps, atom counts, loop timings and CPU seconds of a log, and whether the engine reached its end.
 
-    Returns {"last_step": int | None, "atoms": set of int, "loops": [(loop wall s, steps, atoms), ...],
-    "cpu_s": sum over loops of T x procs x '% CPU use' / 100 (s), "finished": bool}.
+    Parameters
+    ----------
+    text : str
+        A LAMMPS or LIGGGHTS log.
+
+    Returns
+    -------
+    dict
+        "last_step" (int or None: the last thermo line's timestep), "atoms" (set of int: atom counts seen in
+        thermo), "loops" (list of (loop wall seconds, steps, atoms), one per 'Loop time' line), "cpu_s" (sum
+        over loops of T x procs x '% CPU use' / 100, CPU seconds), "finished" (bool: 'Total wall time' seen).
     """
     steps, atoms, loops = [], set(), []
     cpu_s, pending = 0.0, None  # pending: (loop s, procs) of a Loop line whose '% CPU use' line is still to come
@@ -74,8 +105,19 @@ def parse_log(text: str) -> dict:
 
 
 def loop_totals(text: str) -> dict:
-    """Sums over a log's loops: steps, atom_steps (sum N A), loop_s (s), cpu_s (s), n_atoms (last loop's A),
-    atom_steps_per_s (None without any loop time)."""
+    """Sums over a log's loops ('Loop time of T on P procs for N steps with A atoms').
+
+    Parameters
+    ----------
+    text : str
+        A LAMMPS or LIGGGHTS log.
+
+    Returns
+    -------
+    dict
+        steps (sum N), atom_steps (sum N A), loop_s (sum T, wall seconds), cpu_s (CPU seconds, parse_log),
+        n_atoms (last loop's A), atom_steps_per_s (atom_steps / loop_s; None without any loop time).
+    """
     info = parse_log(text)
     loops = info["loops"]
     loop_s = sum(t for t, _, _ in loops)
@@ -90,7 +132,25 @@ _NOT_STEADY = re.compile(r"^COUETTE NOT STEADY after (\d+) steps", re.M)
 
 
 def steady_state(log_text: str) -> dict:
-    """The shear stage's verdict: {'steady': bool, 'step': int, 'torque': float, 'pressure': float}."""
+    """The shear stage's verdict, from the deck's COUETTE STEADY / NOT STEADY line.
+
+    Parameters
+    ----------
+    log_text : str
+        The shear stage's log.
+
+    Returns
+    -------
+    dict
+        'steady' (bool) and 'step' (timestep of the verdict); when steady also 'torque' and
+        'torque_previous_chunk' (chunk-mean wheel torque, force d) and 'pressure' (chunk-mean 2D grain
+        pressure, force per d), in sim units.
+
+    Raises
+    ------
+    LammpsError
+        The log holds no verdict.
+    """
     m = _STEADY.search(log_text)
     if m:
         return {"steady": True, "step": int(m.group(1)), "torque": float(m.group(2)),
@@ -108,13 +168,35 @@ _MPI_STARTUP = re.compile(r"PMPI_Init|MPI_Init|MPIR_Init|MPID_Init|UCX\s+ERROR|u
 
 
 def mpi_startup_failed(screen_text: str) -> bool:
-    """True when the run died in MPI start-up: an MPI init error and no engine banner ('LAMMPS (' / 'LIGGGHTS (')."""
+    """True when the run died in MPI start-up: an MPI init error and no engine banner ('LAMMPS (' / 'LIGGGHTS (').
+
+    Parameters
+    ----------
+    screen_text : str
+        The engine's screen output (stdout and stderr).
+
+    Returns
+    -------
+    bool
+        Whether the engine never started (a retry loses nothing).
+    """
     started = "LAMMPS (" in screen_text or "LIGGGHTS (" in screen_text
     return not started and bool(_MPI_STARTUP.search(screen_text))
 
 
 def startup_line(screen_text: str) -> str:
-    """The screen line naming the MPI start-up failure (at most 160 characters), or 'no banner'."""
+    """The screen line naming the MPI start-up failure (at most 160 characters), or 'no banner'.
+
+    Parameters
+    ----------
+    screen_text : str
+        The engine's screen output (stdout and stderr).
+
+    Returns
+    -------
+    str
+        The line.
+    """
     for line in screen_text.splitlines():
         if _MPI_STARTUP.search(line):
             return line.strip()[:160]
@@ -125,5 +207,16 @@ _IMBALANCE = re.compile(r"^\s*initial/final imbalance factor\s*=\s*(\S+)\s+(\S+)
 
 
 def balance_factors(text: str) -> list[tuple[float, float]]:
-    """(initial, final) max/mean atoms per rank of each `balance` command in a log (tiled layout)."""
+    """(initial, final) max/mean atoms per rank of each `balance` command in a log (tiled layout).
+
+    Parameters
+    ----------
+    text : str
+        A LAMMPS or LIGGGHTS log.
+
+    Returns
+    -------
+    list of tuple of float
+        One (initial, final) imbalance factor pair (dimensionless) per balance command.
+    """
     return [(float(a), float(b)) for a, b in _IMBALANCE.findall(text)]

@@ -28,12 +28,39 @@ PARTIAL = PARTIAL_TRAJECTORY["lammps"]  # production writes here; renamed traj.d
 
 
 def can_resume(run_dir: Path) -> bool:
-    """A stopped LAMMPS production left a partial trajectory (DCD) and at least one restart file."""
+    """Whether a stopped LAMMPS production left a partial trajectory (DCD) and at least one restart file.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run directory.
+
+    Returns
+    -------
+    bool
+        True when traj.partial.dcd and a production restart (RESUME_FILES) exist.
+    """
     return (run_dir / PARTIAL).is_file() and any((run_dir / n).is_file() for n in RESUME_FILES)
 
 
 def restart_step(path: Path) -> int:
-    """The timestep stored in a LAMMPS restart file (read in-process; raises if it is unreadable)."""
+    """The timestep stored in a LAMMPS restart file (read in-process).
+
+    Parameters
+    ----------
+    path : Path
+        The restart file (its name: letters, digits, '.', '_' and '-' only).
+
+    Returns
+    -------
+    int
+        The timestep.
+
+    Raises
+    ------
+    LammpsError
+        The name holds other characters; LAMMPS's own exception when the file is unreadable.
+    """
     lmp = lammps_library("-log", "none", "-screen", "none")
     here = os.getcwd()
     try:  # by its bare name from its own folder: a path with a space, '#' or '$' would be split or expanded
@@ -52,7 +79,25 @@ def _bare_name(name: str) -> str:
 
 
 def latest_restart(run_dir: Path) -> tuple[str, int]:
-    """(file name, step) of the newest production restart that LAMMPS can read."""
+    """The newest production restart that LAMMPS can read.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run directory.
+
+    Returns
+    -------
+    name : str
+        Its file name (one of RESUME_FILES).
+    step : int
+        Its timestep.
+
+    Raises
+    ------
+    LammpsError
+        No production restart is readable.
+    """
     found = []
     for name in RESUME_FILES:
         p = run_dir / name
@@ -92,8 +137,8 @@ def resume_production(scene: Scene, run_dir: str | Path, ranks: int = 1, launche
         The run's validated scene (run.engine = lammps).
     run_dir : str or Path
         The run directory holding traj.partial.dcd and produce.a/b.restart.
-    ranks, launcher, echo
-        As for launch.run_stage.
+    ranks, launcher, echo : int, str, bool
+        MPI ranks, launcher (mpirun or srun), echo the engine's screen output: as for launch.run_stage.
 
     Returns
     -------
@@ -101,6 +146,15 @@ def resume_production(scene: Scene, run_dir: str | Path, ranks: int = 1, launche
         The resume stage's record (stage.run_checked_stage) plus resumed_from (restart file name),
         resumed_at_step (timestep S), frames_kept (frames before S), frames_discarded (complete frames from S
         on that the resumed run wrote again), frames_total (frames in the trajectory now).
+
+    Raises
+    ------
+    ValueError
+        run.engine is not lammps.
+    FileNotFoundError
+        No traj.partial.dcd.
+    LammpsError
+        No readable restart, frames missing before the restart, or a resumed trajectory of the wrong length.
     """
     run_dir = Path(run_dir)
     if scene.config["run"]["engine"] != "lammps":

@@ -21,7 +21,18 @@ TAILS = ("traj.resume.dcd", "contacts.resume.dump", "torque_resume.dat")
 
 
 def dcd_first_step(path: Path) -> int:
-    """ISTART of a LAMMPS DCD file: the timestep of its first frame."""
+    """ISTART of a LAMMPS DCD file: the timestep of its first frame.
+
+    Parameters
+    ----------
+    path : Path
+        A LAMMPS DCD file.
+
+    Returns
+    -------
+    int
+        The timestep.
+    """
     with open(path, "rb") as f:
         head = f.read(24)
     return struct.unpack("<i", head[12:16])[0]
@@ -71,8 +82,26 @@ def _fold_torque(main: Path, tail: Path) -> None:
 
 
 def fold_resume_tails(run_dir: str | Path, every: int) -> int:
-    """Fold an (interrupted or finished) resume's outputs into traj.partial.dcd, contacts.dump and
-    torque_produce.dat; return the partial trajectory's complete frames. `every`: steps per frame."""
+    """Fold an (interrupted or finished) resume's outputs into traj.partial.dcd, contacts.dump, torque_produce.dat.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run directory.
+    every : int
+        Steps per frame (Scene.frame_every).
+
+    Returns
+    -------
+    int
+        Complete frames in traj.partial.dcd after the fold.
+
+    Raises
+    ------
+    LammpsError
+        The tail's first frame is not on the frame interval, or frames between the partial trajectory's end
+        and the tail's start are lost.
+    """
     run_dir = Path(run_dir)
     partial, tail = run_dir / PARTIAL_TRAJECTORY["lammps"], run_dir / TAILS[0]
     if tail.exists():

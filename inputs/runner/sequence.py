@@ -11,7 +11,18 @@ from .stage import run_checked_stage
 
 
 def load_scene(run_dir) -> Scene:
-    """The validated Scene of a rendered run directory (its scene.json config)."""
+    """The validated Scene of a rendered run directory (its scene.json config).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A directory written by `couette render`.
+
+    Returns
+    -------
+    Scene
+        The scene.
+    """
     return Scene(validate(RunDir(run_dir).config()))
 
 
@@ -27,7 +38,9 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
     stage : str
         prepare, shear, produce, or all (default).
     ranks : int, optional
-        MPI ranks (default: the scene's run.ranks); launcher: mpirun or srun.
+        MPI ranks (default: the scene's run.ranks).
+    launcher : str
+        mpirun or srun, when ranks > 1.
     force : bool
         Run a stage again although its outputs exist (else FileExistsError: nothing is overwritten silently).
     resume : bool

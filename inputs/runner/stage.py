@@ -22,8 +22,10 @@ from .logs import parse_log, steady_state
 
 def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launcher: str = "mpirun",
                       echo: bool = True) -> dict:
-    """Run one stage and check it: steps reached, no grain lost; for shear also the steady-state verdict and
-    the inertial number at the wheel (CheckFailed past drive.max_inertial_number).
+    """Run one stage and check it: steps reached, no grain lost, and the scene's physics checks.
+
+    For prepare the packing (packing.check_packing); for shear the steady-state verdict, contact pressure > 0
+    and the inertial number at the wheel (CheckFailed past drive.max_inertial_number).
 
     Parameters
     ----------
@@ -33,16 +35,16 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
         The rendered run directory.
     stage : str
         prepare, shear, produce, or resume (the resumed production deck).
-    ranks, launcher, echo
-        As for launch.run_stage.
+    ranks, launcher, echo : int, str, bool
+        MPI ranks, launcher (mpirun or srun), echo the engine's screen output: as for launch.run_stage.
 
     Returns
     -------
     dict
         The JSON-serialisable stage record: stage, ranks, wall_s (wall seconds), steps, atoms, atom_steps_per_s;
-        for prepare also packing (packing.packing_report: area fraction, overlaps in d, contacts per grain); for
-        shear steady_state, pressure (2D contact pressure, sim units), inertial_number_wheel (dimensionless),
-        revolutions (of the wheel).
+        for prepare also packing (packing.packing_report: area fraction, overlaps in d on LAMMPS, contacts per
+        grain); for shear steady_state, pressure (2D contact pressure, force per d, sim units),
+        inertial_number_wheel (dimensionless), revolutions (of the wheel).
 
     Raises
     ------
