@@ -63,6 +63,19 @@ def _own_nodes(func):
                 todo.append(child)
 
 
+def _own_statements(func):
+    """The statements of a function's body and of its compound statements, not of nested functions or classes
+    (a `return` is a statement, so these are all that can hold one)."""
+    todo = list(func.body)
+    while todo:
+        node = todo.pop()
+        yield node
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            continue
+        for name in ("body", "orelse", "finalbody", "handlers", "cases"):
+            todo.extend(s for s in getattr(node, name, ()) if isinstance(s, ast.AST))
+
+
 def _is_none(expr: ast.expr | None) -> bool:
     return isinstance(expr, ast.Constant) and expr.value is None
 
@@ -73,14 +86,18 @@ def _annotation_is_none(ann: ast.expr) -> bool:
     return _is_none(ann) or _dotted(ann).split(".")[-1] in ("NoReturn", "Never")
 
 
-def result_section(func) -> str | None:
-    """'Yields' for a generator yielding values, 'Returns' for a function returning a value, else None."""
-    nodes = list(_own_nodes(func))
-    if any(isinstance(n, ast.YieldFrom) or (isinstance(n, ast.Yield) and not _is_none(n.value)) for n in nodes):
-        return "Yields"
+def result_section(func, lines: list[str] | None = None) -> str | None:
+    """'Yields' for a generator yielding values, 'Returns' for a function returning a value, else None.
+
+    With the module's source `lines`, a function whose text has no "yield" is not searched for one (speed)."""
+    if lines is None or any("yield" in line for line in lines[func.lineno - 1:func.end_lineno]):
+        if any(isinstance(n, ast.YieldFrom) or (isinstance(n, ast.Yield) and not _is_none(n.value))
+               for n in _own_nodes(func)):
+            return "Yields"
     if func.returns is not None:
         return None if _annotation_is_none(func.returns) else "Returns"
-    if any(isinstance(n, ast.Return) and n.value is not None and not _is_none(n.value) for n in nodes):
+    if any(isinstance(n, ast.Return) and not _is_none(n.value) and n.value is not None
+           for n in _own_statements(func)):
         return "Returns"
     return None
 
@@ -141,7 +158,8 @@ def sections(doc: str) -> dict[str, list[str]]:
             i += 2
             continue
         if current is not None:
-            out[current].append(lines[i][indent:] if lines[i][:indent].isspace() else lines[i].lstrip())
+            line = lines[i]
+            out[current].append(line[indent:] if line[:indent].strip() == "" else line.lstrip())
         i += 1
     return out
 
@@ -188,9 +206,9 @@ def problems(node, params: list[str] | None, result: str | None, one_line: bool 
     return found
 
 
-def public_callables(tree: ast.Module):
+def public_callables(tree: ast.Module, lines: list[str] | None = None):
     """(qualified name, node, parameters or None, result section or None, one-line summary required) of every
-    callable the rule covers in a module."""
+    callable the rule covers in a module (`lines`: its source, to skip searching yield-free functions)."""
     for node in tree.body:
         if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) or node.name.startswith("_"):
             continue
@@ -198,7 +216,7 @@ def public_callables(tree: ast.Module):
             if node.name == "main":
                 yield node.name, node, None, None, True
             else:
-                yield node.name, node, function_parameters(node, method=False), result_section(node), True
+                yield node.name, node, function_parameters(node, method=False), result_section(node, lines), True
         elif isinstance(node, ast.ClassDef):
             yield node.name, node, class_parameters(node), None, True
             for m in node.body:
@@ -212,17 +230,23 @@ def public_callables(tree: ast.Module):
                 elif m.name == "main":
                     yield name, m, None, None, True
                 else:
-                    yield name, m, function_parameters(m, method=True), result_section(m), True
+                    yield name, m, function_parameters(m, method=True), result_section(m, lines), True
+
+
+def check_source_counted(source: str, path: str) -> tuple[list[str], int]:
+    """(offenders 'path:line name: problem; problem', number of callables checked) of one module's source."""
+    out, total = [], 0
+    for name, node, params, result, one_line in public_callables(ast.parse(source), source.splitlines()):
+        total += 1
+        found = problems(node, params, result, one_line)
+        if found:
+            out.append(f"{path}:{node.lineno} {name}: {'; '.join(found)}")
+    return out, total
 
 
 def check_source(source: str, path: str = "<string>") -> list[str]:
     """Every offender in one module's source: 'path:line name: problem; problem'."""
-    out = []
-    for name, node, params, result, one_line in public_callables(ast.parse(source)):
-        found = problems(node, params, result, one_line)
-        if found:
-            out.append(f"{path}:{node.lineno} {name}: {'; '.join(found)}")
-    return out
+    return check_source_counted(source, path)[0]
 
 
 def modules(package: str) -> list[Path]:
@@ -235,17 +259,18 @@ def check_package(package: str) -> tuple[list[str], int]:
     """(offenders, number of callables checked) of one package."""
     offenders, total = [], 0
     for path in modules(package):
-        source = path.read_text()
-        total += sum(1 for _ in public_callables(ast.parse(source)))
-        offenders += check_source(source, str(path.relative_to(REPO)))
+        found, n = check_source_counted(path.read_text(), str(path.relative_to(REPO)))
+        offenders += found
+        total += n
     return offenders, total
 
 
 @pytest.mark.parametrize("package", PACKAGES)
 def test_package_docstrings(package):
     offenders, total = check_package(package)
-    assert not offenders, (f"{len(offenders)} of {total} public callables in {package}/ break the docstring rule "
-                           "(notes/docrule.md):\n" + "\n".join(offenders))
+    if offenders:
+        pytest.fail(f"{len(offenders)} of {total} public callables in {package}/ break the docstring rule "
+                    "(notes/docrule.md):\n" + "\n".join(offenders), pytrace=False)
 
 
 BAD_AND_GOOD = '''
@@ -260,6 +285,7 @@ def bad(radius, *, speed=1.0):
     ----------
     radius : float
         Wheel radius, d.
+        speed : a description line naming speed does not document it
     """
     return radius / speed
 
