@@ -161,8 +161,8 @@ def run_metadata(scene: Scene) -> dict:
     Returns
     -------
     dict
-        trajectory and topology file names, center, wheel_radius and ring_radius (d), diameter (1.0: d per
-        length unit), frame_dt (paper s), sense, flow_types, wall_types, wheel_speed_d_per_s (the paper's V_0,
+        trajectory and topology file names, center, wheel_radius and ring_radius (d), diameter (1.0: trajectory
+        length units per d), frame_dt (paper s), sense, flow_types, wall_types, wheel_speed_d_per_s (the paper's V_0,
         d/s), paper_seconds_per_sim_time, dt_sim (sim time), frame_every (steps), n_flow, n_atoms, scene name.
     """
     return {

@@ -73,9 +73,9 @@ def trend(trace: np.ndarray, steps_per_revolution: float, tolerance: float,
     dict
         'flat' (bool, or None when not judged), 'window_revolutions' (revolutions), 'n_points', and per
         quantity 'torque' / 'pressure' a dict of 'mean', 'change' (fitted change over the window), 'change_err'
-        (1 sigma), in the quantity's sim units, 'relative_change' (dimensionless) and 'flat'. With fewer than
-        MIN_POINTS trace rows in the window 'flat' is False, with a window under MIN_WINDOW_REVOLUTIONS it is
-        None, and 'reason' says why (the per-quantity entries are then absent).
+        (1 sigma), in the quantity's sim units, 'relative_change' (dimensionless) and 'flat'. For an empty trace
+        or fewer than MIN_POINTS trace rows in the window 'flat' is False, for a window under
+        MIN_WINDOW_REVOLUTIONS it is None, and 'reason' says why (the per-quantity entries are then absent).
     """
     if len(trace) == 0:
         return {"flat": False, "reason": "empty shear trace", "n_points": 0}
