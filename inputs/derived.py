@@ -237,7 +237,7 @@ class Scene:
 
     @property
     def shear_max_steps(self) -> int:
-        """Most shear steps: shear_min_steps plus shear_max_chunks chunks (not steady by then: the stage gives up)."""
+        """Most shear steps: shear_min_steps plus shear_max_chunks chunks (the stage stops there, steady or not)."""
         return self.shear_min_steps + self.shear_max_chunks * self.steady_chunk_steps
 
     def _every(self, seconds: float) -> int:
@@ -286,8 +286,9 @@ class Scene:
         Returns
         -------
         dict of str to str
-            By name (normal contact, base friction, rolling resistance, wall roughness): "off", or "on" with
-            its values (friction coefficients dimensionless, tooth diameter and gap in d).
+            By name: normal contact (model, kn in sim units, pair style); base friction and rolling resistance
+            ("off", or "on" with the coefficient, dimensionless); wall roughness (always on: tooth diameter and
+            gap in d, friction).
         """
         c, w = self.config["contact"], self.config["walls"]
         return {
