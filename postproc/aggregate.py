@@ -29,7 +29,24 @@ def _run_info(run_dir: Path) -> dict:
 
 
 def collect(run_dirs: list[str | Path]) -> pd.DataFrame:
-    """All runs' diffusivity rows, tagged with the run's speed, frequency, seed and frame interval."""
+    """All runs' diffusivity rows, tagged with the run's wheel speed, paper frequency, seed and frame interval.
+
+    Parameters
+    ----------
+    run_dirs : list of str or Path
+        Run directories, each holding scene.json and analysis/diffusivity.csv (from `couette analyze`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of every run's diffusivity.csv (D in d^2/s, shear_rate in 1/s, r_lo/r_hi in d) plus the columns
+        run, wheel_speed_sim (sim units), paper_frequency_mhz (mHz), seed and frame_dt_s (s).
+
+    Raises
+    ------
+    FileNotFoundError
+        When a run has no analysis/diffusivity.csv (or no scene.json).
+    """
     frames = []
     for d in map(Path, run_dirs):
         table = d / "analysis" / "diffusivity.csv"
@@ -43,7 +60,22 @@ def collect(run_dirs: list[str | Path]) -> pd.DataFrame:
 
 
 def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0) -> pd.DataFrame:
-    """k = D/γ̇ (d²) through the origin per run and pooled over all runs, per component, beside the paper's."""
+    """k = D/shear rate (d^2) through the origin per run and pooled over all runs, per component, beside the paper's.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Diffusivity rows of several runs, as returned by `collect`.
+    r_min : float
+        Use only bins with r_lo >= r_min (d).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (run, component) and one per component for run "all" (pooled): component, k (d^2), k_err (d^2,
+        standard error), ratio_mean, ratio_median (d^2), n_bins, the run's wheel_speed_sim (sim units),
+        paper_frequency_mhz (mHz), seed, frame_dt_s (s), run, and paper_k (d^2, paper Fig. 9).
+    """
     out = []
     for run, group in rows.groupby("run", sort=False):
         fit = fit_shear_scaling(group, r_min=r_min)
@@ -60,8 +92,24 @@ def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0) -> pd.DataFrame:
 
 
 def rate_independence(scaling: pd.DataFrame, n_sigma: float = 2.0) -> pd.DataFrame:
-    """Per component: spread of the per-run slopes k against their errors; consistent if every run's k lies
-    within n_sigma combined standard errors of the error-weighted mean."""
+    """Per component, whether the per-run slopes k agree: every run's k within n_sigma of the error-weighted mean.
+
+    The pull of a run is |k - k_mean| / k_err; the runs are consistent if the largest pull is <= n_sigma.
+
+    Parameters
+    ----------
+    scaling : pandas.DataFrame
+        The table of `shear_scaling` (rows with run "all" are ignored).
+    n_sigma : float
+        Largest allowed pull, in standard errors.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per component: component, n_runs, k_mean (d^2), chi2 (sum of squared pulls), max_pull,
+        consistent (bool, or None with fewer than two usable runs), speeds (the runs' wheel_speed_sim, comma
+        separated), reason (why it is undecided, else "").
+    """
     rows = []
     per_run = scaling[scaling.run != "all"]
     for comp, g in per_run.groupby("component"):
@@ -81,6 +129,18 @@ def rate_independence(scaling: pd.DataFrame, n_sigma: float = 2.0) -> pd.DataFra
 
 
 def run_aggregate(args) -> int:
+    """`couette aggregate`: write diffusivity_all.csv, shear_scaling.csv and rate_independence.csv into args.out.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments: runs (run directories), r_min (d), out (output directory).
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+    """
     rows = collect(args.runs)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -97,6 +157,13 @@ def run_aggregate(args) -> int:
 
 
 def add_parser(sub) -> None:
+    """Add the `aggregate` sub-command to the `couette` parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of the `couette` command.
+    """
     p = sub.add_parser("aggregate", help="D/γ̇ across runs (paper Fig. 9) and the rate-independence check")
     p.add_argument("runs", nargs="+", help="run directories holding analysis/diffusivity.csv")
     p.add_argument("--r-min", type=float, default=2.0, help="use bins with r >= this (d); the paper uses r > 2")

@@ -18,20 +18,55 @@ PHI_GRID = np.arange(-90.0, 90.0 + 1e-9, 5.0)
 
 
 def d_phiphi(D_rr, D_tt, D_rt, phi_deg) -> np.ndarray:
-    """D_phiphi (d^2/s) for tensors (broadcast, shape S) at angles phi_deg (shape P): result S + P."""
+    """D_phiphi = D_rr cos^2(phi) + D_tt sin^2(phi) + D_rt sin(2 phi), the diffusivity along the axis at phi.
+
+    Parameters
+    ----------
+    D_rr, D_tt, D_rt : float or array_like
+        Tensor components in d^2/s (broadcast together, shape S).
+    phi_deg : float or array_like
+        Angles in degrees from r-hat toward theta-hat (shape P).
+
+    Returns
+    -------
+    numpy.ndarray
+        D_phiphi in d^2/s, shape S + P.
+    """
     p = np.deg2rad(np.asarray(phi_deg, dtype=np.float64))
     a = lambda x: np.asarray(x, dtype=np.float64)[..., None]
     return a(D_rr) * np.cos(p) ** 2 + a(D_tt) * np.sin(p) ** 2 + a(D_rt) * np.sin(2 * p)
 
 
 def wrap180(phi_deg):
-    """Map angles (deg) into (-90, 90]."""
+    """Map angles (deg) into (-90, 90], the period of a diffusion tensor's angular dependence.
+
+    Parameters
+    ----------
+    phi_deg : float or array_like
+        Angles in degrees.
+
+    Returns
+    -------
+    numpy.ndarray
+        The same angles in degrees, in (-90, 90].
+    """
     x = np.asarray(phi_deg, dtype=np.float64)
     return 90.0 - np.mod(90.0 - x, 180.0)
 
 
 def phi_min_exact(D_rr, D_tt, D_rt) -> np.ndarray:
-    """Angle (deg, (-90, 90]) of the tensor's minor axis; NaN for NaN or isotropic tensors."""
+    """Angle of the tensor's minor axis (its minor eigenvector), the exact phi_min.
+
+    Parameters
+    ----------
+    D_rr, D_tt, D_rt : float or array_like
+        Tensor components in d^2/s (broadcast together).
+
+    Returns
+    -------
+    numpy.ndarray
+        phi_min in degrees from r-hat toward theta-hat, in (-90, 90]; NaN for NaN or isotropic tensors.
+    """
     D_rr, D_tt, D_rt = (np.asarray(x, dtype=np.float64) for x in (D_rr, D_tt, D_rt))
     phi_max = 0.5 * np.degrees(np.arctan2(2 * D_rt, D_rr - D_tt))
     iso = (np.abs(D_rr - D_tt) < 1e-15 * (np.abs(D_rr) + np.abs(D_tt))) & (np.abs(D_rt) < 1e-300)
@@ -40,10 +75,23 @@ def phi_min_exact(D_rr, D_tt, D_rt) -> np.ndarray:
 
 
 def phi_min_parabola(phi_deg: np.ndarray, D: np.ndarray, half_width: float = 30.0) -> np.ndarray:
-    """The paper's phi_min (deg): vertex of a parabola fitted to D(phi) within +-half_width of the grid minimum.
+    """The paper's phi_min: vertex of a parabola fitted to D(phi) within +-half_width of the grid minimum.
 
-    phi_deg (P,) in degrees covering a 180 deg period; D (..., P). D is treated as 180-periodic, so
-    the window may wrap past +-90. NaN where D has NaN or the parabola opens downward.
+    D is treated as 180-periodic, so the window may wrap past +-90 deg.
+
+    Parameters
+    ----------
+    phi_deg : numpy.ndarray
+        Angles (P,) in degrees from r-hat toward theta-hat, covering a 180 deg period.
+    D : numpy.ndarray
+        D_phiphi (..., P) in d^2/s at those angles.
+    half_width : float
+        Half-width of the fitting window around the sampled minimum, in degrees.
+
+    Returns
+    -------
+    numpy.ndarray
+        phi_min (...) in degrees, in (-90, 90]; NaN where D has NaN or the parabola opens downward.
     """
     phi = np.asarray(phi_deg, dtype=np.float64)
     D = np.asarray(D, dtype=np.float64)
@@ -93,10 +141,23 @@ def _circ_ci(samples_deg, center_deg, ci):
 
 
 def angles_table(diff: pd.DataFrame, phis=PHI_GRID, samples: np.ndarray | None = None, ci: float = 0.95) -> pd.DataFrame:
-    """D_phiphi per (bin, phi): r_lo, r_hi, n, phi_deg, D_phiphi (d^2/s), D_phiphi_lo, D_phiphi_hi.
+    """D_phiphi per (bin, phi) with bootstrap CIs.
 
-    diff: a diffusivity table (D_rr, D_tt, D_rt per bin); samples: (n_boot, n_bins, 3) bootstrap tensors
-    for the CIs (NaN without).
+    Parameters
+    ----------
+    diff : pandas.DataFrame
+        A diffusivity table: r_lo, r_hi (d), n and D_rr, D_tt, D_rt (d^2/s) per bin.
+    phis : array_like
+        Angles in degrees from r-hat toward theta-hat (default every 5 deg from -90 to 90).
+    samples : numpy.ndarray, optional
+        Bootstrap tensors (n_boot, n_bins, 3) in d^2/s for the CIs; without them the CIs are NaN.
+    ci : float
+        Confidence level of the percentile CIs (0.95 = 95%).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (bin, phi): r_lo, r_hi (d), n, phi_deg (deg), D_phiphi, D_phiphi_lo, D_phiphi_hi (d^2/s).
     """
     phis = np.asarray(phis, dtype=np.float64)
     D = d_phiphi(diff["D_rr"], diff["D_tt"], diff["D_rt"], phis)  # (bins, P)
@@ -112,8 +173,27 @@ def angles_table(diff: pd.DataFrame, phis=PHI_GRID, samples: np.ndarray | None =
 
 def phi_min_table(diff: pd.DataFrame, samples: np.ndarray | None = None, phis=PHI_GRID, half_width: float = 30.0,
                   ci: float = 0.95) -> pd.DataFrame:
-    """phi_min per bin (deg): r_lo, r_hi, n, phi_min_deg (parabola, the paper's), phi_min_lo, phi_min_hi,
-    phi_min_exact_deg (tensor) and its CI phi_min_exact_lo/hi, anisotropy (D_max - D_min)/(D_max + D_min).
+    """phi_min per bin, the paper's (parabola) and the exact (tensor) one, with bootstrap CIs and the anisotropy.
+
+    Parameters
+    ----------
+    diff : pandas.DataFrame
+        A diffusivity table: r_lo, r_hi (d), n and D_rr, D_tt, D_rt (d^2/s) per bin.
+    samples : numpy.ndarray, optional
+        Bootstrap tensors (n_boot, n_bins, 3) in d^2/s for the CIs; without them the CIs are NaN.
+    phis : array_like
+        Angles in degrees at which D_phiphi is sampled for the parabola fit.
+    half_width : float
+        Half-width of the parabola's fitting window, in degrees.
+    ci : float
+        Confidence level of the percentile CIs (0.95 = 95%).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per bin: r_lo, r_hi (d), n, phi_min_deg, phi_min_lo, phi_min_hi (parabola, deg), phi_min_exact_deg,
+        phi_min_exact_lo, phi_min_exact_hi (tensor, deg), D_min, D_max (tensor eigenvalues, d^2/s) and anisotropy
+        (D_max - D_min)/(D_max + D_min) (dimensionless).
     """
     phis = np.asarray(phis, dtype=np.float64)
     Drr, Dtt, Drt = (diff[c].to_numpy(np.float64) for c in ("D_rr", "D_tt", "D_rt"))

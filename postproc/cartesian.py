@@ -47,7 +47,24 @@ def _centred(x, y, center, d):
 
 
 def radial_range(x, y, *, center, wheel_radius, diameter) -> tuple:
-    """(min, max) of r = R - R_i in d over the finite positions x, y: the r of _build, to the bit."""
+    """(min, max) of r = R - R_i over the finite positions, computed exactly as the trajectory readers do.
+
+    Parameters
+    ----------
+    x, y : array_like
+        Cartesian positions in the trajectory's length unit.
+    center : sequence of float
+        The wheel centre (x, y) in the trajectory's length unit.
+    wheel_radius : float
+        R_i in the trajectory's length unit.
+    diameter : float
+        The mean grain diameter d in the trajectory's length unit.
+
+    Returns
+    -------
+    tuple of float
+        (r_min, r_max) in d; (NaN, NaN) when no position is finite.
+    """
     d = float(diameter)
     dx, dy = _centred(x, y, center, d)
     R = np.hypot(dx, dy)
@@ -57,8 +74,26 @@ def radial_range(x, y, *, center, wheel_radius, diameter) -> tuple:
 
 
 def check_finite_positions(x, y, ids, path, steps=None):
-    """Raise ValueError naming the first frame (and its timestep) and grains whose position is NaN or
-    infinite: in a DEM trajectory that is a blown-up integration or a corrupt file, never a gap."""
+    """Raise ValueError naming the first frame (and its timestep) and the grains whose position is NaN or infinite.
+
+    In a DEM trajectory that is a blown-up integration or a corrupt file, never a gap.
+
+    Parameters
+    ----------
+    x, y : numpy.ndarray
+        Positions (n_frames, n_atoms), any length unit.
+    ids : array_like
+        Atom ids (n_atoms,).
+    path : str or Path
+        The trajectory file, named in the message.
+    steps : array_like, optional
+        Timestep of each frame (n_frames,), named in the message when given.
+
+    Raises
+    ------
+    ValueError
+        When any position is not finite.
+    """
     bad = ~(np.isfinite(x) & np.isfinite(y))
     if not bad.any():
         return

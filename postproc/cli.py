@@ -9,6 +9,13 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The `couette` argument parser with every sub-command (render, run, plan, analyze, model, aggregate, ...).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser; each sub-command sets `func`, called with the parsed arguments.
+    """
     parser = argparse.ArgumentParser(prog="couette", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     from inputs import cli as scene_cli
@@ -27,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """`couette`: parse argv, run the sub-command and return its exit status (2 on bad input or a failed run)."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

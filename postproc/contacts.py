@@ -29,8 +29,15 @@ CONTACT_COLUMNS = ["block", "step", "t", "id_i", "id_j", "type_i", "type_j", "wa
 class ContactDump:
     """The raw blocks of a contact dump: one row per touching pair per dump step.
 
-    entries: DataFrame with ENTRY_COLUMNS plus ``block`` (0-based block number) and ``step``
-    (production timestep); steps: (n_blocks,) timesteps in file order; lengths in d.
+    Parameters
+    ----------
+    entries : pandas.DataFrame
+        ENTRY_COLUMNS (dist, dx, dy in the dump's length unit, or d once load_run_contacts has scaled them; fx, fy in
+        the simulation's force unit) plus block (0-based block number) and step (production timestep).
+    steps : numpy.ndarray
+        (n_blocks,) timesteps in file order.
+    meta : dict
+        Provenance (source: the file's absolute path).
     """
 
     entries: pd.DataFrame
@@ -39,16 +46,32 @@ class ContactDump:
 
     @property
     def n_blocks(self) -> int:
+        """Number of dump blocks (snapshots) in the file."""
         return len(self.steps)
 
 
 def read_contacts(path: str) -> ContactDump:
-    """Parse a LAMMPS ``dump local`` contact file (see module docstring) into a ContactDump.
+    """Parse a LAMMPS ``dump local`` contact file (see the module docstring) into a ContactDump.
 
-    One pandas C-parser pass over the whole file ("ITEM:" lines skipped as comments; the one-value
-    lines are the step and entry count of each block, the two-value lines the box), so memory stays
-    at the size of the table. Raises ValueError when the file is not a dump local with the 8 expected
-    columns or a block's count does not match its entries.
+    One pandas C-parser pass over the whole file ("ITEM:" lines skipped as comments; the one-value lines are the
+    step and entry count of each block, the two-value lines the box), so memory stays at the size of the table.
+
+    Parameters
+    ----------
+    path : str
+        The contact dump file.
+
+    Returns
+    -------
+    ContactDump
+        Its entries, lengths and forces as in the file.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the file does not exist.
+    ValueError
+        When the file is not a dump local with the 8 expected columns or a block's count does not match its entries.
     """
     if not os.path.exists(path):
         raise FileNotFoundError(f"contacts: no such file {path}")
@@ -90,15 +113,46 @@ def read_contacts(path: str) -> ContactDump:
 def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.ndarray, radius: np.ndarray,
                   types: np.ndarray, *, center=(0.0, 0.0), wheel_radius: float, sense: int = 1,
                   wall_types=(3, 4), times: np.ndarray | None = None) -> pd.DataFrame:
-    """Every contact with its geometry in the cell's polar frame (CONTACT_COLUMNS), lengths in d.
+    """Every contact with its geometry in the cell's polar frame (CONTACT_COLUMNS).
 
-    x, y: (n_blocks, n_atoms) positions (d) of all atoms at each block's step; atom_ids, radius (d),
-    types: (n_atoms,). Contact point: x_i - a_i n with n = (dx, dy)/dist (from j to i).
-    r: contact point's distance from the wheel surface (d); theta: its lab angle times sense (rad);
-    nx, ny: the lab-frame unit normal (from j to i); n_r, n_t: its components along r-hat and theta-hat (theta-hat along the wheel's motion);
-    phi_deg: axial normal angle from r-hat toward theta-hat in (-90, 90]; f = |(fx, fy)|;
-    fn = f . n (> 0 compressive); strong: f > the block's mean f over grain-grain contacts.
-    times: (n_blocks,) paper s (NaN when not given).
+    The contact point is x_i - a_i n with n = (dx, dy)/dist (from j to i). In the result: r is the contact point's
+    distance from the wheel surface (d); theta its lab angle times sense (rad); nx, ny the lab-frame unit normal;
+    n_r, n_t its components along r-hat and theta-hat (theta-hat along the wheel's motion); phi_deg the axial normal
+    angle in degrees from r-hat toward theta-hat, in (-90, 90]; f = |(fx, fy)| and fn = f . n (> 0 compressive) in
+    the simulation's force unit; strong: f > the block's mean f over grain-grain contacts; t the block's time (s).
+
+    Parameters
+    ----------
+    dump : ContactDump
+        The contacts, dist, dx, dy in d.
+    x, y : numpy.ndarray
+        (n_blocks, n_atoms) positions of all atoms at each block's step, in d.
+    atom_ids : numpy.ndarray
+        (n_atoms,) atom ids, matching the columns of x, y.
+    radius : numpy.ndarray
+        (n_atoms,) radii in d.
+    types : numpy.ndarray
+        (n_atoms,) atom types.
+    center : sequence of float
+        The wheel centre (x, y) in d.
+    wheel_radius : float
+        R_i in d.
+    sense : int
+        +1 if the wheel turns counter-clockwise, -1 if clockwise.
+    wall_types : sequence of int
+        Atom types of the walls' teeth; a contact touching one is flagged wall.
+    times : numpy.ndarray, optional
+        (n_blocks,) block times in s (NaN when not given).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per contact, columns CONTACT_COLUMNS.
+
+    Raises
+    ------
+    ValueError
+        When sense is not +-1, the position arrays do not match the blocks, or a contact id is not among atom_ids.
     """
     if sense not in (1, -1):
         raise ValueError(f"sense must be +1 (counter-clockwise) or -1 (clockwise), got {sense}")
@@ -147,10 +201,34 @@ def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.
 
 @dataclass
 class RunContacts:
-    """A run's contacts with geometry (``table``, CONTACT_COLUMNS) and the atoms' state at each block.
+    """A run's contacts with geometry and the atoms' state at each block.
 
-    x, y: (n_blocks, n_atoms) positions in d; ids, radius (d), types per atom; times: paper s per block;
-    center (d), wheel_radius (d), sense, wall_types: the run's geometry.
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The contacts, CONTACT_COLUMNS (see contact_table).
+    x, y : numpy.ndarray
+        (n_blocks, n_atoms) positions in d.
+    ids : numpy.ndarray
+        (n_atoms,) atom ids.
+    radius : numpy.ndarray
+        (n_atoms,) radii in d.
+    types : numpy.ndarray
+        (n_atoms,) atom types.
+    times : numpy.ndarray
+        (n_blocks,) block times in s.
+    center : tuple
+        The wheel centre (x, y) in d.
+    wheel_radius : float
+        R_i in d.
+    sense : int
+        +1 if the wheel turns counter-clockwise, -1 if clockwise.
+    wall_types : tuple
+        Atom types of the walls' teeth.
+    flow_types : tuple
+        Atom types of the flowing grains.
+    meta : dict
+        Provenance: config, contacts file, frames.
     """
 
     table: pd.DataFrame
@@ -169,7 +247,18 @@ class RunContacts:
 
 
 def load_config(path: str) -> dict:
-    """A run.yaml as a dict, `trajectory`/`topology`/`contacts` made absolute (contacts defaults to contacts.dump beside it)."""
+    """A run.yaml as a dict, with trajectory, topology and contacts paths made absolute.
+
+    Parameters
+    ----------
+    path : str
+        The run.yaml file.
+
+    Returns
+    -------
+    dict
+        The run's configuration; contacts defaults to contacts.dump beside the file.
+    """
     from .io import load_run_config
 
     cfg = load_run_config(path)
@@ -178,7 +267,26 @@ def load_config(path: str) -> dict:
 
 
 def resolve_run(path: str, config: str | None = None) -> dict:
-    """Config dict for a run dir or a contacts file: run.yaml found next to it unless `config` is given."""
+    """Configuration of a run directory or of a contacts file, from the run.yaml next to it unless `config` is given.
+
+    Parameters
+    ----------
+    path : str
+        A run directory, or a contact dump file.
+    config : str, optional
+        A run.yaml to use instead.
+
+    Returns
+    -------
+    dict
+        The run's configuration (center, wheel_radius, diameter in the trajectory's length unit; frame_dt in s;
+        frame_every in timesteps; trajectory, topology and contacts paths).
+
+    Raises
+    ------
+    ValueError
+        When run.yaml lacks a key needed to place contacts in the cell.
+    """
     if os.path.isdir(path):
         cfg = load_config(config or str(RunDir(path).run_file))
         cfg["contacts"] = str(RunDir(path).contacts) if config is None else cfg["contacts"]
@@ -192,11 +300,26 @@ def resolve_run(path: str, config: str | None = None) -> dict:
 
 
 def load_run_contacts(path: str, config: str | None = None) -> RunContacts:
-    """Read a run's contact dump and the matching DCD frames -> RunContacts (lengths in d, times paper s).
+    """Read a run's contact dump and the matching DCD frames into a RunContacts (lengths in d, times in s).
 
-    path: a run directory (contacts.dump, run.yaml, traj.dcd, system.data) or a contacts file (its
-    run.yaml next to it unless `config`). Block step s is DCD frame s / frame_every; blocks whose frame
-    is not in the trajectory raise ValueError.
+    Block step s is DCD frame s / frame_every.
+
+    Parameters
+    ----------
+    path : str
+        A run directory (contacts.dump, run.yaml, traj.dcd, system.data) or a contacts file.
+    config : str, optional
+        The run.yaml to use instead of the one next to path.
+
+    Returns
+    -------
+    RunContacts
+        The contacts with geometry (forces in the simulation's force unit) and the atoms at each block.
+
+    Raises
+    ------
+    ValueError
+        When a contact step is not a multiple of frame_every or its frame is not in the trajectory.
     """
     import warnings
 

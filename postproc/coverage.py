@@ -32,10 +32,28 @@ TRUE_D = synthetic.tensor_from_axes(0.02, 0.05, 30.0)  # D_min along 30 deg: D_r
 
 
 def expected_factor(method: str, window, ou_tau: float | None, frame_dt: float) -> float:
-    """E[estimate] / D for a uniform tensor D: 1 for white steps; for the AR(1) (discretised OU) velocities of
-    synthetic.random_walk, the exact expectation of the estimator over `window` (s): the Green-Kubo
-    running integral D(K)/D = (dt/tau)(1/2 + a(1 - a^K)/(1 - a)) averaged over the window's lags, or
-    half the OLS slope of MSD(n)/D = (dt^2/tau)(n + 2 sum_{m<n} (n - m) a^m) over the window (a = exp(-dt/tau))."""
+    """E[estimate] / D of a diffusivity estimator for a uniform tensor D on synthetic.random_walk's steps.
+
+    1 for white steps. For the AR(1) (discretised Ornstein-Uhlenbeck) velocities, the exact expectation over the
+    window: the Green-Kubo running integral D(K)/D = (dt/tau)(1/2 + a(1 - a^K)/(1 - a)) averaged over the window's
+    lags, or half the OLS slope of MSD(n)/D = (dt^2/tau)(n + 2 sum_{m<n} (n - m) a^m) over it (a = exp(-dt/tau)).
+
+    Parameters
+    ----------
+    method : str
+        "gk" (Green-Kubo running integral); anything else is the MSD slope.
+    window : sequence of two floats
+        (T0, T1) lag window of the estimator, in s.
+    ou_tau : float or None
+        Velocity correlation time of the OU walk in s; None for white steps.
+    frame_dt : float
+        Time between frames, in s.
+
+    Returns
+    -------
+    float
+        The expected estimate divided by the true D (dimensionless).
+    """
     if ou_tau is None:
         return 1.0
     dt, a = frame_dt, np.exp(-frame_dt / ou_tau)
@@ -52,10 +70,41 @@ def expected_factor(method: str, window, ou_tau: float | None, frame_dt: float) 
 def trial(seed: int, ou_tau: float | None = None, n_grains: int = 5000, n_frames: int = 481, frame_dt: float = 0.5,
           D=TRUE_D, gk_windows=((5.0, 30.0), (20.0, 60.0), (85.0, 185.0)), fit_window=(5.0, 30.0),
           r_range=(-10.0, 26.0), r_window=(2.0, 14.0), n_boot: int = 200) -> pd.DataFrame:
-    """Estimates of one synthetic trajectory: rows (method, window, quantity, bin) with est, lo, hi, truth.
+    """Estimates of one synthetic trajectory with a known uniform tensor, with CIs and the expected value.
 
-    method "msd" (slopes over fit_window), "gk" (one row set per window in gk_windows), "phi_min"
-    (exact tensor angle from the MSD tensor). Only bins inside r_window (d) are kept.
+    Methods: "msd" (slopes over fit_window), "gk" (one row set per window in gk_windows), "phi_min" (exact tensor
+    angle from the MSD tensor).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the walk, the grain groups and the bootstrap.
+    ou_tau : float, optional
+        Velocity correlation time of an OU walk, in s; None for white steps.
+    n_grains : int
+        Number of walkers.
+    n_frames : int
+        Number of frames.
+    frame_dt : float
+        Time between frames, in s.
+    D : array_like
+        The true 2x2 diffusion tensor (rr, rt; rt, tt) in d^2/s.
+    gk_windows : sequence of (float, float)
+        Green-Kubo plateau windows, in s.
+    fit_window : sequence of two floats
+        MSD-slope fit window, in s.
+    r_range : sequence of two floats
+        Range of the walkers' initial r, in d.
+    r_window : sequence of two floats
+        Only bins inside it (d) are kept.
+    n_boot : int
+        Bootstrap resamples per CI.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (method, window, quantity, bin): seed, method, window ("T0-T1" in s), quantity (D_rr, D_tt, D_rt
+        or phi_min_exact), bin, est, lo, hi, truth (D in d^2/s, phi in degrees).
     """
     D = np.asarray(D, dtype=np.float64)
     tr = synthetic.random_walk(n_grains=n_grains, n_frames=n_frames, frame_dt=frame_dt, D=D, r_range=r_range,
@@ -94,8 +143,20 @@ def trial(seed: int, ou_tau: float | None = None, n_grains: int = 5000, n_frames
 
 
 def summarise(trials: pd.DataFrame) -> pd.DataFrame:
-    """Per (method, window, quantity): n_trials, truth, mean (of per-trial bin means), se, z = (mean - truth)/se,
-    coverage (fraction of (trial, bin) CIs holding the truth), n_ci."""
+    """Pool trials per (method, window, quantity): bias and CI coverage.
+
+    Parameters
+    ----------
+    trials : pandas.DataFrame
+        Rows of `trial`, several seeds concatenated.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (method, window, quantity): n_trials, truth, mean (of the per-trial bin means), se (its standard
+        error), z = (mean - truth)/se, coverage (fraction of (trial, bin) CIs holding the truth), n_ci (finite CIs).
+        truth, mean and se in d^2/s for D, degrees for phi_min.
+    """
     out = []
     for key, g in trials.groupby(["method", "window", "quantity"], sort=False):
         per = g.groupby("seed")["est"].mean()

@@ -18,6 +18,23 @@ DIFF_COLUMNS = ["r_lo", "r_hi", "n", "shear_rate", "D_rr", "D_tt", "D_rt",
 
 
 def check_fit_window(fit_window) -> tuple:
+    """Validate an MSD-slope fit window.
+
+    Parameters
+    ----------
+    fit_window : sequence of two floats
+        (T0, T1), lag times in s.
+
+    Returns
+    -------
+    tuple of float
+        (T0, T1) in s.
+
+    Raises
+    ------
+    ValueError
+        Unless 0 <= T0 < T1.
+    """
     t0, t1 = (float(x) for x in fit_window)
     if not (0 <= t0 < t1):
         raise ValueError(f"fit_window must satisfy 0 <= T0 < T1 (s), got {fit_window}")
@@ -25,7 +42,20 @@ def check_fit_window(fit_window) -> tuple:
 
 
 def masked_slope(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """OLS slope of y (..., L) against t (L,) over finite entries; NaN with fewer than 2 points."""
+    """OLS slope (with intercept) of y against t over the finite entries of y.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Abscissae (L,), e.g. lag times in s.
+    y : numpy.ndarray
+        Ordinates (..., L), e.g. MSDs in d^2; NaN entries are left out.
+
+    Returns
+    -------
+    numpy.ndarray
+        Slopes (...) in y's unit per t's unit (d^2/s for an MSD); NaN with fewer than 2 finite points.
+    """
     m = np.isfinite(y)
     w = m.astype(np.float64)
     n = w.sum(-1)
@@ -47,11 +77,31 @@ def _window(t, fit_window):
 
 def diffusivity_from_msd(msd: pd.DataFrame, fit_window=(5.0, 30.0), profile: pd.DataFrame | None = None,
                          min_grains: int = 3) -> pd.DataFrame:
-    """D_rr, D_tt, D_rt (d^2/s) per bin from a tidy MSD table (msd.csv: r_lo, r_hi, n, t, msd_rr, msd_tt, msd_rt).
+    """D_rr, D_tt, D_rt (d^2/s) per bin from a tidy MSD table: half the OLS slope over fit_window.
 
-    Half the OLS slope over fit_window (s). CIs (*_lo, *_hi) are NaN here (no per-grain data; see
-    diffusivity_bootstrap). shear_rate comes from `profile` (matched on r_lo) when given, else NaN.
-    alpha_rr, alpha_tt: log-log MSD exponents over the same window. Bins with n < min_grains are NaN.
+    The CIs (*_lo, *_hi) are NaN here (no per-grain data; see diffusivity_bootstrap).
+
+    Parameters
+    ----------
+    msd : pandas.DataFrame
+        An MSD table (msd.csv): r_lo, r_hi (d), n, t (s), msd_rr, msd_tt, msd_rt (d^2).
+    fit_window : sequence of two floats
+        (T0, T1) lag window of the fit, in s.
+    profile : pandas.DataFrame, optional
+        A velocity profile with r_lo (d) and shear_rate (1/s), matched on r_lo; shear_rate is NaN without it.
+    min_grains : int
+        Bins with fewer grains (n) get NaN diffusivities.
+
+    Returns
+    -------
+    pandas.DataFrame
+        DIFF_COLUMNS (r_lo, r_hi in d, n, shear_rate in 1/s, D_* and their CIs in d^2/s) plus n_lags and alpha_rr,
+        alpha_tt (dimensionless log-log MSD exponents over the same window).
+
+    Raises
+    ------
+    ValueError
+        When the table lacks one of the required columns.
     """
     need = {"r_lo", "r_hi", "t", "msd_rr", "msd_tt", "msd_rt"}
     if missing := need - set(msd.columns):
@@ -93,10 +143,31 @@ def _tensor_from_moments(res: MSDResult, mom: dict, fit_window) -> np.ndarray:
 
 
 def bootstrap_tensors(res: MSDResult, fit_window=(5.0, 30.0), n_boot: int = 200, seed: int = 0) -> np.ndarray:
-    """Bootstrap over grains: (n_boot, n_bins, 3) tensors (d^2/s) from resampling the random grain groups.
+    """Bootstrap over grains: diffusion tensors from resampling the random grain groups with replacement.
 
-    Each resample draws the groups with replacement (multinomial weights) and refits the slopes.
-    Bins present in fewer than 2 groups give NaN.
+    Each resample draws the groups with multinomial weights and refits the slopes. Bins present in fewer than 2
+    groups give NaN.
+
+    Parameters
+    ----------
+    res : MSDResult
+        MSD sums with per-group sums (compute_msd).
+    fit_window : sequence of two floats
+        (T0, T1) lag window of the fit, in s.
+    n_boot : int
+        Number of resamples.
+    seed : int
+        Seed of the resampling's random generator.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_boot, n_bins, 3) D_rr, D_tt, D_rt in d^2/s.
+
+    Raises
+    ------
+    ValueError
+        When the fit window ends beyond the lags kept per group (keep_lag).
     """
     G = res.group_sums.shape[0]
     L = res.group_sums.shape[-1]
@@ -118,13 +189,39 @@ def bootstrap_tensors(res: MSDResult, fit_window=(5.0, 30.0), n_boot: int = 200,
 
 
 def resample_sums(weights: np.ndarray, group_sums: np.ndarray) -> np.ndarray:
-    """Bootstrap sums: weights (n_boot, G) times group_sums (G, ...) -> (n_boot, ...), one BLAS product."""
+    """Bootstrap sums: the weighted sum of the group sums for each resample, one BLAS product.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        (n_boot, G) multiplicity of each group in each resample.
+    group_sums : numpy.ndarray
+        (G, ...) per-group sums (any units).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_boot, ...) resampled sums, in the units of group_sums.
+    """
     G = group_sums.shape[0]
     return (weights @ group_sums.reshape(G, -1)).reshape((weights.shape[0],) + group_sums.shape[1:])
 
 
 def nan_quantiles(samples: np.ndarray, qs) -> list:
-    """Quantiles (linear interpolation) along axis 0 ignoring NaN; NaN where fewer than 2 finite samples."""
+    """Quantiles (linear interpolation) along axis 0, ignoring NaN.
+
+    Parameters
+    ----------
+    samples : numpy.ndarray
+        (n_samples, ...) values, any units.
+    qs : sequence of float
+        Quantile levels in [0, 1].
+
+    Returns
+    -------
+    list of numpy.ndarray
+        One array (...) per level, in the units of samples; NaN where fewer than 2 samples are finite.
+    """
     x = np.sort(samples, axis=0)  # NaN sort last
     n = np.isfinite(x).sum(0)
     out = []
@@ -148,10 +245,32 @@ def _ci(samples: np.ndarray, ci: float):
 def diffusivity_table(res: MSDResult, fit_window=(5.0, 30.0), profile: pd.DataFrame | None = None,
                       n_boot: int = 200, seed: int = 0, ci: float = 0.95, min_grains: int = 3,
                       samples: np.ndarray | None = None) -> pd.DataFrame:
-    """Diffusivity table (DIFF_COLUMNS + alpha_rr, alpha_tt, n_lags) with bootstrap-over-grains CIs (level ci).
+    """Diffusivity table per bin from an MSDResult, with bootstrap-over-grains percentile CIs.
 
-    D in d^2/s from the MSDResult's full sums; *_lo/*_hi the bootstrap percentiles; bins with
-    n < min_grains are NaN (with their n).
+    Parameters
+    ----------
+    res : MSDResult
+        MSD sums (compute_msd); D comes from the full sums.
+    fit_window : sequence of two floats
+        (T0, T1) lag window of the fit, in s.
+    profile : pandas.DataFrame, optional
+        Velocity profile supplying shear_rate (1/s) per bin.
+    n_boot : int
+        Number of bootstrap resamples (when samples is not given).
+    seed : int
+        Seed of the bootstrap.
+    ci : float
+        Confidence level of the CIs (0.95 = 95%).
+    min_grains : int
+        Bins with fewer grains get NaN diffusivities and exponents (with their n).
+    samples : numpy.ndarray, optional
+        Precomputed bootstrap tensors (n_boot, n_bins, 3) in d^2/s (from bootstrap_tensors).
+
+    Returns
+    -------
+    pandas.DataFrame
+        DIFF_COLUMNS (D and *_lo/*_hi in d^2/s, shear_rate in 1/s, r in d) plus alpha_rr, alpha_tt, n_lags and the
+        columns of add_shear_ratios.
     """
     tab = diffusivity_from_msd(res.table(), fit_window, profile, min_grains=1)
     if samples is None:
@@ -168,9 +287,23 @@ def diffusivity_table(res: MSDResult, fit_window=(5.0, 30.0), profile: pd.DataFr
 
 
 def add_shear_ratios(tab: pd.DataFrame, min_rel_shear: float = 1e-3) -> pd.DataFrame:
-    """Columns D_rr_per_shear, D_tt_per_shear (d^2): D / shear_rate per bin, and shear_note saying why
-    they are NaN where undefined: no shear rate (NaN), a shear rate <= 0, or one below min_rel_shear
-    times the largest in the table (a zero-shear bin, where D/shear_rate means nothing)."""
+    """Add D_rr_per_shear, D_tt_per_shear (d^2) = D / shear_rate per bin, and shear_note saying why they are NaN.
+
+    They are NaN where there is no shear rate (NaN), a shear rate <= 0, or one below min_rel_shear times the largest
+    in the table (a zero-shear bin, where D/shear_rate means nothing). The table is modified in place.
+
+    Parameters
+    ----------
+    tab : pandas.DataFrame
+        A diffusivity table with shear_rate (1/s) and D_rr, D_tt (d^2/s).
+    min_rel_shear : float
+        Smallest shear rate, as a fraction of the table's largest, for which the ratio is defined.
+
+    Returns
+    -------
+    pandas.DataFrame
+        `tab` with the three columns added.
+    """
     g = tab["shear_rate"].to_numpy(np.float64)
     gmax = np.nanmax(g) if np.isfinite(g).any() else np.nan
     note = np.where(~np.isfinite(g), "no shear rate measured in this bin",
@@ -187,7 +320,34 @@ def add_shear_ratios(tab: pd.DataFrame, min_rel_shear: float = 1e-3) -> pd.DataF
 def diffusivity_bootstrap(tracks: Tracks, fit_window=(5.0, 30.0), bin_width: float = 1.0,
                           flow_removal: str = "current", n_boot: int = 200, seed: int = 0, ci: float = 0.95,
                           profile: pd.DataFrame | None = None, **msd_kw) -> pd.DataFrame:
-    """D tensor per bin (d^2/s) with bootstrap-over-grains CIs, straight from Tracks (see diffusivity_table)."""
+    """D tensor per bin with bootstrap-over-grains CIs, straight from Tracks (see diffusivity_table).
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, times in s).
+    fit_window : sequence of two floats
+        (T0, T1) lag window of the MSD fit, in s.
+    bin_width : float
+        Width of the radial bins, in d.
+    flow_removal : str
+        How the mean flow is removed before the MSD ("current" or "initial", see compute_msd).
+    n_boot : int
+        Number of bootstrap resamples.
+    seed : int
+        Seed of the grain groups and the bootstrap.
+    ci : float
+        Confidence level of the CIs (0.95 = 95%).
+    profile : pandas.DataFrame, optional
+        Velocity profile on the same bins (computed from tracks when not given).
+    **msd_kw : dict
+        Further keyword arguments of compute_msd.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table of diffusivity_table (D in d^2/s, r in d, shear_rate in 1/s).
+    """
     from .profile import bin_edges, velocity_profile
 
     edges = bin_edges(tracks.r, bin_width)
@@ -202,9 +362,22 @@ def diffusivity_bootstrap(tracks: Tracks, fit_window=(5.0, 30.0), bin_width: flo
 def fit_shear_scaling(diff: pd.DataFrame, r_min: float = 2.0, shear_col: str = "shear_rate") -> pd.DataFrame:
     """D = k * shear_rate through the origin, per component (paper: D_tt = 0.223, D_rr = 0.108 d^2 * shear rate).
 
-    Uses bins with r_lo >= r_min (d), finite D and shear_rate > 0. k (d^2) is the least-squares slope
-    sum(D g)/sum(g^2); ratio_mean / ratio_median are the mean / median of D/shear_rate (d^2).
-    One row per component: component, k, k_err (standard error), ratio_mean, ratio_median, n_bins.
+    Uses bins with r_lo >= r_min, finite D and shear_rate > 0; k is the least-squares slope sum(D g)/sum(g^2).
+
+    Parameters
+    ----------
+    diff : pandas.DataFrame
+        A diffusivity table: r_lo (d), D_rr, D_tt, D_rt (d^2/s) and the shear-rate column (1/s).
+    r_min : float
+        Smallest r_lo used, in d.
+    shear_col : str
+        Name of the shear-rate column.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per component (rr, tt, rt): component, k (d^2), k_err (d^2, standard error), ratio_mean,
+        ratio_median (mean / median of D/shear_rate, d^2), n_bins.
     """
     rows = []
     g_all = diff[shear_col].to_numpy(np.float64)

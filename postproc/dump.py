@@ -37,10 +37,42 @@ def _coord_cols(cols):
 
 def read_dump(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, sense=1, types=None,
               engine: str = "fast") -> Tracks:
-    """LAMMPS/LIGGGHTS `dump custom` text -> Tracks; atoms sorted by id, filtered by `types`.
+    """LAMMPS/LIGGGHTS `dump custom` text trajectory to Tracks; atoms sorted by id, filtered by `types`.
 
-    Coordinates are the dump's own (box lower corner not subtracted). The atom count must be constant
-    and timesteps evenly spaced (frame_dt is their spacing on the paper clock).
+    Coordinates are the dump's own (box lower corner not subtracted). The atom count must be constant and the
+    timesteps evenly spaced (frame_dt is their spacing on the paper clock).
+
+    Parameters
+    ----------
+    path : str
+        The dump file.
+    center : sequence of float
+        The wheel centre (x, y) in the dump's length unit.
+    wheel_radius : float
+        R_i in the dump's length unit.
+    frame_dt : float
+        Time between frames, in s.
+    diameter : float
+        The mean grain diameter d in the dump's length unit.
+    sense : int
+        +1 if the wheel turns counter-clockwise, -1 if clockwise.
+    types : sequence, optional
+        Atom types to keep (default all).
+    engine : str
+        "fast" (pyarrow or pandas' C parser) or "mdanalysis" (MDAnalysis's LAMMPSDUMP reader).
+
+    Returns
+    -------
+    Tracks
+        The grains in the cell's polar frame (r in d from the wheel surface, theta in rad, frame_dt in s).
+
+    Raises
+    ------
+    FileNotFoundError
+        When the file does not exist.
+    ValueError
+        When the file is not a dump with coordinate columns, the engine is unknown, the timesteps are uneven, a
+        position is not finite, or no atom has one of `types`.
     """
     if not os.path.exists(path):
         raise FileNotFoundError(f"trajectory: no such file {path}")

@@ -37,7 +37,23 @@ def _profile(tracks, profile):
 
 
 def fluctuating_coordinates(tracks: Tracks, profile: pd.DataFrame | None = None, flow_removal: str = "current"):
-    """r (d), s (d, flow-removed arc length), theta (rad) and valid, frames x grains (postproc.msd)."""
+    """Each grain's r, flow-removed arc length s and theta, frames x grains (postproc.msd.polar_coordinates).
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, times in s).
+    profile : pandas.DataFrame, optional
+        Velocity profile used to remove the mean flow (computed from tracks when needed and not given).
+    flow_removal : str
+        "current" (the flow at the grain's current r, step by step) or "initial" (see postproc.msd).
+
+    Returns
+    -------
+    dict
+        r (d), s (d, arc length along theta-hat with the mean flow removed), theta (rad, NaN set to 0) and valid
+        (bool), each (n_frames, n_grains).
+    """
     from .msd import polar_coordinates
 
     pc = polar_coordinates(tracks, _profile(tracks, profile) if flow_removal == "current" else profile, flow_removal)
@@ -50,9 +66,34 @@ def fluctuating_coordinates(tracks: Tracks, profile: pd.DataFrame | None = None,
 
 def window_displacements(tracks: Tracks, window_s: float, profile: pd.DataFrame | None = None,
                          r_range=None, flow_removal: str = "current", coords: dict | None = None) -> pd.DataFrame:
-    """Displacements over non-overlapping windows of window_s seconds: columns grain, t0, r0, dr, ds, d (d).
+    """Displacements over non-overlapping windows of window_s seconds, with the mean flow removed.
 
-    r_range: (lo, hi) d of the window's starting r (default all). Windows with either end missing are dropped.
+    Windows with either end missing are dropped.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, times in s).
+    window_s : float
+        Window length in s (rounded to whole frames).
+    profile : pandas.DataFrame, optional
+        Velocity profile for the flow removal (computed when not given).
+    r_range : sequence of two floats, optional
+        (lo, hi) of the window's starting r, in d (default all).
+    flow_removal : str
+        "current" or "initial" (see postproc.msd).
+    coords : dict, optional
+        Precomputed fluctuating_coordinates (then profile and flow_removal are not used).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (grain, window): grain (column index), t0 (s), r0 (d), dr, ds, d = |(dr, ds)| (d).
+
+    Raises
+    ------
+    ValueError
+        When window_s is shorter than a frame or not shorter than the run.
     """
     k = int(round(window_s / tracks.frame_dt))
     if k < 1 or k >= tracks.n_frames:
@@ -110,10 +151,32 @@ def fit_power_law_tail(x, L_min: float | None = None, min_tail: int = 50, n_cand
                        n_boot: int = 200, seed: int = 0) -> dict:
     """Power-law tail fit with goodness of fit and comparison to exponential and gaussian tails (module docstring).
 
-    x: positive samples (d; NaN and <= 0 dropped). L_min: fixed lower cut-off (d) or None to choose it
-    among `n_candidates` quantiles keeping >= min_tail samples. n_boot: bootstrap resamples for the KS p.
-    Returns dict with TAIL_COLUMNS' fit fields (n, n_tail, L_min, alpha, alpha_se, ks_D, ks_p, z_exp,
-    p_exp, z_gauss, p_gauss, lambda_exp, sigma_gauss, power_law, levy).
+    Parameters
+    ----------
+    x : array_like
+        Positive samples, e.g. flight lengths in d (NaN and values <= 0 are dropped).
+    L_min : float, optional
+        Fixed lower cut-off (units of x, d), or None to choose it by the KS distance among n_candidates quantiles.
+    min_tail : int
+        Fewest samples above a candidate L_min.
+    n_candidates : int
+        Number of quantiles tried as L_min.
+    n_boot : int
+        Parametric bootstrap resamples for the KS p-value (0: ks_p is NaN).
+    seed : int
+        Seed of the bootstrap.
+
+    Returns
+    -------
+    dict
+        The fit fields of TAIL_COLUMNS: n, n_tail, L_min (units of x), alpha, alpha_se (dimensionless), ks_D, ks_p,
+        z_exp, p_exp, z_gauss, p_gauss, lambda_exp (1/units of x), sigma_gauss (units of x), power_law, levy (bool);
+        NaN fields and False with too few samples.
+
+    Raises
+    ------
+    ValueError
+        When a given L_min is not > 0.
     """
     x = np.asarray(x, np.float64).ravel()
     x = np.sort(x[np.isfinite(x) & (x > 0)])
@@ -173,9 +236,31 @@ def fit_power_law_tail(x, L_min: float | None = None, min_tail: int = 50, n_cand
 
 def levy_tail_table(tracks: Tracks, windows_s=(1.0, 5.0, 25.0), r_range=(2.5, 6.5), profile=None,
                     n_boot: int = 200, seed: int = 0, min_tail: int = 50) -> pd.DataFrame:
-    """Tail fits (TAIL_COLUMNS) of |dr|, |ds|, |d| over each window length (s) for grains starting in r_range (d).
+    """Tail fits of |dr|, |ds|, |d| over each window length, for grains starting in r_range.
 
     Windows longer than the run are skipped.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, times in s).
+    windows_s : sequence of float
+        Window lengths in s.
+    r_range : sequence of two floats
+        (lo, hi) of the windows' starting r, in d.
+    profile : pandas.DataFrame, optional
+        Velocity profile for the flow removal (computed when not given).
+    n_boot : int
+        Bootstrap resamples for each KS p-value.
+    seed : int
+        Seed of the bootstraps.
+    min_tail : int
+        Fewest samples in a fitted tail.
+
+    Returns
+    -------
+    pandas.DataFrame
+        TAIL_COLUMNS, one row per (window, component r / theta / total); lengths in d, window_s in s.
     """
     coords = fluctuating_coordinates(tracks, profile)
     rows = []
@@ -191,7 +276,18 @@ def levy_tail_table(tracks: Tracks, windows_s=(1.0, 5.0, 25.0), r_range=(2.5, 6.
 
 
 def tangential_displacement(tracks: Tracks) -> np.ndarray:
-    """Raw tangential displacement (arc length, d) from frame 0, frames x grains: cumulative R_mid dtheta."""
+    """Raw tangential displacement from frame 0: the cumulative sum of R_mid dtheta over the steps.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, theta in rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_frames, n_grains) arc length along theta-hat in d (mean flow not removed; invalid steps count 0).
+    """
     from .profile import steps
 
     st = steps(tracks)
@@ -203,13 +299,35 @@ def tangential_displacement(tracks: Tracks) -> np.ndarray:
 
 def levy_trajectories(tracks: Tracks, targets=(2.5, 3.0, 3.5, 4.0, 4.5, 5.5, 6.5), smooth_s: float = 5.0,
                       tolerance: float = 0.25, t_range=None) -> pd.DataFrame:
-    """Fig. 19C data: one grain per target r (d) and its tangential displacement vs time, 5 s running mean.
+    """Fig. 19C data: one grain per target r and its tangential displacement vs time, with a running mean.
 
-    Candidates: grains with no gaps in t_range (s; default the whole run) whose mean r is within
-    `tolerance` d of the target (the nearest grain if none). Among them the one with the largest
-    excess kurtosis of its smoothed 1-frame increments is chosen (flight-like: long flat stretches
-    and jumps), mirroring the paper's choice "to elucidate Lévy-like behaviour".
-    Columns: target_r, grain, id, r_mean, t (s), s (d, raw arc length from the window start), s_smooth (d).
+    Candidates are grains with no gaps in t_range whose mean r is within `tolerance` of the target (the nearest
+    grain if none). Among them the one with the largest excess kurtosis of its smoothed 1-frame increments is chosen
+    (flight-like: long flat stretches and jumps), mirroring the paper's choice "to elucidate Lévy-like behaviour".
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, times in s).
+    targets : sequence of float
+        Target mean r of the grains, in d.
+    smooth_s : float
+        Width of the running mean, in s.
+    tolerance : float
+        Largest distance of a candidate's mean r from the target, in d.
+    t_range : sequence of two floats, optional
+        (t0, t1) time range in s (default the whole run).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns target_r (d), grain (column index), id, r_mean (d), t (s), s (d, raw arc length from the window
+        start), s_smooth (d).
+
+    Raises
+    ------
+    ValueError
+        When smooth_s < 0.
     """
     from scipy.stats import kurtosis
 
@@ -258,11 +376,33 @@ def levy_trajectories(tracks: Tracks, targets=(2.5, 3.0, 3.5, 4.0, 4.5, 5.5, 6.5
 
 def band_trajectories(tracks: Tracks, duration_s: float | None = None, r_max: float = 8.0, t0: float = 0.0,
                       sector_d: float | None = None) -> dict:
-    """Fig. 19A data: unwrapped trajectories x = R_i (theta - theta_ref) (d, along the wheel), y = r (d).
+    """Fig. 19A data: unwrapped trajectories x = R_i (theta - theta_ref) along the wheel and y = r.
 
-    Grains whose starting r < r_max and (if sector_d) whose starting x lies in [0, sector_d) d, followed
-    for duration_s (default the rest of the run) from t0 (s). Returns dict(x, y: frames x selected
-    grains, t (s), grains (indices)).
+    Grains whose starting r < r_max and (if sector_d) whose starting x lies in [0, sector_d), followed for duration_s
+    from t0.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, theta in rad, times in s).
+    duration_s : float, optional
+        How long to follow them, in s (default the rest of the run).
+    r_max : float
+        Largest starting r, in d.
+    t0 : float
+        Start time, in s.
+    sector_d : float, optional
+        Width of the starting sector along the wheel, in d (default all of it).
+
+    Returns
+    -------
+    dict
+        x, y: (frames, selected grains) in d; t: (frames,) in s; grains: the selected column indices.
+
+    Raises
+    ------
+    ValueError
+        When t0 is outside the run.
     """
     f0 = int(round(t0 / tracks.frame_dt))
     if not (0 <= f0 < tracks.n_frames - 1):

@@ -38,7 +38,28 @@ Z2 = 2.0  # the "2 sigma" of every verdict here
 
 @dataclass(frozen=True)
 class Headline:
-    """One headline quantity: its key, the report's numbers.csv row, the paper's value and how to compare."""
+    """One headline quantity: its key, the report's numbers.csv row, the paper's value and how to compare.
+
+    Parameters
+    ----------
+    key : str
+        Short name (the quantity of the per-run table and of fidelity.csv).
+    label : str
+        The `quantity` of the report's numbers.csv row it is read from.
+    paper : float
+        The paper's value in the report's units (1/d, d^2, degrees; for angles the middle of the range).
+    kind : str
+        "relative", "angle" or "sign": how a mean is compared with the paper (module docstring).
+    tolerance : float
+        Allowed deviation: a fraction of the paper's value (relative) or degrees beyond the range (angle); unused
+        for sign.
+    role : str
+        "calibration" (tuned on) or "validation" (never tuned on).
+    paper_text : str
+        The paper's value as the report prints it, with units and figure.
+    paper_range : tuple of float, optional
+        (lo, hi) of the paper's range in degrees, for angle quantities.
+    """
 
     key: str
     label: str            # the `quantity` of the report's numbers.csv row
@@ -76,7 +97,22 @@ FIDELITY_COLUMNS = ("quantity", "paper", "setting", "mean", "error", "n_seeds", 
 
 
 def paper_verdict(h: Headline, mean: float, error: float) -> str:
-    """agrees | outside | undecided | not measured, for one setting's mean and its 1-sigma error."""
+    """The verdict of one setting's mean against the paper: agrees, outside, undecided or not measured.
+
+    Parameters
+    ----------
+    h : Headline
+        The quantity and how to compare it.
+    mean : float
+        The setting's mean over seeds, in the headline's units.
+    error : float
+        Its 1-sigma error, same units (NaN counts as 0).
+
+    Returns
+    -------
+    str
+        "agrees", "outside", "undecided" or "not measured" (mean not finite).
+    """
     if not np.isfinite(mean):
         return "not measured"
     err = error if np.isfinite(error) else 0.0
@@ -113,11 +149,25 @@ def _pool(values: np.ndarray, ses: np.ndarray) -> tuple[float, float]:
 
 
 def summarise(runs: pd.DataFrame, diagnostics: pd.DataFrame | None = None) -> pd.DataFrame:
-    """fidelity.csv's rows from a tidy per-run table.
+    """fidelity.csv's rows from a tidy per-run table: mean over seeds, its error and the verdict per setting.
 
-    runs: columns setting, seed, quantity (a Headline key), value, se (the run's own 1-sigma error, NaN if
-    unknown). diagnostics (optional): columns setting, seed, I_wheel (and any others, averaged per setting).
-    Returns columns FIDELITY_COLUMNS, one row per (setting, headline quantity) present in `runs`.
+    Parameters
+    ----------
+    runs : pandas.DataFrame
+        Columns setting, seed, quantity (a Headline key), value, se (the run's own 1-sigma error, NaN if unknown),
+        values in the headline's units.
+    diagnostics : pandas.DataFrame, optional
+        Columns setting, seed, I_wheel (inertial number at the wheel, dimensionless), averaged per setting.
+
+    Returns
+    -------
+    pandas.DataFrame
+        FIDELITY_COLUMNS, one row per (setting, headline quantity) present in `runs`.
+
+    Raises
+    ------
+    ValueError
+        When `runs` lacks a column or names an unknown quantity.
     """
     missing = set(RUN_COLUMNS) - set(runs.columns)
     if missing:
@@ -139,10 +189,20 @@ def summarise(runs: pd.DataFrame, diagnostics: pd.DataFrame | None = None) -> pd
 
 
 def convergence(summary: pd.DataFrame, legs: dict[str, tuple[str, str]]) -> pd.DataFrame:
-    """Per leg and quantity: the change of the mean from the base setting and whether it is within noise.
+    """Per leg and quantity: the change of the mean from the base setting and whether it is within noise (2 sigma).
 
-    legs: {leg name: (base setting, varied setting)}. Returns columns leg, quantity, base, setting, change,
-    change_err, relative_change, n_seeds_base, n_seeds, verdict ("converged" | "drifts" | "not measured").
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The table of `summarise`.
+    legs : dict
+        {leg name: (base setting, varied setting)}.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns leg, quantity, base, setting, change, change_err (headline units), relative_change (fraction of the
+        base mean), n_seeds_base, n_seeds, verdict ("converged", "drifts" or "not measured").
     """
     rows = []
     idx = summary.set_index(["setting", "quantity"])
@@ -165,7 +225,18 @@ def convergence(summary: pd.DataFrame, legs: dict[str, tuple[str, str]]) -> pd.D
 
 
 def read_table(path) -> pd.DataFrame:
-    """A fidelity CSV written by benchmarks/fidelity.py (its first line, a '#' comment, names the commit)."""
+    """A fidelity CSV written by benchmarks/fidelity.py (its first line, a '#' comment, names the commit).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Its rows (FIDELITY_COLUMNS, or the convergence table's columns).
+    """
     return pd.read_csv(path, comment="#")
 
 
@@ -174,7 +245,22 @@ def _fmt(v: float) -> str:
 
 
 def markdown(summary: pd.DataFrame, conv: pd.DataFrame | None = None, source: str = "") -> str:
-    """The report's "Fidelity" section: every headline per setting beside the paper, then the convergence legs."""
+    """The report's "Fidelity" section: every headline per setting beside the paper, then the convergence legs.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The table of `summarise`.
+    conv : pandas.DataFrame, optional
+        The table of `convergence`.
+    source : str
+        The file the tables were read from, named in the section ("" to omit).
+
+    Returns
+    -------
+    str
+        Markdown text ending in a newline.
+    """
     lines = ["## Fidelity: simulated headline numbers against the experiment", ""]
     if source:
         lines += [f"From `{source}` (benchmarks/fidelity.py; mean over seeds ± error of the mean; verdicts as in "

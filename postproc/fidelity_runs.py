@@ -33,7 +33,23 @@ def _numbers(run_dir: Path) -> pd.DataFrame:
 
 
 def run_headlines(run_dir: str | Path) -> dict[str, tuple[float, float]]:
-    """{headline key: (value, 1-sigma error)} from the run's report; NaN where the report has no number."""
+    """Each headline's simulated value and 1-sigma error from the run's report numbers.csv.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory holding report/numbers.csv.
+
+    Returns
+    -------
+    dict
+        {headline key: (value, 1-sigma error)} in the report's units; NaN where the report has no number.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the run has no report/numbers.csv.
+    """
     run_dir = Path(run_dir)
     tab = _numbers(run_dir).set_index("quantity")
     out = {}
@@ -64,7 +80,20 @@ def _mean_overlap(contacts: Path, kn: float) -> float:
 
 
 def run_diagnostics(run_dir: str | Path) -> dict:
-    """The state diagnostics listed in the module docstring for one finished run."""
+    """The state diagnostics listed in the module docstring for one finished run.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory holding scene.json and timing.shear.json (and optionally analysis/profile.csv and
+        contacts.dump).
+
+    Returns
+    -------
+    dict
+        pressure (sim units), I_wheel, I_band, kappa (dimensionless), revolutions, steady (bool), trend_flat (bool or
+        None), overlap (the dump's length unit, d for LAMMPS; NaN without contacts.dump).
+    """
     run_dir = Path(run_dir)
     scene = json.loads((run_dir / "scene.json").read_text())
     cfg, derived = scene["config"], scene["derived"]
@@ -89,7 +118,22 @@ def run_diagnostics(run_dir: str | Path) -> dict:
 
 
 def run_rows(run_dir: str | Path, setting: str, seed: int) -> tuple[pd.DataFrame, dict]:
-    """(tidy headline rows: setting, seed, quantity, value, se; the diagnostics dict with setting and seed)."""
+    """One run's tidy headline rows and its diagnostics, tagged with setting and seed.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory with its report.
+    setting : str
+        The setting the run belongs to.
+    seed : int
+        The run's seed.
+
+    Returns
+    -------
+    tuple
+        (DataFrame with columns setting, seed, quantity, value, se; the run_diagnostics dict with setting and seed).
+    """
     heads = run_headlines(run_dir)
     rows = pd.DataFrame([dict(setting=setting, seed=seed, quantity=k, value=v, se=s) for k, (v, s) in heads.items()])
     return rows, {"setting": setting, "seed": seed, **run_diagnostics(run_dir)}

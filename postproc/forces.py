@@ -35,7 +35,20 @@ T_TABLE_COLUMNS = ["block", "step", "t", "n_contacts", "n_strong", "f_mean", "ph
 
 
 def fabric(n_r, n_t, weights=None) -> np.ndarray:
-    """Fabric tensor components (F_rr, F_tt, F_rt) = sum w n (x) n / sum w over the last axis (broadcast)."""
+    """Fabric tensor components (F_rr, F_tt, F_rt) = sum w n (x) n / sum w over the last axis.
+
+    Parameters
+    ----------
+    n_r, n_t : array_like
+        Unit contact normals' components along r-hat and theta-hat (..., n), dimensionless.
+    weights : array_like, optional
+        Weights (..., n), e.g. force magnitudes (default 1 each).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) F_rr, F_tt, F_rt, dimensionless; NaN where the weights sum to 0.
+    """
     n_r, n_t = np.asarray(n_r, np.float64), np.asarray(n_t, np.float64)
     w = np.ones_like(n_r) if weights is None else np.asarray(weights, np.float64)
     W = w.sum(-1)
@@ -44,13 +57,35 @@ def fabric(n_r, n_t, weights=None) -> np.ndarray:
 
 
 def fabric_angle(F) -> np.ndarray:
-    """Major-axis angle (deg, (-90, 90], from r-hat toward theta-hat) of fabric tensors F (..., 3)."""
+    """Major-axis angle of fabric tensors.
+
+    Parameters
+    ----------
+    F : array_like
+        (..., 3) F_rr, F_tt, F_rt.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) angles in degrees from r-hat toward theta-hat, in (-90, 90].
+    """
     F = np.asarray(F, np.float64)
     return wrap180(0.5 * np.degrees(np.arctan2(2 * F[..., 2], F[..., 0] - F[..., 1])))
 
 
 def fabric_anisotropy(F) -> np.ndarray:
-    """(l1 - l2)/(l1 + l2) of fabric tensors F (..., 3): 0 isotropic, 1 all contacts parallel."""
+    """(l1 - l2)/(l1 + l2) of fabric tensors: 0 isotropic, 1 all contacts parallel.
+
+    Parameters
+    ----------
+    F : array_like
+        (..., 3) F_rr, F_tt, F_rt.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) anisotropy, dimensionless.
+    """
     F = np.asarray(F, np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.hypot(F[..., 0] - F[..., 1], 2 * F[..., 2]) / (F[..., 0] + F[..., 1])
@@ -83,10 +118,37 @@ def orientation_vs_r(tab: pd.DataFrame, bin_width: float = 1.0, r_max: float | N
                      ci: float = 0.95, seed: int = 0, include_walls: bool = False) -> pd.DataFrame:
     """Strong-network orientation per radial bin of the contact point, pooled over blocks (R_TABLE_COLUMNS).
 
-    phi_deg: major axis of the strong contacts' fabric (deg from r-hat toward theta-hat); phi_lo/hi:
-    percentile CI from a bootstrap over blocks (snapshots are the independent samples; NaN with one
-    block); anisotropy and F_* of the strong fabric; phi_all_deg: the same for all contacts;
-    phi_fw_deg: force-weighted fabric of all contacts. bin_width in d (> 0).
+    phi_deg is the major axis of the strong contacts' fabric; phi_lo/hi its percentile CI from a bootstrap over
+    blocks (snapshots are the independent samples; NaN with one block); anisotropy and F_* of the strong fabric;
+    phi_all_deg the same for all contacts; phi_fw_deg the force-weighted fabric of all contacts.
+
+    Parameters
+    ----------
+    tab : pandas.DataFrame
+        Contacts with geometry (CONTACT_COLUMNS, postproc.contacts.contact_table).
+    bin_width : float
+        Width of the radial bins, in d (> 0); bins start at r = 0.
+    r_max : float, optional
+        Upper end of the bins, in d (default the largest contact r).
+    n_boot : int
+        Bootstrap resamples over blocks (0: no CI).
+    ci : float
+        Confidence level of the CI (0.95 = 95%).
+    seed : int
+        Seed of the bootstrap.
+    include_walls : bool
+        Include grain-tooth contacts.
+
+    Returns
+    -------
+    pandas.DataFrame
+        R_TABLE_COLUMNS: r_lo, r_hi, r_mid (d), n_contacts, n_strong, phi_deg, phi_lo, phi_hi (deg from r-hat toward
+        theta-hat), anisotropy, F_rr, F_tt, F_rt (dimensionless), phi_all_deg, phi_fw_deg (deg).
+
+    Raises
+    ------
+    ValueError
+        When bin_width is not > 0.
     """
     if not (bin_width > 0):
         raise ValueError(f"bin_width must be > 0 d, got {bin_width}")
@@ -139,8 +201,27 @@ def orientation_vs_time(tab: pd.DataFrame, r_range=None, n_boot: int = 200, ci: 
                         include_walls: bool = False) -> pd.DataFrame:
     """Strong-network orientation per block (snapshot), T_TABLE_COLUMNS.
 
-    r_range: (lo, hi) in d of the contact points used (default all). phi_lo/hi: percentile CI from a
-    Poisson bootstrap over the block's strong contacts; f_mean: the block's mean |f| (grain-grain).
+    Parameters
+    ----------
+    tab : pandas.DataFrame
+        Contacts with geometry (CONTACT_COLUMNS).
+    r_range : sequence of two floats, optional
+        (lo, hi) of the contact points' r used, in d (default all).
+    n_boot : int
+        Poisson bootstrap resamples over the block's strong contacts (0: no CI).
+    ci : float
+        Confidence level of the CI (0.95 = 95%).
+    seed : int
+        Seed of the bootstrap.
+    include_walls : bool
+        Include grain-tooth contacts.
+
+    Returns
+    -------
+    pandas.DataFrame
+        T_TABLE_COLUMNS, one row per block: block, step, t (s), n_contacts, n_strong, f_mean (the block's mean |f|
+        over grain-grain contacts, sim force units), phi_deg, phi_lo, phi_hi (deg), anisotropy, F_rr, F_tt, F_rt,
+        phi_all_deg, phi_fw_deg (deg).
     """
     t = _select(tab, include_walls, r_range)
     rows = []
@@ -167,7 +248,24 @@ def orientation_vs_time(tab: pd.DataFrame, r_range=None, n_boot: int = 200, ci: 
 
 
 def angle_histogram(tab: pd.DataFrame, bins: int = 36, strong_only: bool = True, include_walls: bool = False):
-    """Histogram of contact angles phi (deg, (-90, 90]): (edges, density) for a rose/polar plot."""
+    """Histogram of contact angles phi for a rose or polar plot.
+
+    Parameters
+    ----------
+    tab : pandas.DataFrame
+        Contacts with geometry (CONTACT_COLUMNS).
+    bins : int
+        Number of bins over (-90, 90] deg.
+    strong_only : bool
+        Only the strong network's contacts.
+    include_walls : bool
+        Include grain-tooth contacts.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (edges in degrees from r-hat toward theta-hat, probability density per degree).
+    """
     t = _select(tab, include_walls, None)
     if strong_only:
         t = t[t["strong"]]
@@ -176,7 +274,18 @@ def angle_histogram(tab: pd.DataFrame, bins: int = 36, strong_only: bool = True,
 
 
 def summary(tab_t: pd.DataFrame) -> dict:
-    """Time statistics of the per-block strong-network angle (deg): axial mean, std, range, n_blocks."""
+    """Time statistics of the per-block strong-network angle: axial mean, standard deviation and range.
+
+    Parameters
+    ----------
+    tab_t : pandas.DataFrame
+        The table of orientation_vs_time.
+
+    Returns
+    -------
+    dict
+        phi_mean_deg, phi_std_deg, phi_min_deg, phi_max_deg (deg from r-hat toward theta-hat) and n_blocks.
+    """
     p = np.deg2rad(tab_t["phi_deg"].dropna().to_numpy())
     if p.size == 0:
         return dict(phi_mean_deg=np.nan, phi_std_deg=np.nan, phi_min_deg=np.nan, phi_max_deg=np.nan, n_blocks=0)
@@ -192,11 +301,28 @@ def summary(tab_t: pd.DataFrame) -> dict:
 
 def walk_reference(profile_csv: str | None = None, r0_range=(0.0, 10.0), n_walkers: int = 20000, n_steps: int = 60,
                    fit_window=(5.0, 30.0), seed: int = 0) -> pd.DataFrame:
-    """The paper's random walk (postproc.models, c1 = 0.48, c2 = 0.66) -> its diffusivity table per flow removal.
+    """The paper's random walk (postproc.models, c1 = 0.48, c2 = 0.66 d s^1/2): its diffusivity table per flow removal.
 
-    profile_csv: a `couette analyze` profile.csv (v_theta(r) of the data) or None for the paper's
-    exponential profile. Returns the model's diffusivity rows (D_rr, D_tt, D_rt in d^2/s with MC CIs)
-    with a ``flow_removal`` column ("current", "initial").
+    Parameters
+    ----------
+    profile_csv : str, optional
+        A `couette analyze` profile.csv (the data's v_theta(r)), or None for the paper's exponential profile.
+    r0_range : sequence of two floats
+        Range of the walkers' starting r, in d.
+    n_walkers : int
+        Number of walkers.
+    n_steps : int
+        Number of walk steps.
+    fit_window : sequence of two floats
+        MSD-slope fit window, in s.
+    seed : int
+        Seed of the walk.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The model's diffusivity rows (D_rr, D_tt, D_rt in d^2/s with Monte-Carlo CIs, r in d) with a flow_removal
+        column ("current", "initial").
     """
     from .models import paper_walk_fields, random_walk
     from .models.calibrate import model_diffusivity
@@ -228,17 +354,39 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
                             flow_removal: str = "current") -> dict:
     """Is diffusion suppressed along the strong chains (paper Figs. 14-16, 18)?
 
-    phi_min: `couette analyze` phi_min.csv (phi_min_deg with phi_min_lo/hi); chains_r: orientation_vs_r
-    table; diffusivity: diffusivity.csv (D_rt with D_rt_lo/hi); walk: walk_reference table (or None).
-    Bins with r_lo >= r_min (and r_hi <= r_max) are pooled by inverse-variance weighting (SE from the
-    95% CIs). Returns a dict with per-bin rows ("bins"), pooled phi_min and chain angle (deg, 95% CI),
-    D_rt of data and walk (d^2/s, 95% CI), and:
-      phi_min_positive: pooled phi_min's CI lies above 0 (paper: yes, rising to the chain angle);
-      phi_min_at_chain: phi_min - chain angle is compatible with 0 (its CI, from both SEs, holds 0);
-      drt_negative: the data's pooled D_rt CI lies below 0 (paper: yes, far from the wheel);
-      walk_drt_positive: the walk's pooled D_rt CI above 0 (paper: yes);
-      verdict: "reproduced" (phi_min > 0 and D_rt < 0), "contradicted" (phi_min CI below or D_rt CI
-      above 0), else "inconclusive".
+    Bins with r_lo >= r_min (and r_hi <= r_max) are pooled by inverse-variance weighting (SE from the 95% CIs).
+
+    Parameters
+    ----------
+    phi_min : pandas.DataFrame
+        `couette analyze` phi_min.csv: r_lo, r_hi (d), phi_min_deg, phi_min_lo, phi_min_hi (deg).
+    chains_r : pandas.DataFrame
+        The table of orientation_vs_r.
+    diffusivity : pandas.DataFrame
+        diffusivity.csv: r_lo, r_hi (d), D_rt, D_rt_lo, D_rt_hi (d^2/s).
+    walk : pandas.DataFrame, optional
+        The table of walk_reference.
+    r_min : float
+        Smallest r_lo pooled, in d.
+    r_max : float, optional
+        Largest r_hi pooled, in d (default no limit).
+    flow_removal : str
+        Which of the walk's flow removals to use ("current" or "initial").
+
+    Returns
+    -------
+    dict
+        r_min, r_max (d), n_bins, per-bin rows ("bins", "drt_bins"); pooled phi_min_deg and chain_deg with their 95%
+        CIs phi_min_ci, chain_ci (deg); phi_min_minus_chain_deg and its CI (deg); D_rt and D_rt_ci, walk_D_rt and
+        walk_D_rt_ci (d^2/s); the booleans phi_min_positive (pooled phi_min's CI above 0), phi_min_at_chain (the
+        difference's CI holds 0), drt_negative (the data's D_rt CI below 0), walk_drt_positive (None without a
+        walk); and verdict: "reproduced" (phi_min > 0 and D_rt < 0), "contradicted" (phi_min CI below or D_rt CI
+        above 0), else "inconclusive".
+
+    Raises
+    ------
+    ValueError
+        When the walk table has no rows for flow_removal.
     """
     pm = phi_min.copy()
     sel = pm["r_lo"] >= r_min - 1e-9

@@ -28,7 +28,25 @@ MIN_BIN_GRAINS = 10
 # ---- files ----
 
 def check_dcd(path: str, n_topology_atoms: int | None = None) -> int:
-    """Refuse an empty, foreign, cut or mislabelled DCD; return its frame count (= what its header says)."""
+    """Refuse an empty, foreign, cut or mislabelled DCD file.
+
+    Parameters
+    ----------
+    path : str
+        The DCD file.
+    n_topology_atoms : int, optional
+        Atom count of the topology; a DCD with another count is refused.
+
+    Returns
+    -------
+    int
+        Its frame count (equal to what its header says).
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the problem.
+    """
     size = os.path.getsize(path)
     if size == 0:
         raise ValueError(f"trajectory: {path} is empty (0 bytes): expected a DCD file")
@@ -64,8 +82,26 @@ def check_dcd(path: str, n_topology_atoms: int | None = None) -> int:
 
 
 def read_csv(path: str) -> pd.DataFrame:
-    """pd.read_csv with errors naming the file; refuses non-numeric frame/particle/x/y and duplicated
-    (particle, frame) rows (a reader would keep the last of them silently)."""
+    """pandas.read_csv of a tracks CSV with errors naming the file.
+
+    Refuses non-numeric frame/particle/x/y columns and duplicated (particle, frame) rows (a reader would keep the
+    last of them silently).
+
+    Parameters
+    ----------
+    path : str
+        The CSV file (columns frame, particle, x, y, ...).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Its rows, as in the file.
+
+    Raises
+    ------
+    ValueError
+        When the file is empty, not a readable CSV, has a non-numeric column or repeats a (particle, frame) pair.
+    """
     if os.path.getsize(path) == 0:
         raise ValueError(f"trajectory: {path} is empty (0 bytes): expected a CSV with frame, particle, x, y")
     try:
@@ -90,10 +126,24 @@ def read_csv(path: str) -> pd.DataFrame:
 # ---- tracks ----
 
 def check_tracks(tracks, fit_window, source: str = "trajectory") -> None:
-    """Refuse tracks whose numbers would be wrong: see the module docstring.
+    """Refuse tracks whose numbers would be wrong (see the module docstring).
 
-    tracks: Tracks, or a postproc.streaming source checked chunk by chunk (slices(), chunk(slice) -> Tracks); the
-    checks are over all grains except the id-jump's typical step, which is the 99th percentile within a chunk.
+    The checks are over all grains, except the id-jump check's typical step, the 99th percentile within a chunk.
+
+    Parameters
+    ----------
+    tracks : Tracks or streaming source
+        Tracks (r in d, frame_dt in s), or a postproc.streaming source checked chunk by chunk (slices(),
+        chunk(slice) -> Tracks).
+    fit_window : sequence of two floats
+        The MSD fit window (T0, T1) in s; the trajectory must span T1.
+    source : str
+        Name of the input in the messages, when tracks.meta has no "source".
+
+    Raises
+    ------
+    ValueError
+        Naming the field (wheel_radius / center, frame_dt, ids, fit_window) and the problem.
     """
     src = getattr(tracks, "meta", {}).get("source", source)
     chunks = [tracks] if not hasattr(tracks, "chunk") else (tracks.chunk(sl) for sl in tracks.slices())
@@ -155,8 +205,15 @@ def _check_chunk(tracks, src: str) -> tuple:
 
 
 def flag_tables(tables: dict) -> None:
-    """Add a `flag` column to the diffusivity tables: ok, few_grains (bin n < MIN_BIN_GRAINS) or
-    negative_D (D_rr or D_tt < 0); warn on stderr when any row is not ok."""
+    """Add a `flag` column to the diffusivity tables, in place, and warn on stderr when any row is not ok.
+
+    The flag is ok, few_grains (bin n < MIN_BIN_GRAINS) or negative_D (D_rr or D_tt < 0).
+
+    Parameters
+    ----------
+    tables : dict
+        {table name: DataFrame}; the "diffusivity" and "diffusivity_gk" tables (D in d^2/s) are flagged.
+    """
     for name in ("diffusivity", "diffusivity_gk"):
         tab = tables.get(name)
         if tab is None or "n" not in tab.columns:

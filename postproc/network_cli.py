@@ -44,7 +44,13 @@ def _pos(name, v, allow_zero=False, allowed="> 0"):
 
 
 def add_parser(subparsers) -> None:
-    """Add the `forces` and `events` sub-commands to an argparse subparsers object."""
+    """Add the `forces` and `events` sub-commands to the `couette` parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The sub-parsers of the `couette` command.
+    """
     p = subparsers.add_parser("forces", help="strong force network: chain orientation vs r and time, fabric, "
                               "synthetic photoelastic image angle, phi_min vs chains (paper §V)",
                               description=__doc__.splitlines()[0])
@@ -113,7 +119,25 @@ def _json(obj, path):
 
 
 def run_forces(args) -> int:
-    """Entry point of `couette forces`; returns 0."""
+    """`couette forces`: chain orientation tables, image angles, forces.json and the chain-diffusion verdict.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed `couette forces` arguments (lengths in d, see its --help).
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        When an argument is out of its range.
+    FileNotFoundError
+        When the run does not exist.
+    """
     import pandas as pd
 
     from . import contacts as C
@@ -167,7 +191,18 @@ def run_forces(args) -> int:
 
 
 def load_tracks(args):
-    """Tracks for `couette events` from TRAJ (or a run dir) and --config / flags (flags win)."""
+    """Tracks for `couette events` from TRAJ (or a run directory) and --config / flags (flags win).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed `couette events` arguments: trajectory, config and the geometry flags.
+
+    Returns
+    -------
+    Tracks
+        The grains in the cell's polar frame (r in d, theta in rad, frame_dt in s).
+    """
     from . import io as pio
     from .analyze import resolve_geometry
 
@@ -182,7 +217,23 @@ def load_tracks(args):
 
 
 def run_events(args) -> int:
-    """Entry point of `couette events`; returns 0."""
+    """`couette events`: Lévy-tail fits, Lévy trajectories, the vortex census and events.json.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed `couette events` arguments (windows and times in s, r_range in d, see its --help).
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        When an argument is out of its range.
+    """
     from . import events as E
     from . import vortices as V
     from .profile import velocity_profile
