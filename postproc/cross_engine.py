@@ -37,11 +37,28 @@ ENGINE_LABELS = {"lammps": "LAMMPS", "liggghts": "LIGGGHTS"}
 def load(run_dir, time_blocks: int = 0) -> pd.DataFrame:
     """One run's v_theta, D_rr, D_tt with 1-sigma errors per r bin, from RUN_DIR/analysis/{profile,diffusivity}.csv.
 
-    Index r_lo (d, rounded to 1e-9 so two runs' bins match); columns r_hi (d), v, v_err (d/s), Drr, Drr_err,
-    Dtt, Dtt_err (d^2/s). A bin of the profile without a diffusivity row has NaN D (it still counts for v).
-    Errors over grains miss the time correlation and drift of a run; time_blocks >= 2 also measures each
-    quantity in that many contiguous time blocks of the trajectory (block_errors) and takes, per bin, the
-    larger of the two errors (column err_source says which)."""
+    A bin of the profile without a diffusivity row has NaN D (it still counts for v). Errors over grains miss the
+    time correlation and drift of a run; time_blocks >= 2 also measures each quantity in that many contiguous time
+    blocks of the trajectory (block_errors) and takes, per bin, the larger of the two errors.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory holding analysis/profile.csv and analysis/diffusivity.csv.
+    time_blocks : int
+        Number of time blocks for the block errors (0 or 1: errors over grains only).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index r_lo (d, rounded to 1e-9 so two runs' bins match); columns r_hi (d), v, v_err (d/s), Drr, Drr_err, Dtt,
+        Dtt_err (d^2/s), and with time blocks q_err_source per quantity (which error was taken).
+
+    Raises
+    ------
+    FileNotFoundError
+        When a table is missing.
+    """
     adir = Path(run_dir) / "analysis"
     for t in ("profile", "diffusivity"):
         if not (adir / f"{t}.csv").exists():
@@ -69,10 +86,23 @@ def load(run_dir, time_blocks: int = 0) -> pd.DataFrame:
 
 
 def block_errors(run_dir, n_blocks: int = 3) -> pd.DataFrame:
-    """Standard errors of v_theta (d/s), D_rr and D_tt (d^2/s) per r bin from n_blocks contiguous time blocks of
-    the run's trajectory: each block analysed on its own (same bins, the MSD fit window 5-30 s), error =
-    std(block values, ddof=1) / sqrt(blocks). Index r_lo; columns v_err, Drr_err, Dtt_err. Needs run.yaml and
-    the trajectory; blocks shorter than the fit window's end give NaN D errors."""
+    """Standard errors of v_theta, D_rr and D_tt per r bin from n_blocks contiguous time blocks of the trajectory.
+
+    Each block is analysed on its own (same 1 d bins, MSD fit window 5-30 s); error = std(block values, ddof=1) /
+    sqrt(blocks). Blocks shorter than the fit window's end give NaN D errors.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory with run.yaml and its trajectory.
+    n_blocks : int
+        Number of time blocks.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index r_lo (d); columns v_err (d/s), Drr_err, Dtt_err (d^2/s).
+    """
     from . import diffusion as pdiff
     from . import io as pio
     from . import msd as pmsd
@@ -115,9 +145,25 @@ def block_errors(run_dir, n_blocks: int = 3) -> pd.DataFrame:
 def compare(a, b, names=ENGINES) -> pd.DataFrame:
     """Per common r bin: both runs' values and 1-sigma errors, sigma = sqrt(err_a^2 + err_b^2) and z = (b - a)/sigma.
 
-    a, b: tables from load() or run directories. Columns r_lo, r_hi (d), then per quantity q in v, Drr, Dtt:
-    q_<name_a>, q_err_<name_a>, q_<name_b>, q_err_<name_b> (d/s or d^2/s), q_sigma (same units), q_z (NaN where
-    a value or an error is missing, or sigma = 0). Raises ValueError when the runs share no bin or bin widths differ."""
+    Parameters
+    ----------
+    a, b : pandas.DataFrame or str or Path
+        Tables from load(), or run directories.
+    names : sequence of two str
+        Column suffixes of a and b.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns r_lo, r_hi (d), then per quantity q in v, Drr, Dtt: q_<name_a>, q_err_<name_a>, q_<name_b>,
+        q_err_<name_b>, q_sigma (d/s or d^2/s), q_z (dimensionless; NaN where a value or an error is missing, or
+        sigma = 0).
+
+    Raises
+    ------
+    ValueError
+        When the runs share no bin or their bin widths differ.
+    """
     a = a if isinstance(a, pd.DataFrame) else load(a)
     b = b if isinstance(b, pd.DataFrame) else load(b)
     na, nb = names
@@ -141,11 +187,27 @@ def compare(a, b, names=ENGINES) -> pd.DataFrame:
 def ensemble(runs: list) -> pd.DataFrame:
     """Mean of n >= 2 independent runs of one engine (seeds of the same scene) per r bin, with its 1-sigma error.
 
-    runs: tables from load() (or run directories). Per bin and quantity, over the k runs that have a value:
-    mean, and error of the mean sigma = sqrt(max(s^2 / k, sum(err_i^2) / k^2)), s the sample standard deviation
-    over runs (ddof 1): the run-to-run scatter (which holds every source of variation between runs: packing,
-    shear history, pressure) unless the runs' own errors say more. Bins with k < 2 get a NaN error. Index r_lo
-    (d); columns r_hi, then per quantity q in v, Drr, Dtt: q, q_err (d/s or d^2/s), q_runs (k), q_scatter (s)."""
+    Per bin and quantity, over the k runs that have a value: the mean, and the error of the mean sigma =
+    sqrt(max(s^2 / k, sum(err_i^2) / k^2)), s the sample standard deviation over runs (ddof 1): the run-to-run scatter
+    (which holds every source of variation between runs: packing, shear history, pressure) unless the runs' own
+    errors say more. Bins with k < 2 get a NaN error.
+
+    Parameters
+    ----------
+    runs : list
+        Tables from load(), or run directories.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index r_lo (d); columns r_hi (d), then per quantity q in v, Drr, Dtt: q, q_err, q_scatter (d/s or d^2/s),
+        q_runs (k).
+
+    Raises
+    ------
+    ValueError
+        With fewer than two runs.
+    """
     tabs = [r if isinstance(r, pd.DataFrame) else load(r) for r in runs]
     if len(tabs) < 2:
         raise ValueError(f"cross-engine ensemble: needs >= 2 runs (seeds) per engine, got {len(tabs)}")
@@ -175,14 +237,30 @@ def ensemble(runs: list) -> pd.DataFrame:
 
 
 def paired_relative(runs: list, refs: list, bins=None) -> pd.DataFrame:
-    """A variant against a reference run from the same k starting states, per r bin: the mean over states of the
-    relative difference rel_s = (x_s - x_ref,s) / x_ref,s, and its 1-sigma error sqrt(max(var_s(rel) / k,
-    sum(e_s^2) / k^2)) with e_s = hypot(err_s, err_ref,s) / |x_ref,s| (the larger of the scatter between states
-    and the runs' own errors, as in ensemble()). Pairing per state removes what the states differ in (each
-    seed's pressure), so a small systematic change shows through a large seed-to-seed scatter.
+    """A variant against a reference run from the same k starting states: the mean relative difference per r bin.
 
-    runs, refs: tables from load() (or run directories), state by state. bins: r_lo values to keep (default:
-    those every table has). Index r_lo (d); per quantity q in v, Drr, Dtt: q_rel, q_rel_err, q_z (= rel / err)."""
+    rel_s = (x_s - x_ref,s) / x_ref,s per state s; its 1-sigma error is sqrt(max(var_s(rel) / k, sum(e_s^2) / k^2))
+    with e_s = hypot(err_s, err_ref,s) / |x_ref,s| (the larger of the scatter between states and the runs' own errors,
+    as in ensemble()). Pairing per state removes what the states differ in (each seed's pressure), so a small
+    systematic change shows through a large seed-to-seed scatter.
+
+    Parameters
+    ----------
+    runs, refs : list
+        Tables from load() (or run directories), state by state.
+    bins : sequence of float, optional
+        r_lo values (d) to keep (default: those every table has).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index r_lo (d); per quantity q in v, Drr, Dtt: q_rel, q_rel_err (fractions), q_z (= rel / err).
+
+    Raises
+    ------
+    ValueError
+        When there are no runs or not one reference per run.
+    """
     runs = [r if isinstance(r, pd.DataFrame) else load(r) for r in runs]
     refs = [r if isinstance(r, pd.DataFrame) else load(r) for r in refs]
     if not runs or len(runs) != len(refs):
@@ -209,8 +287,18 @@ def paired_relative(runs: list, refs: list, bins=None) -> pd.DataFrame:
 
 
 def seed_groups(run_dirs) -> list[list[int]]:
-    """Indices of run directories whose scenes (scene.json config) differ only in protocol.seed (and run.engine,
-    run.ranks): groups of >= 2 runs, in order of first appearance. Runs without a scene.json are in no group."""
+    """Groups of run directories whose scenes differ only in protocol.seed (and run.engine, run.ranks).
+
+    Parameters
+    ----------
+    run_dirs : sequence of str or Path
+        Run directories; those without a scene.json are in no group.
+
+    Returns
+    -------
+    list of list of int
+        Indices into run_dirs, groups of >= 2 runs, in order of first appearance.
+    """
     keys = []
     for d in run_dirs:
         c = json.loads(json.dumps(_scene(d)))
@@ -229,12 +317,33 @@ def seed_groups(run_dirs) -> list[list[int]]:
 
 
 def compare_ensembles(pairs, time_blocks: int = 3, loaded: list | None = None) -> dict:
-    """Seed ensembles of the two engines: pairs = [(lammps_dir, liggghts_dir), ...], one pair per seed of the same
-    scene. Returns table (compare() of the two ensemble() means), summary, runs (per engine, the per-run load()
-    tables), seeds (protocol.seed of each pair's LAMMPS run, None when unknown), throughput {engine: loop totals
-    over every run}, scene_differences (between the pairs' LAMMPS runs, beyond protocol.seed: these pool runs
-    that are not seeds of one scene) and same_engine (summary of the z between the first two runs of each engine:
-    the seed-to-seed scatter a single pair's comparison has to live with)."""
+    """Seed ensembles of the two engines compared bin by bin, one (LAMMPS, LIGGGHTS) pair per seed of one scene.
+
+    Parameters
+    ----------
+    pairs : sequence of (path, path)
+        (lammps_dir, liggghts_dir) per seed, at least two.
+    time_blocks : int
+        Time blocks for each run's errors (see load).
+    loaded : list, optional
+        Per pair, {engine: load() table} already loaded (compare_pair's "runs"); then the directories are not read
+        again.
+
+    Returns
+    -------
+    dict
+        pairs; table (compare() of the two ensemble() means, plus q_runs_<engine>; d/s, d^2/s); summary; runs (per
+        engine, the per-run load() tables); throughput {engine: atom_steps, loop_s (s), runs, ranks, n_atoms,
+        atom_steps_per_s}; seeds (protocol.seed of each pair's LAMMPS run, None when unknown); scene_differences
+        (between the pairs' LAMMPS runs beyond protocol.seed: these pool runs that are not seeds of one scene);
+        same_engine (summary of the z between the first two runs of each engine, the seed-to-seed scatter a single
+        pair's comparison has to live with).
+
+    Raises
+    ------
+    ValueError
+        With fewer than two pairs, or when a directory's scene says the other engine.
+    """
     pairs = [(Path(a), Path(b)) for a, b in pairs]
     if len(pairs) < 2:
         raise ValueError(f"cross-engine ensemble: needs >= 2 (LAMMPS, LIGGGHTS) pairs (seeds), got {len(pairs)}")
@@ -273,8 +382,19 @@ def compare_ensembles(pairs, time_blocks: int = 3, loaded: list | None = None) -
 
 
 def summary(table: pd.DataFrame) -> dict:
-    """Per quantity (v, Drr, Dtt): bins with a finite z, how many have |z| <= 1 and <= 2, max |z| and mean z^2
-    (None when no bin has a finite z)."""
+    """Per quantity (v, Drr, Dtt): how many bins agree within 1 and 2 sigma, the largest |z| and mean z^2.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The table of compare().
+
+    Returns
+    -------
+    dict
+        {q: {bins (with a finite z), within_1sigma, within_2sigma, max_abs_z, mean_z2}}; the last two None when no
+        bin has a finite z.
+    """
     res = {}
     for q in QUANTITIES:
         z = table[f"{q}_z"].to_numpy(float)
@@ -285,9 +405,21 @@ def summary(table: pd.DataFrame) -> dict:
 
 
 def throughput(run_dir, stages=STAGES) -> dict:
-    """Loop throughput of a run's stages from log.<stage>.lammps (the engines' 'Loop time' lines; logs absent are
-    skipped). Returns atom_steps (sum N A), loop_s (s, sum T), steps (sum N), n_atoms (last loop's A),
-    atom_steps_per_s (atom-steps per wall second; None without any loop) and stages (the logs read)."""
+    """Loop throughput of a run's stages from log.<stage>.lammps (the engines' "Loop time" lines).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory; absent logs are skipped.
+    stages : sequence of str
+        The stages whose logs are read.
+
+    Returns
+    -------
+    dict
+        atom_steps (sum N A), loop_s (wall s, sum T), steps (sum N), n_atoms (last loop's A), atom_steps_per_s
+        (atom-steps per wall second; None without any loop) and stages (the logs read).
+    """
     from inputs.runner.logs import parse_log
 
     steps = atom_steps = loop_s = 0.0
@@ -312,19 +444,53 @@ def _scene(run_dir) -> dict:
 
 
 def engine_of(run_dir) -> str | None:
-    """The DEM engine a run directory was rendered for: scene.json run.engine, else run.yaml's engine, else None."""
+    """The DEM engine a run directory was rendered for: scene.json run.engine, else run.yaml's engine.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory.
+
+    Returns
+    -------
+    str or None
+        "lammps", "liggghts", or None when neither file says.
+    """
     return RunDir(run_dir).engine_or_none()
 
 
 def ranks_of(run_dir) -> int | None:
-    """MPI ranks of a run (scene.json run.ranks), None when unknown."""
+    """MPI ranks of a run (scene.json run.ranks).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory.
+
+    Returns
+    -------
+    int or None
+        The rank count, None when unknown.
+    """
     r = _scene(run_dir).get("run", {}).get("ranks")
     return int(r) if r is not None else None
 
 
 def config_differences(a: dict, b: dict, ignore=()) -> list[str]:
-    """section.key (or section, for a top-level value) of every value that differs between two scene configs,
-    except those in `ignore`."""
+    """The keys of every value that differs between two scene configs.
+
+    Parameters
+    ----------
+    a, b : dict
+        Scene configs (sections of key -> value).
+    ignore : sequence of str
+        "section.key" (or "section") entries to leave out.
+
+    Returns
+    -------
+    list of str
+        "section.key", or "section" for a top-level value, sorted.
+    """
     out = []
     for sec in sorted(set(a) | set(b)):
         sa, sb = a.get(sec, {}), b.get(sec, {})
@@ -338,8 +504,20 @@ def config_differences(a: dict, b: dict, ignore=()) -> list[str]:
 
 
 def scene_differences(a_dir, b_dir) -> list[str]:
-    """section.key of every scene value (scene.json config) that differs between two runs, except run.engine and
-    run.ranks (what a cross-engine pair changes on purpose); [] when either has no scene.json."""
+    """The keys of every scene value (scene.json config) that differs between two runs, except run.engine and run.ranks.
+
+    run.engine and run.ranks are what a cross-engine pair changes on purpose.
+
+    Parameters
+    ----------
+    a_dir, b_dir : str or Path
+        Run directories.
+
+    Returns
+    -------
+    list of str
+        "section.key" entries; [] when either run has no scene.json.
+    """
     a, b = _scene(a_dir), _scene(b_dir)
     if not a or not b:
         return []
@@ -347,9 +525,28 @@ def scene_differences(a_dir, b_dir) -> list[str]:
 
 
 def compare_pair(lammps_dir, liggghts_dir, time_blocks: int = 3) -> dict:
-    """A LAMMPS run and its LIGGGHTS twin: runs {engine: load() table}, table (compare()), summary,
-    throughput {engine: throughput() + ranks},
-    scene_differences. Raises ValueError when a directory's scene says the other engine (arguments swapped)."""
+    """A LAMMPS run and its LIGGGHTS twin compared bin by bin, with each engine's loop throughput.
+
+    Errors come from time blocks where the trajectory is at hand, else from the spread over grains only.
+
+    Parameters
+    ----------
+    lammps_dir, liggghts_dir : str or Path
+        The two run directories, in this order.
+    time_blocks : int
+        Time blocks for each run's errors (see load).
+
+    Returns
+    -------
+    dict
+        dirs, runs ({engine: load() table}), table (compare(); d/s, d^2/s), summary, throughput ({engine: throughput()
+        plus ranks}), scene_differences, time_blocks (as used by both runs, else 0).
+
+    Raises
+    ------
+    ValueError
+        When a directory's scene says the other engine (arguments swapped).
+    """
     dirs = {"lammps": Path(lammps_dir), "liggghts": Path(liggghts_dir)}
     for want, d in dirs.items():
         got = engine_of(d)

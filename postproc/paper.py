@@ -21,8 +21,22 @@ FIGURE_LABELS = {
 
 @dataclass(frozen=True)
 class PaperNumber:
-    """One number of the paper: value (project units; a tuple for a range; None when only words), the paper's
-    wording, units, where it is stated, and the LaTeX label of its figure ("" for a section or an equation)."""
+    """One number of the paper, in the project's units, with the paper's wording and where it is stated.
+
+    Parameters
+    ----------
+    value : float, tuple or None
+        The value in project units (d, s, d/s, d^2, d^2/s, degrees; see `units`): a tuple (lo, hi) for a range, None
+        when the paper gives only words.
+    text : str
+        The paper's own wording (the report's paper_value).
+    units : str
+        The value's units, e.g. "d", "d²", "deg".
+    where : str
+        Where it is stated: figure, equation or section, e.g. "Fig. 2".
+    label : str
+        The LaTeX label of its figure ("" for a section or an equation).
+    """
 
     value: float | tuple | None
     text: str
@@ -128,12 +142,34 @@ NUMBERS: dict[str, PaperNumber] = _parse(_TABLE)
 
 
 def value(key: str):
-    """The paper's value of NUMBERS[key] in project units (a float, a tuple for a range, or None)."""
+    """The paper's value of NUMBERS[key] in project units.
+
+    Parameters
+    ----------
+    key : str
+        A key of NUMBERS, e.g. "exp_b".
+
+    Returns
+    -------
+    float, tuple or None
+        The value in the units of NUMBERS[key].units; a tuple (lo, hi) for a range, None for words only.
+    """
     return NUMBERS[key].value
 
 
 def text(key: str) -> str:
-    """The paper's wording of NUMBERS[key] (the numbers table's paper_value)."""
+    """The paper's wording of NUMBERS[key] (the numbers table's paper_value).
+
+    Parameters
+    ----------
+    key : str
+        A key of NUMBERS, e.g. "exp_b".
+
+    Returns
+    -------
+    str
+        The wording, e.g. "0.521".
+    """
     return NUMBERS[key].text
 
 

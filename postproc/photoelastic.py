@@ -38,10 +38,25 @@ IMAGE_COLUMNS = ["block", "t", "phi_image_deg", "anisotropy_image", "phi_chain_d
 
 
 def disk_stress(tab: pd.DataFrame, block: int, ids: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    """(n_atoms, 3) per-disk stress s_xx, s_yy, s_xy (force/d, compression positive) in the lab frame.
+    """Per-disk Love-Weber stress s_xx, s_yy, s_xy in the lab frame, compression positive.
 
-    tab: forces.contact_table rows (block, id_i, id_j, nx, ny, fn); ids, radius (d) per atom. Both
-    disks of a contact get (a/A) f_n n (x) n (grain-tooth contacts load the grain and the tooth).
+    Both disks of a contact get (a/A) f_n n (x) n (grain-tooth contacts load the grain and the tooth).
+
+    Parameters
+    ----------
+    tab : pandas.DataFrame
+        contacts.contact_table rows (block, id_i, id_j, nx, ny, fn; fn in sim force units).
+    block : int
+        The block (snapshot) to use.
+    ids : numpy.ndarray
+        (n_atoms,) atom ids.
+    radius : numpy.ndarray
+        (n_atoms,) radii, in d.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_atoms, 3) s_xx, s_yy, s_xy in sim force units per d (2D stress).
     """
     g = tab[tab["block"] == block]
     order = np.argsort(ids)
@@ -60,15 +75,43 @@ def disk_stress(tab: pd.DataFrame, block: int, ids: np.ndarray, radius: np.ndarr
 
 
 def stress_difference(S: np.ndarray) -> np.ndarray:
-    """Principal stress difference sigma_1 - sigma_2 (>= 0, force/d) of stresses S (..., 3) = (xx, yy, xy)."""
+    """Principal stress difference sigma_1 - sigma_2 (>= 0) of 2D stresses.
+
+    Parameters
+    ----------
+    S : array_like
+        (..., 3) s_xx, s_yy, s_xy in sim force units per d.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...) sigma_1 - sigma_2, in sim force units per d.
+    """
     S = np.asarray(S, np.float64)
     return np.hypot(S[..., 0] - S[..., 1], 2 * S[..., 2])
 
 
 def photoelastic_intensity(dsigma: np.ndarray, fringe_stress: float | None = None, mask=None):
-    """Dark-field intensity sin^2(pi Dsigma / C) in [0, 1] and the C used (force/d).
+    """Dark-field intensity sin^2(pi Dsigma / C) between crossed circular polarisers, and the fringe stress C used.
 
-    fringe_stress C (> 0); default 2 x the 90th percentile of Dsigma over `mask` (all disks if None).
+    Parameters
+    ----------
+    dsigma : numpy.ndarray
+        Principal stress differences, in sim force units per d.
+    fringe_stress : float, optional
+        C (> 0), same units; default 2 x the 90th percentile of dsigma over `mask`.
+    mask : array_like, optional
+        Disks entering the default C (all if None).
+
+    Returns
+    -------
+    tuple
+        (intensity in [0, 1], same shape as dsigma; C as a float, sim force units per d).
+
+    Raises
+    ------
+    ValueError
+        When fringe_stress is not > 0.
     """
     ds = np.asarray(dsigma, np.float64)
     if fringe_stress is None:
@@ -81,11 +124,33 @@ def photoelastic_intensity(dsigma: np.ndarray, fringe_stress: float | None = Non
 
 
 def render_disks(x, y, radius, intensity, extent, px_per_d: float = 10.0) -> np.ndarray:
-    """Paint disks (centres x, y and radii in d) with uniform `intensity` on a pixel grid, vectorised.
+    """Paint disks with uniform intensity on a pixel grid, vectorised.
 
-    extent = (x0, x1, y0, y1) in d; pixel (iy, ix) has centre (x0 + (ix + 0.5)/px_per_d,
-    y0 + (iy + 0.5)/px_per_d): rows run along +y. A pixel belongs to a disk if its centre lies
-    inside; where disks overlap the brighter wins. Returns float64 (ny, nx) with 0 background.
+    Pixel (iy, ix) has centre (x0 + (ix + 0.5)/px_per_d, y0 + (iy + 0.5)/px_per_d): rows run along +y. A pixel
+    belongs to a disk if its centre lies inside; where disks overlap the brighter wins.
+
+    Parameters
+    ----------
+    x, y : array_like
+        Disk centres, in d.
+    radius : array_like
+        Disk radii, in d.
+    intensity : array_like
+        Each disk's intensity (dimensionless).
+    extent : sequence of four floats
+        (x0, x1, y0, y1) of the image, in d.
+    px_per_d : float
+        Pixels per d (> 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        (ny, nx) float64 image, 0 background.
+
+    Raises
+    ------
+    ValueError
+        When px_per_d is not > 0.
     """
     if not (px_per_d > 0):
         raise ValueError(f"px_per_d must be > 0, got {px_per_d}")
@@ -114,10 +179,33 @@ def render_disks(x, y, radius, intensity, extent, px_per_d: float = 10.0) -> np.
 
 def synthetic_image(rc: RunContacts, block: int, px_per_d: float = 10.0, fringe_stress: float | None = None,
                     include_walls: bool = False) -> dict:
-    """Lab-frame photoelastic image of block `block` of a run (module docstring).
+    """Lab-frame photoelastic image of one block of a run (module docstring).
 
-    Returns dict(image (ny, nx), extent (x0, x1, y0, y1) in d, px_per_d, fringe_stress, dsigma (n_atoms,),
-    intensity (n_atoms,)). Teeth are painted too (dark unless include_walls, then with their stress).
+    Teeth are painted too (dark unless include_walls, then with their stress).
+
+    Parameters
+    ----------
+    rc : RunContacts
+        The run's contacts and atoms (lengths in d).
+    block : int
+        The block (snapshot) to draw.
+    px_per_d : float
+        Pixels per d.
+    fringe_stress : float, optional
+        Fringe stress C in sim force units per d (default from the flowing grains' stresses).
+    include_walls : bool
+        Paint the teeth with their stress instead of dark.
+
+    Returns
+    -------
+    dict
+        image (ny, nx); extent (x0, x1, y0, y1) in d; px_per_d; fringe_stress (sim force units per d); dsigma
+        (n_atoms,) in sim force units per d; intensity (n_atoms,) in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        When block is not one of the run's blocks.
     """
     if not (0 <= block < len(rc.times)):
         raise ValueError(f"block must be in 0..{len(rc.times) - 1}, got {block}")
@@ -136,12 +224,40 @@ def synthetic_image(rc: RunContacts, block: int, px_per_d: float = 10.0, fringe_
 
 def unwrap(image: np.ndarray, extent, center, wheel_radius: float, r_max: float, px_per_d: float = 10.0,
            sense: int = 1, arc_radius: float | None = None) -> dict:
-    """Polar -> cartesian unwrap of a lab image with the wheel at y = 0 (the paper's Fig. 13B).
+    """Polar to cartesian unwrap of a lab image with the wheel at y = 0 (the paper's Fig. 13B).
 
-    Output rows iy: r = (iy + 0.5)/px_per_d in [0, r_max) d; columns ix: arc length x = R_ref theta
-    in [0, 2 pi R_ref) d with theta along the wheel's motion (lab angle = sense theta), R_ref =
-    arc_radius (default wheel_radius + r_max/2). Bilinear sampling (scipy.ndimage.map_coordinates).
-    Returns dict(image (n_r, n_x), px_per_d, arc_radius, r (n_r,), x (n_x,)).
+    Output rows iy have r = (iy + 0.5)/px_per_d in [0, r_max); columns ix arc length x = R_ref theta in
+    [0, 2 pi R_ref) with theta along the wheel's motion (lab angle = sense theta). Bilinear sampling
+    (scipy.ndimage.map_coordinates).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (ny, nx) lab image.
+    extent : sequence of four floats
+        (x0, x1, y0, y1) of the image, in d.
+    center : sequence of float
+        The wheel centre (x, y), in d.
+    wheel_radius : float
+        R_i, in d.
+    r_max : float
+        Width of the strip from the wheel, in d (> 0).
+    px_per_d : float
+        Pixels per d, of both images.
+    sense : int
+        +1 for a counter-clockwise wheel, -1 clockwise.
+    arc_radius : float, optional
+        R_ref, in d (default wheel_radius + r_max/2).
+
+    Returns
+    -------
+    dict
+        image (n_r, n_x); px_per_d; arc_radius (d); r (n_r,) and x (n_x,) pixel centres in d.
+
+    Raises
+    ------
+    ValueError
+        When r_max is not > 0.
     """
     if not (r_max > 0):
         raise ValueError(f"r_max must be > 0 d, got {r_max}")
@@ -164,9 +280,22 @@ def unwrap(image: np.ndarray, extent, center, wheel_radius: float, r_max: float,
 def autocorrelation(img: np.ndarray, periodic_x: bool = True, max_lag_px: int | None = None) -> np.ndarray:
     """Normalised 2D autocorrelation C(dy, dx) of img minus its mean, C(0, 0) = 1, zero lag at the centre.
 
-    FFT-based (scipy.fft): periodic along x (axis 1) when periodic_x (the unwrapped strip closes on
-    itself), zero-padded along y with each lag divided by its number of overlapping pixels.
-    Returns (2 Ly + 1, 2 Lx + 1) lags |dy| <= Ly, |dx| <= Lx with L = max_lag_px (default: half the size).
+    FFT-based (scipy.fft): periodic along x (axis 1) when periodic_x (the unwrapped strip closes on itself),
+    zero-padded along y with each lag divided by its number of overlapping pixels.
+
+    Parameters
+    ----------
+    img : numpy.ndarray
+        (ny, nx) image.
+    periodic_x : bool
+        Treat the image as periodic along x.
+    max_lag_px : int, optional
+        Largest lag kept, in pixels (default half the image's size).
+
+    Returns
+    -------
+    numpy.ndarray
+        (2 Ly + 1, 2 Lx + 1) autocorrelation (dimensionless) at lags |dy| <= Ly, |dx| <= Lx pixels.
     """
     a = np.asarray(img, np.float64)
     a = a - a.mean()
@@ -191,10 +320,25 @@ def autocorrelation(img: np.ndarray, periodic_x: bool = True, max_lag_px: int | 
 def principal_axis(C: np.ndarray, px_per_d: float = 10.0, window: float = 4.0, threshold: float = 0.2) -> dict:
     """Orientation of an autocorrelation's central lobe (rows = r-hat, columns = theta-hat).
 
-    C: centred autocorrelation (odd sizes, zero lag in the middle); window: radius (d) of the disk of
-    lags considered; threshold: the lobe is the connected set of lags around zero with C > threshold.
-    Returns dict(phi_deg: major-axis angle from r-hat (rows) toward theta-hat (columns), (-90, 90];
-    anisotropy (l1 - l2)/(l1 + l2) of the C-weighted second moments; n_px the lobe's size).
+    The lobe is the connected set of lags around zero with C > threshold within `window` of zero lag.
+
+    Parameters
+    ----------
+    C : numpy.ndarray
+        Centred autocorrelation (odd sizes, zero lag in the middle).
+    px_per_d : float
+        Pixels per d of the image it was computed from.
+    window : float
+        Radius of the disk of lags considered, in d.
+    threshold : float
+        Autocorrelation level bounding the lobe (dimensionless).
+
+    Returns
+    -------
+    dict
+        phi_deg (major-axis angle in degrees from r-hat (rows) toward theta-hat (columns), in (-90, 90]; NaN
+        without a lobe), anisotropy ((l1 - l2)/(l1 + l2) of the C-weighted second moments), n_px (the lobe's size
+        in pixels).
     """
     C = np.asarray(C, np.float64)
     Ly, Lx = C.shape[0] // 2, C.shape[1] // 2
@@ -215,11 +359,32 @@ def principal_axis(C: np.ndarray, px_per_d: float = 10.0, window: float = 4.0, t
 def image_method(rc: RunContacts, block: int, r_max: float | None = None, px_per_d: float = 10.0,
                  fringe_stress: float | None = None, window: float = 4.0, threshold: float = 0.2,
                  arc_radius: float | None = None) -> dict:
-    """The paper's method on one block: synthetic image -> unwrap -> autocorrelation -> principal axis.
+    """The paper's method on one block: synthetic image, unwrap, autocorrelation, principal axis.
 
-    r_max: strip width (d) from the wheel (default: up to the outer teeth, the cell's gap).
-    Returns dict(phi_deg, anisotropy, lab (synthetic_image dict), strip (unwrap dict), acf (autocorrelation),
-    acf_px_per_d).
+    Parameters
+    ----------
+    rc : RunContacts
+        The run's contacts and atoms (lengths in d).
+    block : int
+        The block (snapshot) to use.
+    r_max : float, optional
+        Strip width from the wheel, in d (default up to the outermost flowing grain, the cell's gap).
+    px_per_d : float
+        Pixels per d.
+    fringe_stress : float, optional
+        Fringe stress C in sim force units per d (default from the stresses).
+    window : float
+        Radius of the autocorrelation lags considered, in d.
+    threshold : float
+        Autocorrelation level bounding the central lobe.
+    arc_radius : float, optional
+        R_ref of the unwrap, in d (default R_i + r_max/2).
+
+    Returns
+    -------
+    dict
+        phi_deg (degrees from r-hat toward theta-hat), anisotropy, lab (synthetic_image dict), strip (unwrap dict),
+        acf (autocorrelation), acf_px_per_d, r_max (d).
     """
     lab = synthetic_image(rc, block, px_per_d, fringe_stress)
     if r_max is None:
@@ -235,9 +400,22 @@ def image_method(rc: RunContacts, block: int, r_max: float | None = None, px_per
 
 
 def image_angles(rc: RunContacts, chains_t: pd.DataFrame | None = None, **kw) -> pd.DataFrame:
-    """Image-method angle per block next to the strong-network fabric angle (IMAGE_COLUMNS, deg).
+    """Image-method angle per block next to the strong-network fabric angle.
 
-    chains_t: forces.orientation_vs_time table of the same run (computed when None); kw go to image_method.
+    Parameters
+    ----------
+    rc : RunContacts
+        The run's contacts and atoms (lengths in d).
+    chains_t : pandas.DataFrame, optional
+        forces.orientation_vs_time table of the same run (computed when None).
+    **kw : dict
+        Further keyword arguments of image_method.
+
+    Returns
+    -------
+    pandas.DataFrame
+        IMAGE_COLUMNS, one row per block: block, t (s), phi_image_deg, anisotropy_image, phi_chain_deg,
+        phi_chain_lo, phi_chain_hi (deg from r-hat toward theta-hat), n_disks, fringe_stress (sim force units per d).
     """
     from .forces import orientation_vs_time
 

@@ -12,7 +12,20 @@ from .tracks import Tracks
 
 
 def tensor_from_axes(d_min: float, d_max: float, phi_min_deg: float) -> np.ndarray:
-    """Diffusion tensor (d^2/s) in (r, theta) with minimum d_min along phi_min (deg from r-hat toward theta-hat)."""
+    """Diffusion tensor in (r, theta) with its minimum d_min along phi_min and its maximum d_max across it.
+
+    Parameters
+    ----------
+    d_min, d_max : float
+        The tensor's eigenvalues, in d^2/s.
+    phi_min_deg : float
+        Direction of the minor axis, in degrees from r-hat toward theta-hat.
+
+    Returns
+    -------
+    numpy.ndarray
+        (2, 2) tensor [[D_rr, D_rt], [D_rt, D_tt]] in d^2/s.
+    """
     p = np.deg2rad(phi_min_deg)
     e1 = np.array([np.cos(p), np.sin(p)])
     e2 = np.array([-np.sin(p), np.cos(p)])
@@ -23,12 +36,43 @@ def random_walk(n_grains=200, n_frames=400, frame_dt=0.5, D=((0.1, 0.0), (0.0, 0
                 r_range=(2.0, 12.0), v_profile=None, seed=0, ou_tau=None, flow_at: str = "start") -> Tracks:
     """Tracks of grains stepping with covariance 2 D dt per frame (white) plus the mean flow v_profile(r) dt.
 
-    With ou_tau (s): the per-frame velocity is an AR(1) (discretised Ornstein-Uhlenbeck) process with
-    correlation time ou_tau and stationary covariance D / ou_tau, so the long-time diffusivity is D
-    (up to O((dt/tau)^2)). Radial positions are not confined. theta is unwrapped, along the flow.
-    flow_at: "start" evaluates v_profile at the step's initial r; "mid" at its midpoint r, the
-    convention of the analysis's flow removal (postproc.msd), so that with shear no spurious D_rt
-    of order v'(r) D_rr dt appears.
+    With ou_tau the per-frame velocity is an AR(1) (discretised Ornstein-Uhlenbeck) process with correlation time
+    ou_tau and stationary covariance D / ou_tau, so the long-time diffusivity is D (up to O((dt/tau)^2)). Radial
+    positions are not confined. theta is unwrapped, along the flow.
+
+    Parameters
+    ----------
+    n_grains : int
+        Number of grains.
+    n_frames : int
+        Number of frames.
+    frame_dt : float
+        Time between frames, in s.
+    D : array_like
+        (2, 2) diffusion tensor [[D_rr, D_rt], [D_rt, D_tt]] in d^2/s.
+    wheel_radius : float
+        R_i in d.
+    r_range : sequence of two floats
+        Range of the uniform starting r, in d.
+    v_profile : callable, optional
+        Mean tangential velocity v(r) in d/s, r in d (default no flow).
+    seed : int
+        Seed of the random generator.
+    ou_tau : float, optional
+        Velocity correlation time in s; None for white steps.
+    flow_at : str
+        "start" evaluates v_profile at the step's initial r; "mid" at its midpoint r, the convention of the
+        analysis's flow removal (postproc.msd), so that with shear no spurious D_rt of order v'(r) D_rr dt appears.
+
+    Returns
+    -------
+    Tracks
+        r in d, theta in rad, frame_dt in s, unit diameters; meta holds D.
+
+    Raises
+    ------
+    ValueError
+        When flow_at is neither "start" nor "mid".
     """
     if flow_at not in ("start", "mid"):
         raise ValueError(f"flow_at must be 'start' or 'mid'; got {flow_at!r}")
@@ -66,7 +110,22 @@ def random_walk(n_grains=200, n_frames=400, frame_dt=0.5, D=((0.1, 0.0), (0.0, 0
 
 
 def to_cartesian(tracks: Tracks, center=(0.0, 0.0), sense=1):
-    """Cartesian x, y (frames x grains, d) of tracks about `center`; sense +1 counter-clockwise wheel."""
+    """Cartesian positions of tracks about `center`.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, theta in rad).
+    center : sequence of float
+        The wheel centre (x, y) in d.
+    sense : int
+        +1 for a counter-clockwise wheel, -1 clockwise.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (x, y), each (n_frames, n_grains), in d.
+    """
     R = tracks.R
     ang = sense * tracks.theta
     return center[0] + R * np.cos(ang), center[1] + R * np.sin(ang)

@@ -12,13 +12,41 @@ Z95 = 1.959964
 
 
 def se_from_ci(lo, hi):
-    """Standard error from a 95% CI [lo, hi] of a normal estimate: (hi - lo) / (2 Z95), element-wise."""
+    """Standard error from a 95% CI [lo, hi] of a normal estimate: (hi - lo) / (2 Z95), element-wise.
+
+    Parameters
+    ----------
+    lo, hi : float or array_like
+        The CI's bounds, any units.
+
+    Returns
+    -------
+    numpy.ndarray
+        Standard errors in the units of lo and hi.
+    """
     return (np.asarray(hi, float) - np.asarray(lo, float)) / (2 * Z95)
 
 
 def resolvable(profile, V0, frame_dt):
-    """Bins whose |v_θ| the paper's Eq. 9 calls resolvable: >= (1/N)(1/20)(d/Δt), and <= 0.1 d/Δt only when the
-    wheel's surface speed V0 (d/s) exceeds d/Δt (paper §III.A: otherwise the upper cutoff is 'not necessary')."""
+    """Bins whose |v_theta| the paper's Eq. 9 calls resolvable.
+
+    Resolvable means >= (1/N)(1/20)(d/dt), and <= 0.1 d/dt only when the wheel's surface speed V0 exceeds d/dt
+    (paper §III.A: otherwise the upper cutoff is "not necessary").
+
+    Parameters
+    ----------
+    profile : pandas.DataFrame
+        A velocity profile with v_theta, v_min_resolvable, v_max_resolvable (d/s).
+    V0 : float
+        The wheel's surface speed, in d/s.
+    frame_dt : float
+        Time between frames dt, in s.
+
+    Returns
+    -------
+    numpy.ndarray
+        A boolean mask, one entry per row of profile.
+    """
     v = np.abs(profile["v_theta"].to_numpy(float))
     lo = profile["v_min_resolvable"].to_numpy(float)
     hi = profile["v_max_resolvable"].to_numpy(float)
@@ -27,17 +55,55 @@ def resolvable(profile, V0, frame_dt):
 
 
 def bins(df):
-    """Sorted unique (r_lo, r_hi) pairs of a tidy table."""
+    """Sorted unique (r_lo, r_hi) pairs of a tidy table.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table with r_lo, r_hi (d).
+
+    Returns
+    -------
+    list of tuple
+        (r_lo, r_hi) in d, rounded to 9 decimals.
+    """
     return sorted(set(zip(df["r_lo"].round(9), df["r_hi"].round(9))))
 
 
 def sel_bin(df, lo, hi):
-    """Rows of the bin lo < r < hi."""
+    """Rows of the bin lo < r < hi.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table with r_lo, r_hi (d).
+    lo, hi : float
+        The bin's edges in d (compared to 9 decimals).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of that bin.
+    """
     return df[(df["r_lo"].round(9) == round(lo, 9)) & (df["r_hi"].round(9) == round(hi, 9))]
 
 
 def band_rows(df, r_a=2.0, r_b=3.0):
-    """Rows of the bin covering r_a < r < r_b (the bin whose centre is nearest (r_a + r_b)/2) and that bin."""
+    """Rows of the bin covering r_a < r < r_b (the bin whose centre is nearest (r_a + r_b)/2), and that bin.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table with r_lo, r_hi (d), optionally t (s).
+    r_a, r_b : float
+        The band's edges in d.
+
+    Returns
+    -------
+    tuple
+        (the bin's rows sorted by t, or by r_lo without t; (r_lo, r_hi) of the bin in d, (NaN, NaN) when df has no
+        bins).
+    """
     found = bins(df)
     if not found:
         return df.iloc[0:0], (np.nan, np.nan)
@@ -47,5 +113,16 @@ def band_rows(df, r_a=2.0, r_b=3.0):
 
 
 def mid(df):
-    """Bin centres (d) of a tidy table."""
+    """Bin centres of a tidy table.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table with r_lo, r_hi (d).
+
+    Returns
+    -------
+    numpy.ndarray
+        (r_lo + r_hi) / 2 per row, in d.
+    """
     return 0.5 * (df["r_lo"].to_numpy(float) + df["r_hi"].to_numpy(float))

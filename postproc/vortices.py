@@ -34,9 +34,26 @@ TRACK_COLUMNS = ["vortex", "first_t", "last_t", "n_windows", "lifetime_s", "sens
 
 
 def window_field(tracks: Tracks, f0: int, frames: int, coords: dict) -> dict:
-    """Grains' mid-window positions (X, Y, d; sense-normalised lab frame) and fluctuating displacement (ux, uy, d).
+    """Grains' mid-window positions and fluctuating displacements over one window.
 
-    Also r0, the starting r; only grains valid at both ends.
+    Only grains valid at both ends are kept.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, wheel_radius in d).
+    f0 : int
+        The window's first frame.
+    frames : int
+        The window's length in frames.
+    coords : dict
+        events.fluctuating_coordinates of tracks (r, s in d, theta in rad, valid).
+
+    Returns
+    -------
+    dict
+        X, Y (mid-window position in the sense-normalised lab frame, d), ux, uy (fluctuating displacement over the
+        window, d), r0 (starting r, d), grain (column indices).
     """
     f1 = f0 + frames
     c = coords
@@ -51,11 +68,35 @@ def window_field(tracks: Tracks, f0: int, frames: int, coords: dict) -> dict:
 
 
 def grid_field(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, min_density: float = 0.3, pad: float = 3.0) -> dict:
-    """Gaussian-kernel gridding of scattered displacements (d) and their vorticity and Okubo-Weiss Q.
+    """Gaussian-kernel gridding of scattered displacements, with their vorticity and Okubo-Weiss Q.
 
-    h: grid spacing (d); smooth: kernel sigma (d); cells where the kernel density is below
-    min_density x its median over occupied cells are masked (NaN). Returns dict(x, y: cell centres (d),
-    ux, uy, omega, Q (ny, nx), mask, h).
+    Cells where the kernel density is below min_density times its median over occupied cells are masked (NaN).
+
+    Parameters
+    ----------
+    X, Y : array_like
+        Grain positions, in d.
+    ux, uy : array_like
+        Their displacements over the window, in d.
+    h : float
+        Grid spacing, in d (> 0).
+    smooth : float
+        Kernel sigma, in d (> 0).
+    min_density : float
+        Masking threshold, as a fraction of the median kernel density over occupied cells.
+    pad : float
+        Margin of the grid around the grains, in d.
+
+    Returns
+    -------
+    dict
+        x, y: cell centres (d); ux, uy (d), omega (dimensionless per window; a rigid rotation by beta rad gives
+        2 beta), Q (dimensionless): (ny, nx) arrays; mask (bool, valid cells); h (d).
+
+    Raises
+    ------
+    ValueError
+        When h or smooth is not > 0.
     """
     if not (h > 0 and smooth > 0):
         raise ValueError(f"h and smooth must be > 0 d, got {h}, {smooth}")
@@ -90,11 +131,46 @@ def grid_field(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, min_density: f
 def detect_vortices(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, n_sigma: float = 3.0,
                     omega_min: float = 0.2, q_ratio: float = 0.25, min_area: float = 3.0, min_grains: int = 5,
                     coherence: float = 0.7, azimuthal: float = 0.7, grid: dict | None = None) -> tuple[pd.DataFrame, dict]:
-    """Vortices in one displacement field (module docstring): (table, grid).
+    """Vortices in one displacement field (module docstring).
 
-    X, Y, ux, uy: grain positions and displacements (d), right-handed frame. Table columns: x, y
-    (centre, d), omega_peak, rotation_deg (= omega_peak/2 in degrees), sense (+1 counter-clockwise),
-    area (d^2), radius (sqrt(area/pi), d), n_grains, coherence, circulation (sum omega dA, d^2).
+    Parameters
+    ----------
+    X, Y : array_like
+        Grain positions in a right-handed frame, in d.
+    ux, uy : array_like
+        Their displacements over the window, in d.
+    h : float
+        Grid spacing, in d.
+    smooth : float
+        Kernel sigma of the gridding, in d.
+    n_sigma : float
+        Vorticity threshold in robust standard deviations of omega over the grid (>= 0).
+    omega_min : float
+        Smallest vorticity threshold (dimensionless per window, >= 0).
+    q_ratio : float
+        Rotation must dominate strain: Q > q_ratio omega^2.
+    min_area : float
+        Smallest region area, in d^2 (>= 0).
+    min_grains : int
+        Fewest grains within the region's radius + 1 d.
+    coherence : float
+        Smallest fraction of those grains swirling in the region's sense (in [0, 1]).
+    azimuthal : float
+        A grain swirls when u_phi > azimuthal |u| (0.7: within 45 deg of azimuthal).
+    grid : dict, optional
+        A precomputed grid_field of the same displacements.
+
+    Returns
+    -------
+    tuple
+        (DataFrame with columns x, y (centre, d), omega_peak (dimensionless), rotation_deg (omega_peak/2 in degrees),
+        sense (+1 counter-clockwise), area (d^2), radius (sqrt(area/pi), d), n_grains, coherence, circulation
+        (sum omega dA, d^2); the grid_field dict, with the threshold used).
+
+    Raises
+    ------
+    ValueError
+        When a threshold is out of its range.
     """
     for name, v, lo in (("n_sigma", n_sigma, 0), ("omega_min", omega_min, 0), ("min_area", min_area, 0)):
         if not (v >= lo):
@@ -151,11 +227,34 @@ def detect_vortices(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, n_sigma: 
 
 def vortex_census(tracks: Tracks, window_s: float = 25.0, step_s: float = 5.0, profile=None, link_d: float = 2.0,
                   **detect_kw) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Vortices in sliding windows of window_s seconds every step_s seconds: (detections, tracks) tables.
+    """Vortices in sliding windows of window_s seconds every step_s seconds, linked into vortex tracks.
 
-    detections: VORTEX_COLUMNS plus ``vortex`` (linked track id); r (d) and theta (rad) of the centre.
-    tracks: TRACK_COLUMNS, one row per linked vortex (module docstring for the linking and lifetime).
-    detect_kw go to detect_vortices.
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, times in s).
+    window_s : float
+        Window length, in s (paper: 25 s).
+    step_s : float
+        Step between window starts, in s (> 0).
+    profile : pandas.DataFrame, optional
+        Velocity profile for the flow removal (computed when not given).
+    link_d : float
+        Largest distance between a vortex's centres in successive windows, in d.
+    **detect_kw : dict
+        Further keyword arguments of detect_vortices.
+
+    Returns
+    -------
+    tuple of pandas.DataFrame
+        (detections: VORTEX_COLUMNS plus vortex (linked track id), t0, t1 in s, r (d) and theta (rad) of the centre;
+        tracks: TRACK_COLUMNS, one row per linked vortex, first_t, last_t, lifetime_s in s, r_mean, radius_max in
+        d, rotation_max_deg in degrees).
+
+    Raises
+    ------
+    ValueError
+        When window_s is not within the run or step_s is not > 0.
     """
     W = int(round(window_s / tracks.frame_dt))
     st = max(1, int(round(step_s / tracks.frame_dt)))
@@ -205,10 +304,37 @@ def vortex_census(tracks: Tracks, window_s: float = 25.0, step_s: float = 5.0, p
 
 def vortex_null_rate(tracks: Tracks, window_s: float = 25.0, step_s: float = 5.0, profile=None, n_shuffle: int = 5,
                      seed: int = 0, **detect_kw) -> dict:
-    """False-alarm rate of detect_vortices: detections per window after shuffling the displacement vectors
-    among the grains (same positions and displacement distribution, no spatial organisation).
+    """False-alarm rate of detect_vortices, after shuffling the displacement vectors among the grains.
 
-    Returns dict(windows, detections_per_window (data), null_per_window (mean over shuffles), null_max).
+    The shuffle keeps the positions and the displacement distribution and removes any spatial organisation.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, times in s).
+    window_s : float
+        Window length, in s.
+    step_s : float
+        Step between window starts, in s.
+    profile : pandas.DataFrame, optional
+        Velocity profile for the flow removal (computed when not given).
+    n_shuffle : int
+        Shuffles per window.
+    seed : int
+        Seed of the shuffles.
+    **detect_kw : dict
+        Further keyword arguments of detect_vortices.
+
+    Returns
+    -------
+    dict
+        windows (count), detections_per_window (data), null_per_window (mean over shuffles), null_max (largest
+        count in one shuffled window).
+
+    Raises
+    ------
+    ValueError
+        When window_s is not within the run.
     """
     W = int(round(window_s / tracks.frame_dt))
     st = max(1, int(round(step_s / tracks.frame_dt)))
