@@ -46,11 +46,33 @@ def _mc_slope_ci(msd: pd.DataFrame, fit_window=(5.0, 30.0), flow_removal: str = 
 
 
 def model_diffusivity(msd: pd.DataFrame, fields, fit_window=(5.0, 30.0), flow_removal: str = "current") -> pd.DataFrame:
-    """diffusivity.csv table for a model run, with the estimator applied to data.
+    """diffusivity.csv table of a model run, with the estimator applied to data.
 
-    D from postproc.diffusion.diffusivity_from_msd with min_grains=0 (the solver's rows have n = 0: no
-    sampling); its CIs, NaN without per-grain data, come from the walk's MC errors (_mc_slope_ci; solver: CI = D).
-    shear_rate is the fields' gamma_dot at each bin's mid-point (1/s). Units: r in d, D in d^2/s.
+    D comes from postproc.diffusion.diffusivity_from_msd with min_grains=0 (the solver's rows have n = 0: no
+    sampling); its CIs, NaN without per-grain data, come from the walk's MC errors (solver: CI = D).
+
+    Parameters
+    ----------
+    msd : pandas.DataFrame
+        A model's MSD table (random_walk or solve_moments): flow_removal, r_lo, r_hi (d), n, t (s), msd_rr, msd_tt,
+        msd_rt (d^2), optionally msd_*_se (d^2).
+    fields : Fields
+        The model's fields; shear_rate is evaluated at each bin's mid-point.
+    fit_window : sequence of two floats
+        (T0, T1) lag window of the fit, in s.
+    flow_removal : str
+        Which of the table's flow removals to use ("current" or "initial").
+
+    Returns
+    -------
+    pandas.DataFrame
+        DIFF_COLUMNS first (r_lo, r_hi in d, n, shear_rate in 1/s, D_* and their CIs in d^2/s), then the rest of
+        diffusivity_from_msd's columns.
+
+    Raises
+    ------
+    ValueError
+        When the table has no rows for flow_removal in the fit window.
     """
     sub = msd[msd["flow_removal"] == flow_removal]
     own = _mc_slope_ci(msd, fit_window, flow_removal)
@@ -69,14 +91,48 @@ def model_diffusivity(msd: pd.DataFrame, fields, fit_window=(5.0, 30.0), flow_re
 def fit_step_constants(data: pd.DataFrame, *, profile: str = "exponential", V0: float = PAPER_V0,
                        tau: float = DEFAULT_TAU, profile_csv=None, r_min: float = 2.0, fit_window=(5.0, 30.0),
                        h: float = 0.05, substeps: int = 2, r_max: float = 40.0, guess=None):
-    """Fit the walk's (c1, c2) so that the model's D_rr(r), D_tt(r) match `data` (diffusivity.csv rows).
+    """Fit the walk's (c1, c2) so that the model's D_rr(r), D_tt(r) match measured diffusivities.
 
-    data: columns r_lo, r_hi (d), D_rr, D_tt (d^2/s); bins with r_lo >= r_min are used (the paper's
-    walk disagrees with the data for r < 2 d). The forward model is the moment solver (deterministic,
-    so the objective is smooth; equal to the walk's D within MC error), D from the MSD slopes over
-    fit_window with the mean flow removed at the current r ("current"), as the data.
-    Residuals are relative, (D_model - D_data)/D_data, minimised with scipy.optimize.least_squares.
-    Returns dict(c1, c2, ratio = (c2/c1)^2, cost, diffusivity = the model's table at the optimum).
+    Bins with r_lo >= r_min are used (the paper's walk disagrees with the data for r < 2 d). The forward model is
+    the moment solver (deterministic, so the objective is smooth; equal to the walk's D within MC error), D from
+    the MSD slopes over fit_window with the mean flow removed at the current r ("current"), as the data. Residuals
+    are relative, (D_model - D_data)/D_data, minimised with scipy.optimize.least_squares.
+
+    Parameters
+    ----------
+    data : pandas.DataFrame
+        diffusivity.csv rows: r_lo, r_hi (d, equal widths), D_rr, D_tt (d^2/s).
+    profile : str
+        Velocity profile of the walk: "exponential", "gaussian" or "table" (see paper_walk_fields).
+    V0 : float
+        Wheel surface speed, in d/s.
+    tau : float
+        The walk's step time, in s.
+    profile_csv : str or Path, optional
+        profile.csv for profile="table".
+    r_min : float
+        Smallest r_lo used, in d.
+    fit_window : sequence of two floats
+        (T0, T1) MSD-slope fit window, in s.
+    h : float
+        The moment solver's grid spacing, in d.
+    substeps : int
+        The moment solver's substeps per output interval.
+    r_max : float
+        The moment solver's outer boundary, in d (at least the data's largest r_hi + 10 d).
+    guess : sequence of two floats, optional
+        Starting (c1, c2) in d s^1/2 (default from D = c^2 shear_rate / (2 tau) locally).
+
+    Returns
+    -------
+    dict
+        c1, c2 (d s^1/2), ratio = (c2/c1)^2 (dimensionless), cost (least-squares cost of the relative residuals),
+        diffusivity (the model's table at the optimum, D in d^2/s).
+
+    Raises
+    ------
+    ValueError
+        When no bin qualifies or the bins' widths differ.
     """
     d = data[(data["r_lo"] >= r_min) & np.isfinite(data["D_rr"]) & np.isfinite(data["D_tt"])
              & (data["D_rr"] > 0) & (data["D_tt"] > 0)].sort_values("r_lo")

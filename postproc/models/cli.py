@@ -47,7 +47,18 @@ def _common(p: argparse.ArgumentParser):
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add `model` with sub-commands `walk` and `moments` to the `couette` sub-parsers."""
+    """Add `model` with sub-commands `walk` and `moments` to the `couette` sub-parsers.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The sub-parsers of the `couette` command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The `model` parser.
+    """
     p = subparsers.add_parser("model", help="random-walk and moment-equation models (paper section IV and beyond)",
                               description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="model_command", required=True, metavar="MODEL")
@@ -72,7 +83,23 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def build_fields(args) -> tuple[F.Fields, dict]:
-    """Fields from the CLI arguments (after an optional --fit-to of c1, c2); returns (fields, info)."""
+    """The model's Fields from the CLI arguments, after an optional --fit-to of c1, c2.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed `couette model` arguments (V0 in d/s, c1, c2 in d s^1/2, tau in s, profile, file paths).
+
+    Returns
+    -------
+    tuple
+        (Fields; info dict: label, c1, c2 in d s^1/2, and "fit" when --fit-to was given).
+
+    Raises
+    ------
+    FileNotFoundError
+        When --fit-to or --diffusivity-csv names no file.
+    """
     info = {}
     c1, c2 = args.c1, args.c2
     if args.fit_to:
@@ -113,7 +140,23 @@ def _write(args, msd, fields, info) -> int:
 
 
 def run_walk(args) -> int:
-    """`couette model walk`: run random_walk with the CLI's fields and write the tables."""
+    """`couette model walk`: run random_walk with the CLI's fields and write msd.csv, diffusivity.csv, model.json.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed `couette model walk` arguments.
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        When --walkers < 2 or --t-max is not a whole number of --tau.
+    """
     if args.walkers < 2:
         raise ValueError(f"--walkers must be >= 2, got {args.walkers}")
     f, info = build_fields(args)
@@ -127,7 +170,23 @@ def run_walk(args) -> int:
 
 
 def run_moments(args) -> int:
-    """`couette model moments`: run solve_moments with the CLI's fields and write the tables."""
+    """`couette model moments`: run solve_moments with the CLI's fields and write msd.csv, diffusivity.csv, model.json.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed `couette model moments` arguments.
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        When --t-max is not a whole number of --tau.
+    """
     f, info = build_fields(args)
     _steps(args)
     msd, cpu = solve_moments(f, r0_range=(0.0, args.r0_max), bin_width=args.bin_width, t_max=args.t_max,

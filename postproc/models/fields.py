@@ -40,10 +40,24 @@ def _const(value: float) -> Callable[[Array], Array]:
 
 @dataclass(frozen=True)
 class Fields:
-    """v(r) in d/s and the diffusivity tensor D_rr, D_tt, D_rt (d^2/s) as vectorised callables of r (d).
+    """v(r) and the diffusivity tensor D_rr, D_tt, D_rt as vectorised callables of r (d).
 
-    shear_rate(r) = -dv/dr in 1/s. D_rt is the r-x cross term (0 if None). `label` is free text for
-    provenance. Any callable must accept a numpy array and return an array of the same shape.
+    Any callable must accept a numpy array and return an array of the same shape.
+
+    Parameters
+    ----------
+    v : callable
+        Mean tangential velocity v(r), in d/s.
+    shear_rate : callable
+        gamma_dot(r) = -dv/dr, in 1/s.
+    D_rr, D_tt : callable
+        Diffusivities, in d^2/s.
+    D_rt : callable, optional
+        The r-x cross term, in d^2/s (0 if None).
+    label : str
+        Free text for provenance.
+    fused : callable, optional
+        (r, dt) -> (v in d/s, L_r, L_t in d), a faster step_fields (speed only).
     """
 
     v: Callable[[Array], Array]
@@ -55,9 +69,21 @@ class Fields:
     fused: Callable[[Array, float], tuple] | None = None  # optional (r, dt) -> (v, L_r, L_t), speed only
 
     def step_fields(self, r, dt: float):
-        """(v in d/s, L_r, L_t in d) at r for a walk step dt (s): L = sqrt(2 D dt).
+        """Velocity and step lengths L = sqrt(2 D dt) at r for a walk step dt.
 
         Uses `fused` when given (the paper's exponential walk needs a single exp per step).
+
+        Parameters
+        ----------
+        r : array_like
+            Positions, in d.
+        dt : float
+            Step time, in s.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (v in d/s, L_r in d, L_t in d), shaped like r.
         """
         if self.fused is not None:
             return self.fused(r, dt)
@@ -66,18 +92,59 @@ class Fields:
         return np.asarray(self.v(r), float), Lr, Lt
 
     def with_diffusivity(self, D_rr, D_tt, D_rt=None, label: str | None = None) -> Fields:
-        """Same flow, new diffusivity callables."""
+        """Same flow, new diffusivity callables.
+
+        Parameters
+        ----------
+        D_rr, D_tt : callable
+            New diffusivities of r (d), in d^2/s.
+        D_rt : callable, optional
+            New cross term, in d^2/s.
+        label : str, optional
+            New label (default the current one).
+
+        Returns
+        -------
+        Fields
+            A copy with the new diffusivities (and no `fused`).
+        """
         return replace(self, D_rr=D_rr, D_tt=D_tt, D_rt=D_rt, label=label or self.label, fused=None)
 
     def without_flow(self) -> Fields:
-        """Same diffusivities with v = 0 (used for the 'current' flow removal)."""
+        """Same diffusivities with v = 0 (used for the "current" flow removal).
+
+        Returns
+        -------
+        Fields
+            A copy with v and shear_rate zero and " (no flow)" added to the label.
+        """
         return replace(self, v=_const(0.0), shear_rate=_const(0.0), label=self.label + " (no flow)", fused=None)
 
 
 # ----------------------------------------------------------------------------- velocity profiles
 
 def exponential_profile(V0: float = PAPER_V0, A: float = PAPER_EXP[0], k: float = PAPER_EXP[1]):
-    """v(r) = V0 A exp(-k r) (d/s) and gamma_dot = k v (1/s); paper Fig. 2 defaults."""
+    """v(r) = V0 A exp(-k r) and gamma_dot = k v; paper Fig. 2 defaults.
+
+    Parameters
+    ----------
+    V0 : float
+        Wheel surface speed, in d/s (> 0).
+    A : float
+        Amplitude of v/V0 (dimensionless).
+    k : float
+        Decay rate, in 1/d (> 0).
+
+    Returns
+    -------
+    tuple of callable
+        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+
+    Raises
+    ------
+    ValueError
+        When V0 or k is not > 0.
+    """
     _check_pos("V0", V0), _check_pos("k", k)
     return (lambda r: V0 * A * np.exp(-k * np.asarray(r, float)),
             lambda r: k * V0 * A * np.exp(-k * np.asarray(r, float)))
@@ -85,7 +152,29 @@ def exponential_profile(V0: float = PAPER_V0, A: float = PAPER_EXP[0], k: float 
 
 def gaussian_profile(V0: float = PAPER_V0, A: float = PAPER_GAUSS[0], b: float = PAPER_GAUSS[1],
                      c: float = PAPER_GAUSS[2]):
-    """v(r) = V0 A exp(-b r - c r^2) (d/s), gamma_dot = (b + 2 c r) v; paper Fig. 2 gaussian fit."""
+    """v(r) = V0 A exp(-b r - c r^2) and gamma_dot = (b + 2 c r) v; paper Fig. 2 gaussian fit.
+
+    Parameters
+    ----------
+    V0 : float
+        Wheel surface speed, in d/s (> 0).
+    A : float
+        Amplitude of v/V0 (dimensionless).
+    b : float
+        Linear coefficient, in 1/d.
+    c : float
+        Quadratic coefficient, in 1/d^2.
+
+    Returns
+    -------
+    tuple of callable
+        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+
+    Raises
+    ------
+    ValueError
+        When V0 is not > 0.
+    """
     _check_pos("V0", V0)
 
     def v(r):
@@ -96,16 +185,46 @@ def gaussian_profile(V0: float = PAPER_V0, A: float = PAPER_GAUSS[0], b: float =
 
 
 def uniform_shear_profile(shear_rate: float, v_wall: float = 0.0):
-    """v(r) = v_wall - shear_rate * r (d/s): uniform shear, gamma_dot = shear_rate (1/s) everywhere."""
+    """v(r) = v_wall - shear_rate * r: uniform shear, gamma_dot = shear_rate everywhere.
+
+    Parameters
+    ----------
+    shear_rate : float
+        In 1/s.
+    v_wall : float
+        v at r = 0, in d/s.
+
+    Returns
+    -------
+    tuple of callable
+        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+    """
     return (lambda r: v_wall - shear_rate * np.asarray(r, float)), _const(shear_rate)
 
 
 def table_profile(r_mid, v_theta):
-    """v(r) from a measured table (profile.csv columns r_mid in d, v_theta in d/s).
+    """v(r) and gamma_dot(r) from a measured profile table.
 
-    Interpolated with a monotone PCHIP spline (scipy) so that gamma_dot = -dv/dr is the spline's
-    derivative and does not oscillate; beyond the table v is held at its end values (gamma_dot = 0
-    there). gamma_dot is clipped at 0 from below (a noisy table can locally increase).
+    Interpolated with a monotone PCHIP spline (scipy) so that gamma_dot = -dv/dr is the spline's derivative and does
+    not oscillate; beyond the table v is held at its end values (gamma_dot = 0 there). gamma_dot is clipped at 0 from
+    below (a noisy table can locally increase).
+
+    Parameters
+    ----------
+    r_mid : array_like
+        Bin centres, in d.
+    v_theta : array_like
+        Mean tangential velocities, in d/s.
+
+    Returns
+    -------
+    tuple of callable
+        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+
+    Raises
+    ------
+    ValueError
+        With fewer than 2 finite rows.
     """
     r_mid = np.asarray(r_mid, float)
     v_theta = np.asarray(v_theta, float)
@@ -133,7 +252,23 @@ def table_profile(r_mid, v_theta):
 
 
 def read_profile_csv(path) -> tuple[Callable, Callable]:
-    """Read profile.csv (columns r_mid [d], v_theta [d/s]) into (v, gamma_dot) callables."""
+    """Read profile.csv into (v, gamma_dot) callables (see table_profile).
+
+    Parameters
+    ----------
+    path : str or Path
+        A profile.csv with columns r_mid (d) and v_theta (d/s).
+
+    Returns
+    -------
+    tuple of callable
+        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+
+    Raises
+    ------
+    ValueError
+        When a column is missing.
+    """
     df = pd.read_csv(Path(path))
     for col in ("r_mid", "v_theta"):
         if col not in df:
@@ -148,10 +283,31 @@ def paper_walk_fields(profile: str = "exponential", V0: float = PAPER_V0, c1: fl
                       profile_csv=None) -> Fields:
     """The paper's random-walk fields: v(r) from `profile`, D_rr = c1^2 gamma_dot/(2 tau), D_tt = c2^2 gamma_dot/(2 tau).
 
-    profile: "exponential" or "gaussian" (paper Fig. 2 fits scaled by V0 in d/s) or "table" with
-    `profile_csv` a profile.csv path. c1, c2 in d s^(1/2) (step length per sqrt(gamma_dot)), tau in s.
-    frozen_shear_rate (1/s): if given, the step lengths use this constant gamma_dot everywhere (the
-    paper's "gamma_dot made uniform" check) while the walker is still advected by v(r).
+    Parameters
+    ----------
+    profile : str
+        "exponential" or "gaussian" (paper Fig. 2 fits scaled by V0) or "table" (from profile_csv).
+    V0 : float
+        Wheel surface speed, in d/s.
+    c1, c2 : float
+        Radial and tangential step length per sqrt(gamma_dot), in d s^1/2 (>= 0).
+    tau : float
+        Step time, in s (> 0).
+    frozen_shear_rate : float, optional
+        If given (1/s), the step lengths use this constant gamma_dot everywhere (the paper's "gamma_dot made
+        uniform" check) while the walker is still advected by v(r).
+    profile_csv : str or Path, optional
+        A profile.csv (r_mid in d, v_theta in d/s) for profile="table".
+
+    Returns
+    -------
+    Fields
+        The walk's fields (v in d/s, D in d^2/s), D_rt None.
+
+    Raises
+    ------
+    ValueError
+        When profile is unknown, "table" lacks profile_csv, or a constant is out of range.
     """
     _check_pos("c1", c1, allow_zero=True), _check_pos("c2", c2, allow_zero=True), _check_pos("tau", tau)
     if profile == "exponential":
@@ -185,10 +341,29 @@ def paper_walk_fields(profile: str = "exponential", V0: float = PAPER_V0, c1: fl
 
 
 def uniform_shear_fields(shear_rate: float, D_xx: float, D_xy: float, D_yy: float, v_wall: float = 0.0) -> Fields:
-    """Uniform shear v = v_wall - shear_rate r with constant D (d^2/s): the setting of Eqs. 2-4.
+    """Uniform shear v = v_wall - shear_rate r with a constant D: the setting of Eqs. 2-4.
 
-    In the paper's notation y = r, so the signed gradient dv_x/dy = -shear_rate; D_xx is D_tt,
-    D_yy is D_rr, D_xy is D_rt.
+    In the paper's notation y = r, so the signed gradient dv_x/dy = -shear_rate; D_xx is D_tt, D_yy is D_rr, D_xy
+    is D_rt.
+
+    Parameters
+    ----------
+    shear_rate : float
+        In 1/s.
+    D_xx, D_xy, D_yy : float
+        The diffusion tensor, in d^2/s (positive semi-definite).
+    v_wall : float
+        v at r = 0, in d/s.
+
+    Returns
+    -------
+    Fields
+        Constant-D fields.
+
+    Raises
+    ------
+    ValueError
+        When D_xx or D_yy is negative or D is not positive semi-definite.
     """
     _check_pos("D_xx", D_xx, allow_zero=True), _check_pos("D_yy", D_yy, allow_zero=True)
     if D_xy * D_xy > D_xx * D_yy:
@@ -200,10 +375,29 @@ def uniform_shear_fields(shear_rate: float, D_xx: float, D_xy: float, D_yy: floa
 
 
 def table_diffusivity(r_lo, r_hi, D_rr, D_tt, D_rt=None):
-    """D(r) callables from a measured diffusivity table (bins r_lo..r_hi in d, D in d^2/s).
+    """D(r) callables from a measured diffusivity table.
 
-    Linear interpolation between bin mid-points (numpy.interp), held constant beyond the ends;
-    negative values are clipped at 0 for D_rr, D_tt.
+    Linear interpolation between bin mid-points (numpy.interp), held constant beyond the ends; negative values are
+    clipped at 0 for D_rr, D_tt.
+
+    Parameters
+    ----------
+    r_lo, r_hi : array_like
+        Bin edges, in d.
+    D_rr, D_tt : array_like
+        Diffusivities per bin, in d^2/s.
+    D_rt : array_like, optional
+        Cross term per bin, in d^2/s.
+
+    Returns
+    -------
+    tuple
+        (D_rr(r), D_tt(r), D_rt(r) or None) callables of r in d, in d^2/s.
+
+    Raises
+    ------
+    ValueError
+        When a component has no finite value.
     """
     mid = 0.5 * (np.asarray(r_lo, float) + np.asarray(r_hi, float))
     order = np.argsort(mid)
@@ -222,7 +416,23 @@ def table_diffusivity(r_lo, r_hi, D_rr, D_tt, D_rt=None):
 
 
 def read_diffusivity_csv(path):
-    """Read diffusivity.csv (r_lo, r_hi, D_rr, D_tt[, D_rt]) into D callables (see table_diffusivity)."""
+    """Read diffusivity.csv into D callables (see table_diffusivity).
+
+    Parameters
+    ----------
+    path : str or Path
+        A diffusivity.csv with r_lo, r_hi (d), D_rr, D_tt and optionally D_rt (d^2/s).
+
+    Returns
+    -------
+    tuple
+        (D_rr(r), D_tt(r), D_rt(r) or None) callables of r in d, in d^2/s.
+
+    Raises
+    ------
+    ValueError
+        When a column is missing.
+    """
     df = pd.read_csv(Path(path))
     for col in ("r_lo", "r_hi", "D_rr", "D_tt"):
         if col not in df:

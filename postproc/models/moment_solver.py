@@ -76,16 +76,42 @@ def _diffusion_operator(D, h, D_face, convention):
 def solve_moments(fields: Fields, *, r0_range=(0.0, 10.0), bin_width: float = 1.0, t_max: float = 100.0,
                   dt_out: float = 1.0, h: float = 0.05, substeps: int = 4, r_max: float = 40.0,
                   convention: str = "ito", initial_velocity: str = "bin", return_timing: bool = False):
-    """Solve the moment equations and return the msd table (DataFrame, columns random_walk.MSD_COLUMNS); a numerical kernel.
+    """Solve the Fokker-Planck moment equations with a reflecting wheel and return the msd table; a numerical kernel.
 
-    fields: v(r) in d/s, D_rr, D_tt, D_rt in d^2/s. Walkers start uniformly over [r0_lo, r0_hi) in
-    bins of bin_width (d). Output every dt_out s up to t_max (s), lag = step count of dt_out.
-    h: cell width (d); bin edges must be multiples of h. substeps: time steps per dt_out.
-    r_max: outer wall (d, zero flux; put it where D ~ 0 or far beyond the spread).
-    convention: "ito" (matches the random walk) or "fick".
-    initial_velocity: "bin" (v0 = bin mean of v(r0), as `couette analyze`) or "walker" (v0 = v(r0)),
-    the velocity removed by the "initial" flow removal (see random_walk).
-    return_timing: also return the CPU seconds (time.process_time).
+    Walkers start uniformly over [r0_lo, r0_hi) in bins of bin_width. Output every dt_out s up to t_max, lag = step
+    count of dt_out.
+
+    Parameters
+    ----------
+    fields : Fields
+        v(r) in d/s, D_rr, D_tt, D_rt in d^2/s.
+    r0_range : sequence of two floats
+        (r0_lo, r0_hi) of the starting r, in d.
+    bin_width : float
+        Width of the initial-r bins, in d (edges must be multiples of h).
+    t_max : float
+        Longest lag, in s.
+    dt_out : float
+        Output interval, in s.
+    h : float
+        Cell width, in d.
+    substeps : int
+        Time steps per dt_out.
+    r_max : float
+        Outer wall, in d (zero flux; put it where D ~ 0 or far beyond the spread).
+    convention : str
+        "ito" (d2(D P)/dr2, matches the random walk) or "fick" (d/dr(D dP/dr)).
+    initial_velocity : str
+        "bin" (v0 = bin mean of v(r0), as `couette analyze`) or "walker" (v0 = v(r0)): the velocity removed by the
+        "initial" flow removal (see random_walk).
+    return_timing : bool
+        Also return the CPU seconds spent (time.process_time).
+
+    Returns
+    -------
+    pandas.DataFrame or tuple
+        The msd table (random_walk.MSD_COLUMNS: r_lo, r_hi in d, lag, t in s, msd_* in d^2, ...; n = 0, no
+        sampling), or (table, CPU seconds) with return_timing.
     """
     if initial_velocity not in ("bin", "walker"):
         raise ValueError(f"initial_velocity must be 'bin' or 'walker', got {initial_velocity!r}")

@@ -37,7 +37,20 @@ FLOW_REMOVALS = ("current", "initial", "none")
 
 
 def default_lags(n_steps: int, n_max: int = 300) -> np.ndarray:
-    """Lags (in steps of tau) to record: all if n_steps <= n_max, else ~n_max log-spaced plus a linear grid."""
+    """Lags to record: all if n_steps <= n_max, else about n_max log-spaced plus a linear grid.
+
+    Parameters
+    ----------
+    n_steps : int
+        Number of output steps of tau.
+    n_max : int
+        Largest number of lags to record (about).
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted unique lags in steps of tau, in [1, n_steps].
+    """
     if n_steps <= n_max:
         return np.arange(1, n_steps + 1)
     lags = np.unique(np.concatenate([
@@ -84,16 +97,43 @@ def random_walk(fields: Fields, *, n_walkers: int = 100_000, n_steps: int = 1000
                 substeps: int = 1, r0_range=(0.0, 10.0), bin_width: float = 1.0, lags=None,
                 reflect: bool = True, steps_at: str = "current", initial_velocity: str = "bin",
                 seed: int = 0, return_timing: bool = False):
-    """Run the walk and return the msd table (pandas DataFrame, columns MSD_COLUMNS); a numerical kernel.
+    """Run the paper's random walk and return the msd table (module docstring); a numerical kernel.
 
-    fields: v(r) [d/s] and D(r) [d^2/s]. n_walkers: total, split equally over the initial bins
-    (rounded down). n_steps: number of output steps of tau (s); each is split into `substeps` walk
-    steps of dt = tau/substeps with L = sqrt(2 D dt). lags: output lags in units of tau (default
-    `default_lags`). reflect: reflecting wheel at r = 0 (False: unbounded in r). steps_at: "current"
-    (D at the walker's current r, the paper's walk) or "initial" (D frozen at each walker's start r0:
-    the paper's "gamma_dot made uniform" check). initial_velocity: "bin" or "walker", the v0 of the
-    "initial" flow removal (module docstring). seed: numpy Generator seed.
-    return_timing: also return the CPU seconds spent (time.process_time).
+    Parameters
+    ----------
+    fields : Fields
+        v(r) in d/s and D(r) in d^2/s.
+    n_walkers : int
+        Total number of walkers, split equally over the initial bins (rounded down).
+    n_steps : int
+        Number of output steps of tau.
+    tau : float
+        Output step, in s; each is split into `substeps` walk steps of dt = tau/substeps with L = sqrt(2 D dt).
+    substeps : int
+        Walk steps per tau.
+    r0_range : sequence of two floats
+        (r0_lo, r0_hi) of the uniform starting r, in d.
+    bin_width : float
+        Width of the initial-r bins, in d.
+    lags : array_like, optional
+        Output lags in units of tau (default `default_lags`).
+    reflect : bool
+        Reflecting wheel at r = 0 (False: unbounded in r).
+    steps_at : str
+        "current" (D at the walker's current r, the paper's walk) or "initial" (D frozen at each walker's start r0:
+        the paper's "gamma_dot made uniform" check).
+    initial_velocity : str
+        "bin" or "walker": the v0 of the "initial" flow removal (module docstring).
+    seed : int
+        numpy Generator seed.
+    return_timing : bool
+        Also return the CPU seconds spent (time.process_time).
+
+    Returns
+    -------
+    pandas.DataFrame or tuple
+        The msd table (MSD_COLUMNS: r_lo, r_hi in d, n, lag, t in s, msd_* and msd_*_se in d^2, mean_r, mean_t in
+        d, flow_removal, source), or (table, CPU seconds) with return_timing.
     """
     if not (tau > 0):
         raise ValueError(f"tau must be > 0 s, got {tau}")

@@ -20,7 +20,22 @@ import numpy as np
 
 
 def uniform_shear_moments(t, D_xx: float, D_xy: float, D_yy: float, gamma_dot: float):
-    """Eqs. 2-4: return (m_xx, m_xy, m_yy) in d^2 at times t (s) for signed gradient gamma_dot (1/s)."""
+    """Eqs. 2-4: the raw second moments of the displacement in uniform shear at times t.
+
+    Parameters
+    ----------
+    t : array_like
+        Times, in s.
+    D_xx, D_xy, D_yy : float
+        The diffusion tensor, in d^2/s (x along the flow, y = r).
+    gamma_dot : float
+        The signed velocity gradient dv_x/dy, in 1/s.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (m_xx, m_xy, m_yy) in d^2, each shaped like t.
+    """
     t = np.asarray(t, float)
     m_yy = 2 * D_yy * t
     m_xy = 2 * D_xy * t + D_yy * gamma_dot * t**2
@@ -32,7 +47,19 @@ def gaussian_moment_se(m_xx, m_xy, m_yy, n: int):
     """Standard errors of the sample second moments of n independent Gaussian displacements.
 
     For a zero-mean Gaussian with covariance S: var(<xx>) = 2 S_xx^2/n, var(<yy>) = 2 S_yy^2/n,
-    var(<xy>) = (S_xx S_yy + S_xy^2)/n. Returns (se_xx, se_xy, se_yy) in d^2.
+    var(<xy>) = (S_xx S_yy + S_xy^2)/n.
+
+    Parameters
+    ----------
+    m_xx, m_xy, m_yy : array_like
+        The moments (the covariance S), in d^2.
+    n : int
+        Number of independent displacements.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (se_xx, se_xy, se_yy) in d^2.
     """
     m_xx, m_xy, m_yy = (np.asarray(a, float) for a in (m_xx, m_xy, m_yy))
     return (np.sqrt(2 * m_xx**2 / n), np.sqrt((m_xx * m_yy + m_xy**2) / n), np.sqrt(2 * m_yy**2 / n))
@@ -40,7 +67,19 @@ def gaussian_moment_se(m_xx, m_xy, m_yy, n: int):
 
 @dataclass
 class ShearFit:
-    """Result of `fit_uniform_shear`: D in d^2/s, their standard errors and covariance (3x3, order xx, xy, yy)."""
+    """Result of `fit_uniform_shear`: D in d^2/s, their standard errors and covariance (order xx, xy, yy).
+
+    Parameters
+    ----------
+    D_xx, D_xy, D_yy : float
+        The fitted tensor, in d^2/s.
+    se : numpy.ndarray
+        (3,) standard errors, in d^2/s.
+    cov : numpy.ndarray
+        (3, 3) covariance, in (d^2/s)^2.
+    chi2_per_dof : float
+        Weighted residual sum of squares per degree of freedom.
+    """
 
     D_xx: float
     D_xy: float
@@ -51,6 +90,7 @@ class ShearFit:
 
     @property
     def values(self) -> np.ndarray:
+        """The fitted (D_xx, D_xy, D_yy) as an array, in d^2/s."""
         return np.array([self.D_xx, self.D_xy, self.D_yy])
 
 
@@ -68,13 +108,35 @@ def fit_uniform_shear(t, m_xx, m_xy, m_yy, gamma_dot: float, se=None, n: int | N
                       iterations: int = 3) -> ShearFit:
     """Joint weighted least-squares fit of (D_xx, D_xy, D_yy) to raw moments with Eqs. 2-4.
 
-    t in s; m_* in d^2 (displacements from the start, flow not removed, frame of the start point);
-    gamma_dot the signed gradient dv_x/dy in 1/s (known, e.g. from the velocity profile).
-    The model is linear in D, so this is a linear least-squares problem (numpy.linalg.lstsq) over
-    the three stacked equations. Weights: 1/se if `se` = (se_xx, se_xy, se_yy) is given (e.g. the
-    walk's MC errors); otherwise the Gaussian sampling errors of `gaussian_moment_se`, evaluated at
-    the current model and iterated `iterations` times (n only scales them). Correlations between
-    lags are ignored, so the returned errors are indicative, not exact.
+    The model is linear in D, so this is a linear least-squares problem (numpy.linalg.lstsq) over the three stacked
+    equations. Weights are 1/se when `se` is given (e.g. the walk's MC errors); otherwise the Gaussian sampling
+    errors of `gaussian_moment_se`, evaluated at the current model and iterated `iterations` times (n only scales
+    them). Correlations between lags are ignored, so the returned errors are indicative, not exact.
+
+    Parameters
+    ----------
+    t : array_like
+        1-D times, all > 0 s.
+    m_xx, m_xy, m_yy : array_like
+        Raw moments at t, in d^2 (displacements from the start, flow not removed, frame of the start point).
+    gamma_dot : float
+        The signed gradient dv_x/dy, in 1/s (known, e.g. from the velocity profile).
+    se : sequence of three array_like, optional
+        (se_xx, se_xy, se_yy) in d^2.
+    n : int, optional
+        Number of displacements behind each moment (scales the Gaussian errors; default 1).
+    iterations : int
+        Reweighting passes without `se`.
+
+    Returns
+    -------
+    ShearFit
+        The fitted tensor in d^2/s with its errors.
+
+    Raises
+    ------
+    ValueError
+        When the arrays are not 1-D of equal length, or t has fewer than 2 times or one <= 0.
     """
     t = np.asarray(t, float)
     m = [np.asarray(a, float) for a in (m_xx, m_xy, m_yy)]
@@ -108,5 +170,18 @@ def fit_uniform_shear(t, m_xx, m_xy, m_yy, gamma_dot: float, se=None, n: int | N
 
 
 def naive_diffusivity(t, m):
-    """The naive estimate <m>/(2t) in d^2/s (what a linear MSD reading gives); biased by Taylor terms."""
+    """The naive estimate <m>/(2t), what a linear MSD reading gives; biased by the shear's Taylor terms.
+
+    Parameters
+    ----------
+    t : array_like
+        Times, in s.
+    m : array_like
+        Moments at t, in d^2.
+
+    Returns
+    -------
+    numpy.ndarray
+        D estimates, in d^2/s.
+    """
     return np.asarray(m, float) / (2 * np.asarray(t, float))
