@@ -21,10 +21,29 @@ from .runs import RunData
 def run_walk(run: RunData, n_walkers: int = 40_000, tau: float = 1.0, seed: int = 0, t_max_cap: float = 600.0) -> dict:
     """The paper's random walk with the run's measured v(r) (profile.csv) and c1, c2 fitted to its D(r).
 
-    c1, c2 (d s^1/2): fit_step_constants on the bins r_lo >= 2 d (the paper's walk disagrees with data
-    for r < 2); when the fit fails, the local estimate c = sqrt(2 tau median(D/shear rate)). Walkers start
-    uniformly in [0, r_top) d in the data's bins; lags up to the data's longest (at most t_max_cap s).
-    Returns dict(msd, diff (the data's flow removal), diff_rt {mode: table}, phi_min, c1, c2, how, table).
+    c1, c2 come from fit_step_constants on the bins r_lo >= 2 d (the paper's walk disagrees with data for r < 2 d);
+    when the fit fails, from the local estimate c = sqrt(2 tau median(D/shear rate)). Walkers start uniformly in
+    [0, r_top) d in the data's bins; lags go up to the data's longest (at most t_max_cap).
+
+    Parameters
+    ----------
+    run : RunData
+        The main run (its profile, diffusivity and MSD tables).
+    n_walkers : int
+        Number of walkers.
+    tau : float
+        The walk's step time, in s.
+    seed : int
+        Seed of the walk.
+    t_max_cap : float
+        Longest lag, in s.
+
+    Returns
+    -------
+    dict
+        msd (the walk's msd table), diff (its diffusivity table with the data's flow removal, D in d^2/s), diff_rt
+        ({flow removal: table}), phi_min (its phi_min table, deg), c1, c2 (d s^1/2), how (text), tau (s),
+        n_walkers, flow_removal_phi, table (diff_rt's tables stacked).
     """
     prof_csv = str(run.path / "analysis" / "profile.csv") if (run.path / "analysis" / "profile.csv").exists() else None
     if prof_csv is None:
@@ -64,8 +83,21 @@ def run_walk(run: RunData, n_walkers: int = 40_000, tau: float = 1.0, seed: int 
 
 
 def chain_analysis(run: RunData) -> dict:
-    """Strong-network orientation from the contact dump (postproc.forces) and its verdict against phi_min and
-    D_rt (forces.chain_diffusion_verdict). Returns {'error': reason} when there is no dump or the analysis fails."""
+    """Strong-network orientation from the contact dump and its verdict against phi_min and D_rt.
+
+    Uses postproc.forces (orientation_vs_r, orientation_vs_time, chain_diffusion_verdict).
+
+    Parameters
+    ----------
+    run : RunData
+        The main run (its directory's contacts.dump, phi_min, diffusivity and walk).
+
+    Returns
+    -------
+    dict
+        chains_r, chains_t (orientation tables, angles in degrees from r-hat toward theta-hat), summary, verdict,
+        contacts (RunContacts); or {"error": reason} when there is no dump or the analysis fails.
+    """
     if not (run.path / "contacts.dump").exists():
         return dict(error=f"no contacts.dump in {run.path}")
     try:
@@ -81,8 +113,21 @@ def chain_analysis(run: RunData) -> dict:
 
 
 def events_analysis(run: RunData) -> dict:
-    """Vortex census (25 s windows) and Lévy tail fits (5 s windows, 2.5 < r < 6.5 d) from postproc.events;
-    a part that fails leaves its reason under 'vortex_error' or 'levy_error'."""
+    """Vortex census (25 s windows) and Lévy tail fits (5 s windows, 2.5 < r < 6.5 d) from postproc.vortices / events.
+
+    A part that fails leaves its reason under "vortex_error" or "levy_error".
+
+    Parameters
+    ----------
+    run : RunData
+        The main run (its trajectory and velocity profile).
+
+    Returns
+    -------
+    dict
+        vortex_window_s (s), vortex_detections, vortex_tracks (vortices.vortex_census tables), n_windows, levy (the
+        events.levy_tail_table), or the error entries.
+    """
     out = {}
     try:
         tr = run.tracks()

@@ -14,7 +14,23 @@ from .runs import load_run
 
 
 def fidelity_section(path) -> str:
-    """The Markdown of the "Fidelity" section from a fidelity.csv (and fidelity_convergence.csv beside it), or ""."""
+    """The Markdown of the "Fidelity" section from a fidelity.csv (and fidelity_convergence.csv beside it).
+
+    Parameters
+    ----------
+    path : str or Path or None
+        The fidelity.csv of benchmarks/fidelity.py; None or "" for no section.
+
+    Returns
+    -------
+    str
+        The section's Markdown, or "" without a path.
+
+    Raises
+    ------
+    FileNotFoundError
+        When path names no file.
+    """
     if not path:
         return ""
     from .. import fidelity  # noqa: PLC0415
@@ -30,10 +46,40 @@ def fidelity_section(path) -> str:
 def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forces: bool = True,
                  events: bool = True, seed: int = 0, figures=None, dpi: int = 110, cross_engine=None,
                  fidelity=None) -> dict:
-    """Build DIR/report.md, DIR/figures/*.png, DIR/numbers.csv from run directories; returns a summary dict
-    (report, numbers, figures: the per-figure records, missing: [labels], cross_engine: one record per
-    (LAMMPS run dir, LIGGGHTS run dir) pair given in cross_engine). fidelity: a fidelity.csv of
-    benchmarks/fidelity.py (its fidelity_convergence.csv beside it is used too): the section "Fidelity"."""
+    """Build DIR/report.md, DIR/figures/*.png and DIR/numbers.csv from run directories.
+
+    Parameters
+    ----------
+    run_dirs : sequence of str or Path
+        Run directories with analysis/; the first is the main run, the rest feed the multi-run figures.
+    out : str or Path
+        The output directory DIR.
+    n_walkers : int
+        Walkers of the random walk.
+    walk : bool
+        Run the random walk (Figs. 11, 12, 16, 18).
+    forces : bool
+        Run the contact-force analysis (Figs. 13, 15).
+    events : bool
+        Run the vortex census and Lévy tail fits.
+    seed : int
+        Seed of the walk and the bootstraps.
+    figures : sequence of str, optional
+        Draw only these figures (paper labels or numbers; default all).
+    dpi : int
+        PNG resolution, in dots per inch.
+    cross_engine : sequence of (path, path), optional
+        (LAMMPS run dir, LIGGGHTS run dir) pairs for the section "Second engine: LAMMPS vs LIGGGHTS".
+    fidelity : str or Path, optional
+        A fidelity.csv of benchmarks/fidelity.py (its fidelity_convergence.csv beside it is used too) for the
+        section "Fidelity".
+
+    Returns
+    -------
+    dict
+        report and numbers (paths), figures (the per-figure records), missing (labels of placeholder figures),
+        cross_engine (one record per pair given).
+    """
     import matplotlib
 
     matplotlib.use("Agg")  # PNGs only, whatever display there is
@@ -88,7 +134,18 @@ def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forc
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the `report` sub-command to an argparse subparsers object."""
+    """Add the `report` sub-command to the `couette` parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The sub-parsers of the `couette` command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The `report` parser.
+    """
     p = subparsers.add_parser("report", help="the paper's figures and numbers beside the simulated ones (Markdown)",
                               description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", metavar="RUN_DIR",
@@ -113,7 +170,23 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run_report(args) -> int:
-    """Entry point of `couette report`; returns 0 (missing optional figures are reported, not errors)."""
+    """`couette report`: build the report; missing optional figures are reported, not errors.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed `couette report` arguments.
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        When --walkers < 100.
+    """
     if args.walkers < 100:
         raise ValueError(f"--walkers must be >= 100, got {args.walkers}")
     res = build_report(args.runs, args.out, n_walkers=args.walkers, walk=not args.no_walk, forces=not args.no_forces,

@@ -88,8 +88,25 @@ def _save(fig, path: Path, dpi: int) -> None:
 
 
 def build_figures(runs: list, out: Path, only=None, dpi: int = 110) -> list:
-    """Draw every figure (or those whose label or number is in `only`) into out/figures at `dpi`; returns one
-    dict per paper figure (number, label, func, caption, file, status real | placeholder | skipped, note, seconds)."""
+    """Draw every paper figure (or those whose label or number is in `only`) into out/figures.
+
+    Parameters
+    ----------
+    runs : list of RunData
+        The runs; the first is the main run, all of them feed the multi-run figures (Figs. 3, 9, 16).
+    out : Path
+        The report directory.
+    only : sequence of str, optional
+        Paper labels or figure numbers to draw (default all; the others are recorded as skipped).
+    dpi : int
+        PNG resolution, in dots per inch.
+
+    Returns
+    -------
+    list of dict
+        One record per paper figure (and the Fig. 13 supplement): number, label, func, caption, file, status
+        ("real", "placeholder" or "skipped"), note, seconds (wall s), traceback when a figure failed.
+    """
     main = runs[0]
     figdir = out / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
@@ -135,9 +152,31 @@ def _chain_angles_supplement(ch: dict, figdir: Path, dpi: int) -> dict:
 
 
 def cross_engine_section(pairs, out: Path, dpi: int = 110) -> list:
-    """Compare each (LAMMPS run dir, LIGGGHTS run dir) pair (postproc.cross_engine.compare_pair), write
-    out/cross_engine_<run>.csv and out/figures/cross_engine_<run>.png; returns one record per pair (the
-    compare_pair dict plus name, csv, file, and error when the figure failed). A pair that cannot be read raises."""
+    """Compare each (LAMMPS run dir, LIGGGHTS run dir) pair and write its table and figure into out.
+
+    Each pair goes through postproc.cross_engine.compare_pair into out/cross_engine_<run>.csv and
+    out/figures/cross_engine_<run>.png; pairs that are seeds of one scene are also compared as seed ensembles.
+
+    Parameters
+    ----------
+    pairs : sequence of (path, path)
+        (LAMMPS run dir, LIGGGHTS run dir) pairs.
+    out : Path
+        The report directory.
+    dpi : int
+        PNG resolution, in dots per inch.
+
+    Returns
+    -------
+    list of dict
+        One record per pair (the compare_pair dict plus name, twin, csv, file, and error when the figure failed),
+        then one per seed ensemble (compare_ensembles plus kind "ensemble", name, csv, file).
+
+    Raises
+    ------
+    FileNotFoundError
+        When a directory of a pair does not exist (a pair that cannot be read raises too).
+    """
     import matplotlib.pyplot as plt
 
     from .. import cross_engine as xe

@@ -124,6 +124,30 @@ def _ensemble_markdown(rec: dict, z2, mega) -> list:
 
 def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, timings: dict,
                    cross: list | None = None, fidelity: str = "") -> Path:
+    """Write out/report.md: runs, missing figures and notes, the numbers table, the figures and the timings.
+
+    Parameters
+    ----------
+    out : Path
+        The report directory.
+    runs : list of RunData
+        The runs; the first is the main run.
+    figures : list of dict
+        The figure records of build_figures.
+    numbers : pandas.DataFrame
+        The table of numbers_table (NUMBERS_COLUMNS).
+    timings : dict
+        {step: wall seconds} of the report's steps.
+    cross : list of dict, optional
+        The records of cross_engine_section.
+    fidelity : str
+        The Markdown of the "Fidelity" section ("" for none).
+
+    Returns
+    -------
+    Path
+        The report.md written.
+    """
     L = ["# couette: simulated dense granular shear vs Utter & Behringer, PRE 69, 031308 (2004)", ""]
     L.append(f"Generated {time.strftime('%Y-%m-%d %H:%M:%S')} by `couette report` from {len(runs)} run(s). "
              "Units: r = R − R_i in mean grain diameters d from the wheel surface, t in seconds of the paper's clock, "

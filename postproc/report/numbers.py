@@ -356,10 +356,22 @@ SECTIONS = (_setup_rows, _profile_rows, _msd_rows, _shear_rows, _drt_rows, _walk
 
 
 def numbers_table(runs: list, figures: list | None = None) -> pd.DataFrame:
-    """The paper's numbers (postproc.paper, one or more rows each) beside the simulated ones, NUMBERS_COLUMNS;
-    one function per section of the paper, in its order.
+    """The paper's numbers (postproc.paper) beside the simulated ones, one function per paper section, in order.
 
-    simulated_value is a number where one exists (NaN when it cannot be measured here, with the reason in
-    note); ci_lo/ci_hi are 95% intervals (bootstrap over grains, or ±1.96 standard errors as noted).
+    simulated_value is a number where one exists (NaN when it cannot be measured here, with the reason in note);
+    ci_lo/ci_hi are 95% intervals (bootstrap over grains, or ±1.96 standard errors as noted).
+
+    Parameters
+    ----------
+    runs : list of RunData
+        The runs; the first is the main run, all of them feed the multi-run rows.
+    figures : list of dict, optional
+        The figure records of build_figures (unused by the rows; accepted for the report's call).
+
+    Returns
+    -------
+    pandas.DataFrame
+        NUMBERS_COLUMNS: quantity, paper_value, simulated_value, ci_lo, ci_hi (in the row's units), units, where,
+        note.
     """
     return pd.DataFrame([row for section in SECTIONS for row in section(runs)], columns=NUMBERS_COLUMNS)

@@ -19,7 +19,31 @@ TABLES = ("profile", "profile_fit", "msd", "diffusivity", "diffusivity_gk", "vac
 
 @dataclass
 class RunData:
-    """One run directory and its analysis tables (None where a table is absent)."""
+    """One run directory and its analysis tables (None where a table is absent); lengths in d, times in s.
+
+    Parameters
+    ----------
+    path : Path
+        The run directory.
+    name : str
+        Its name in the report (the path below results/, else the directory's name).
+    meta : dict
+        run.yaml: trajectory, topology, geometry in the trajectory's length unit, frame_dt (s), ...
+    scene : dict
+        scene.json ({} when absent).
+    analysis : dict
+        analysis/analysis.json of `couette analyze` ({} when absent).
+    tables : dict
+        {name in TABLES: DataFrame or None}, the analysis CSVs.
+    timing : dict
+        {stage: timing record} from timing.*.json.
+    walk, chains, events : dict, optional
+        Results of the report's own analyses (run_walk, chain_analysis, events_analysis), set by build_report.
+    tag : str
+        Short name in the figures' legends.
+    _tracks : Tracks, optional
+        Cache of tracks() (leave None).
+    """
 
     path: Path
     name: str
@@ -53,50 +77,67 @@ class RunData:
 
     @property
     def f_mhz(self) -> float:
+        """The paper's wheel frequency this run maps onto, in mHz (NaN when scene.json does not say)."""
         return float(self.scene.get("config", {}).get("drive", {}).get("paper_frequency_mhz", float("nan")))
 
     @property
     def frame_dt(self) -> float:
+        """Time between trajectory frames, in s of the paper's clock."""
         return float(self.analysis.get("frame_dt") or self.meta.get("frame_dt"))
 
     @property
     def n_frames(self) -> int:
+        """Number of trajectory frames analysed."""
         return int(self.analysis.get("n_frames") or self.scene.get("derived", {}).get("production_frames", 0) + 1)
 
     @property
     def n_grains(self) -> int:
+        """Number of flowing grains analysed."""
         return int(self.analysis.get("n_grains") or self.meta.get("n_flow", 0))
 
     @property
     def flow_removal(self) -> str:
+        """How `couette analyze` removed the mean flow ("current" or "initial")."""
         return str(self.analysis.get("flow_removal", "current"))
 
     @property
     def fit_window(self) -> tuple:
+        """The MSD-slope fit window (T0, T1), in s."""
         return tuple(self.analysis.get("fit_window", (5.0, 30.0)))
 
     @property
     def bin_width(self) -> float:
+        """Width of the analysis's radial bins, in d."""
         return float(self.analysis.get("bin_width", 1.0))
 
     @property
     def sense(self) -> int:
+        """+1 if the wheel turns counter-clockwise, -1 if clockwise."""
         return int(self.meta.get("sense", 1))
 
     @property
     def ring_radius(self):
+        """Radius of the outer ring, from run.yaml (the trajectory's length unit), or None."""
         return self.meta.get("ring_radius")
 
     @property
     def wheel_radius(self):
+        """Radius R_i of the wheel, from run.yaml (the trajectory's length unit), or None."""
         return self.meta.get("wheel_radius")
 
     @property
     def label(self) -> str:
+        """Legend label: name, wheel frequency (mHz) and frame rate (Hz)."""
         return f"{self.name}, f = {self.f_mhz:g} mHz, 1/Δt = {1 / self.frame_dt:.3g} Hz"
 
     def tracks(self):
-        """The run's trajectory as postproc Tracks (flowing grains, lengths in d), read once."""
+        """The run's trajectory as postproc Tracks (flowing grains), read once.
+
+        Returns
+        -------
+        Tracks
+            r in d from the wheel surface, theta in rad, frame_dt in s.
+        """
         if self._tracks is None:
             from .. import io as pio
 
@@ -123,7 +164,25 @@ def _run_name(path: Path) -> str:
 
 
 def load_run(path, analysis_dir=None) -> RunData:
-    """Read a run directory (run.yaml, scene.json, timing.*.json, analysis/*.csv); missing pieces are None/{}."""
+    """Read a run directory (run.yaml, scene.json, timing.*.json, analysis/*.csv); missing optional pieces are None/{}.
+
+    Parameters
+    ----------
+    path : str or Path
+        The run directory.
+    analysis_dir : str or Path, optional
+        The analysis tables' directory (default path/analysis).
+
+    Returns
+    -------
+    RunData
+        The run and its tables.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the directory, its run.yaml or its analysis/diffusivity.csv is missing.
+    """
     path = Path(path)
     if not path.is_dir():
         raise FileNotFoundError(f"run: no such directory {path}")
