@@ -12,8 +12,25 @@ from ..cross_engine import ENGINE_LABELS, ENGINES, QUANTITIES
 
 
 def engines_side_by_side(table: pd.DataFrame, names=ENGINES, title: str | None = None):
-    """v_theta(r), D_rr(r), D_tt(r) of both engines with 1-sigma error bars (top row, log y when every value is
-    positive) and z per r bin with the +-1, +-2 sigma bands (bottom row). Returns a matplotlib Figure."""
+    """Both engines' v_theta(r), D_rr(r), D_tt(r) with 1-sigma error bars, and z per r bin with the 1, 2 sigma bands.
+
+    The top row has a log y axis when every value is positive.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A postproc.cross_engine.compare table: r_lo, r_hi (d), q_<name>, q_err_<name> (v in d/s, D in d^2/s) and
+        q_z per quantity.
+    names : sequence of two str
+        The two engines' column suffixes (default "lammps", "liggghts").
+    title : str, optional
+        The figure's title (default: the engines' names and how z is defined).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A 2 x 3 figure.
+    """
     import matplotlib.pyplot as plt
 
     na, nb = names

@@ -75,8 +75,22 @@ def stress_chain_images(rc: C.RunContacts, block: int = 0, r_max: float | None =
 
 
 def chain_angles_vs_r_and_time(chains_r: pd.DataFrame, chains_t: pd.DataFrame, image: pd.DataFrame | None = None):
-    """Strong-network orientation vs r (pooled, CIs) and vs time (per snapshot, CIs), the image-method angle,
-    and the paper's 20-30° band."""
+    """Strong-network orientation vs r and vs time with CIs, the image-method angle, and the paper's 20-30° band.
+
+    Parameters
+    ----------
+    chains_r : pandas.DataFrame
+        forces.orientation_vs_r table (r_mid in d, angles in degrees from r-hat toward theta-hat).
+    chains_t : pandas.DataFrame
+        forces.orientation_vs_time table (t in s, angles in degrees).
+    image : pandas.DataFrame, optional
+        photoelastic.image_angles table (t in s, phi_image_deg in degrees).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: angle vs r, angle vs t.
+    """
     import matplotlib.pyplot as plt
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
@@ -221,7 +235,28 @@ def vortex_window(tracks, t0: float | None = None, window_s: float = 25.0, detec
 
 def phi_min_against_chains(verdict: dict, phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffusivity: pd.DataFrame,
                           walk: pd.DataFrame | None = None, flow_removal: str = "current"):
-    """Figs. 15/16 and 18: phi_min(r) with CIs against the strong-chain angle, and D_rt(r) of the data vs the walk."""
+    """Figs. 15/16 and 18: phi_min(r) with CIs against the strong-chain angle, and D_rt(r) of the data vs the walk.
+
+    Parameters
+    ----------
+    verdict : dict
+        forces.chain_diffusion_verdict result (pooled angles in degrees, r_min in d, verdict).
+    phi_min : pandas.DataFrame
+        phi_min.csv: r_lo, r_hi (d), phi_min_deg, phi_min_lo, phi_min_hi (deg).
+    chains_r : pandas.DataFrame
+        forces.orientation_vs_r table (r_mid in d, phi_deg, phi_lo, phi_hi in degrees).
+    diffusivity : pandas.DataFrame
+        diffusivity.csv: r_lo, r_hi (d), D_rt, D_rt_lo, D_rt_hi (d^2/s).
+    walk : pandas.DataFrame, optional
+        forces.walk_reference table (D_rt in d^2/s per flow removal).
+    flow_removal : str
+        Which of the walk's flow removals to draw.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: angles vs r, D_rt vs r.
+    """
     import matplotlib.pyplot as plt
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))

@@ -17,9 +17,25 @@ from ._style import STYLE, new_figure
 
 @dataclass(frozen=True)
 class FigureSpec:
-    """One paper figure: number, drawing function, caption; panels (ncols, nrows) of size (w, h) inches each.
+    """One paper figure of the report: its number, drawing function, caption and panel layout.
 
-    own_figure: the function returns its own matplotlib Figure instead of drawing into given axes."""
+    Parameters
+    ----------
+    number : int
+        The paper's figure number (1-20).
+    func : callable
+        The function that draws it.
+    caption : str
+        The report's caption.
+    panels : tuple
+        (ncols, nrows) of the axes `draw` makes.
+    size : tuple
+        (w, h) of each panel, in inches.
+    sharex : bool
+        Whether the panels share the x axis.
+    own_figure : bool
+        The function returns its own matplotlib Figure instead of drawing into given axes.
+    """
 
     number: int
     func: Callable
@@ -41,6 +57,7 @@ class FigureSpec:
 
     @property
     def name(self) -> str:
+        """The drawing function's name, e.g. 'velocity_profile'."""
         return self.func.__name__
 
 
@@ -78,8 +95,27 @@ FIGURES = [
 
 
 def draw(spec: FigureSpec, *args, **kw):
-    """The Figure of `spec` drawn from args (the run, or the list of runs for Figs. 3, 9, 16) with the project's
-    style; raises what the function raises (FigureUnavailable when its inputs are missing)."""
+    """The Figure of `spec`, drawn with the project's style.
+
+    Parameters
+    ----------
+    spec : FigureSpec
+        The figure to draw.
+    *args : tuple
+        The function's inputs: the run (RunData), or the list of runs for Figs. 3, 9, 16.
+    **kw : dict
+        Further keyword arguments of the drawing function.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The drawn figure.
+
+    Raises
+    ------
+    FigureUnavailable
+        When the function's inputs are missing (and whatever else the function raises).
+    """
     import matplotlib
     import matplotlib.pyplot as plt
 
