@@ -139,7 +139,7 @@ def run_aggregate(args) -> int:
     Returns
     -------
     int
-        Exit status, 0.
+        0 when the three tables are written.
     """
     rows = collect(args.runs)
     out = Path(args.out)
@@ -162,7 +162,7 @@ def add_parser(sub) -> None:
     Parameters
     ----------
     sub : argparse._SubParsersAction
-        The sub-parsers of the `couette` command.
+        The `couette` command's subparsers.
     """
     p = sub.add_parser("aggregate", help="D/γ̇ across runs (paper Fig. 9) and the rate-independence check")
     p.add_argument("runs", nargs="+", help="run directories holding analysis/diffusivity.csv")

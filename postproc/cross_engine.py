@@ -449,7 +449,7 @@ def engine_of(run_dir) -> str | None:
     Parameters
     ----------
     run_dir : str or Path
-        A run directory.
+        The run directory (its scene.json, else run.yaml, is read).
 
     Returns
     -------
@@ -465,7 +465,7 @@ def ranks_of(run_dir) -> int | None:
     Parameters
     ----------
     run_dir : str or Path
-        A run directory.
+        A run directory with or without scene.json.
 
     Returns
     -------

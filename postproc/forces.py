@@ -79,7 +79,7 @@ def fabric_anisotropy(F) -> np.ndarray:
     Parameters
     ----------
     F : array_like
-        (..., 3) F_rr, F_tt, F_rt.
+        Fabric tensors as (..., 3) arrays of their rr, tt, rt components.
 
     Returns
     -------
@@ -148,7 +148,7 @@ def orientation_vs_r(tab: pd.DataFrame, bin_width: float = 1.0, r_max: float | N
     Raises
     ------
     ValueError
-        When bin_width is not > 0.
+        For a bin_width <= 0 d.
     """
     if not (bin_width > 0):
         raise ValueError(f"bin_width must be > 0 d, got {bin_width}")
@@ -210,11 +210,11 @@ def orientation_vs_time(tab: pd.DataFrame, r_range=None, n_boot: int = 200, ci: 
     n_boot : int
         Poisson bootstrap resamples over the block's strong contacts (0: no CI).
     ci : float
-        Confidence level of the CI (0.95 = 95%).
+        Level of the percentile interval (e.g. 0.95).
     seed : int
-        Seed of the bootstrap.
+        Seed of the Poisson weights.
     include_walls : bool
-        Include grain-tooth contacts.
+        Whether contacts with the walls' teeth count.
 
     Returns
     -------

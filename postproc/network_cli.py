@@ -49,7 +49,7 @@ def add_parser(subparsers) -> None:
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        The sub-parsers of the `couette` command.
+        The `couette` sub-parsers that get `forces` and `events`.
     """
     p = subparsers.add_parser("forces", help="strong force network: chain orientation vs r and time, fabric, "
                               "synthetic photoelastic image angle, phi_min vs chains (paper §V)",
@@ -129,7 +129,7 @@ def run_forces(args) -> int:
     Returns
     -------
     int
-        Exit status, 0.
+        0; chains_r.csv, chains_t.csv, forces.json (and image_angles.csv) are in --out.
 
     Raises
     ------
@@ -227,7 +227,7 @@ def run_events(args) -> int:
     Returns
     -------
     int
-        Exit status, 0.
+        0; levy_tails.csv, levy_trajectories.csv, vortices.csv, vortex_tracks.csv, events.json in --out.
 
     Raises
     ------

@@ -163,7 +163,7 @@ def text(key: str) -> str:
     Parameters
     ----------
     key : str
-        A key of NUMBERS, e.g. "exp_b".
+        The quantity's key in NUMBERS.
 
     Returns
     -------

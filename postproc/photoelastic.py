@@ -150,7 +150,7 @@ def render_disks(x, y, radius, intensity, extent, px_per_d: float = 10.0) -> np.
     Raises
     ------
     ValueError
-        When px_per_d is not > 0.
+        Unless px_per_d > 0.
     """
     if not (px_per_d > 0):
         raise ValueError(f"px_per_d must be > 0, got {px_per_d}")
@@ -364,9 +364,9 @@ def image_method(rc: RunContacts, block: int, r_max: float | None = None, px_per
     Parameters
     ----------
     rc : RunContacts
-        The run's contacts and atoms (lengths in d).
+        Contacts with geometry and every atom at each block (lengths in d).
     block : int
-        The block (snapshot) to use.
+        Index of the contact snapshot analysed.
     r_max : float, optional
         Strip width from the wheel, in d (default up to the outermost flowing grain, the cell's gap).
     px_per_d : float

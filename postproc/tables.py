@@ -76,7 +76,7 @@ def sel_bin(df, lo, hi):
     Parameters
     ----------
     df : pandas.DataFrame
-        A table with r_lo, r_hi (d).
+        Any tidy table of bins (r_lo, r_hi in d).
     lo, hi : float
         The bin's edges in d (compared to 9 decimals).
 
@@ -118,7 +118,7 @@ def mid(df):
     Parameters
     ----------
     df : pandas.DataFrame
-        A table with r_lo, r_hi (d).
+        Rows with bin edges r_lo and r_hi, in d.
 
     Returns
     -------

@@ -52,12 +52,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        The sub-parsers of the `couette` command.
+        Where `couette model` is added.
 
     Returns
     -------
     argparse.ArgumentParser
-        The `model` parser.
+        The new `model` parser (its own sub-parsers walk and moments).
     """
     p = subparsers.add_parser("model", help="random-walk and moment-equation models (paper section IV and beyond)",
                               description=__doc__.splitlines()[0])
@@ -150,7 +150,7 @@ def run_walk(args) -> int:
     Returns
     -------
     int
-        Exit status, 0.
+        0 once msd.csv, diffusivity.csv and model.json are written.
 
     Raises
     ------
@@ -175,12 +175,12 @@ def run_moments(args) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        The parsed `couette model moments` arguments.
+        What `couette model moments` parsed: the fields' flags and the solver's (h, substeps, r_max in d, convention).
 
     Returns
     -------
     int
-        Exit status, 0.
+        0 after writing the solver's tables and model.json to --out.
 
     Raises
     ------

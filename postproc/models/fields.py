@@ -138,12 +138,12 @@ def exponential_profile(V0: float = PAPER_V0, A: float = PAPER_EXP[0], k: float 
     Returns
     -------
     tuple of callable
-        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+        (v, gamma_dot): V0 A exp(-k r) in d/s and k V0 A exp(-k r) in 1/s, callables of r in d.
 
     Raises
     ------
     ValueError
-        When V0 or k is not > 0.
+        V0 <= 0 or k <= 0.
     """
     _check_pos("V0", V0), _check_pos("k", k)
     return (lambda r: V0 * A * np.exp(-k * np.asarray(r, float)),
@@ -157,9 +157,9 @@ def gaussian_profile(V0: float = PAPER_V0, A: float = PAPER_GAUSS[0], b: float =
     Parameters
     ----------
     V0 : float
-        Wheel surface speed, in d/s (> 0).
+        The wheel's surface speed (d/s, > 0).
     A : float
-        Amplitude of v/V0 (dimensionless).
+        v/V0 at r = 0 (dimensionless).
     b : float
         Linear coefficient, in 1/d.
     c : float
@@ -168,12 +168,12 @@ def gaussian_profile(V0: float = PAPER_V0, A: float = PAPER_GAUSS[0], b: float =
     Returns
     -------
     tuple of callable
-        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+        (v, gamma_dot) callables of r (d): the gaussian fit in d/s and (b + 2 c r) v in 1/s.
 
     Raises
     ------
     ValueError
-        When V0 is not > 0.
+        V0 <= 0.
     """
     _check_pos("V0", V0)
 
@@ -197,7 +197,7 @@ def uniform_shear_profile(shear_rate: float, v_wall: float = 0.0):
     Returns
     -------
     tuple of callable
-        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+        v(r) (d/s), linear in r (d), and the constant gamma_dot(r) = shear_rate (1/s).
     """
     return (lambda r: v_wall - shear_rate * np.asarray(r, float)), _const(shear_rate)
 
@@ -219,7 +219,7 @@ def table_profile(r_mid, v_theta):
     Returns
     -------
     tuple of callable
-        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+        The spline v(r) in d/s and its clipped -dv/dr in 1/s, both of r in d.
 
     Raises
     ------
@@ -262,12 +262,12 @@ def read_profile_csv(path) -> tuple[Callable, Callable]:
     Returns
     -------
     tuple of callable
-        (v(r) in d/s, gamma_dot(r) in 1/s), r in d.
+        v(r), gamma_dot(r) of table_profile (d/s, 1/s; r in d).
 
     Raises
     ------
     ValueError
-        When a column is missing.
+        When the file lacks r_mid or v_theta.
     """
     df = pd.read_csv(Path(path))
     for col in ("r_mid", "v_theta"):
@@ -392,7 +392,7 @@ def table_diffusivity(r_lo, r_hi, D_rr, D_tt, D_rt=None):
     Returns
     -------
     tuple
-        (D_rr(r), D_tt(r), D_rt(r) or None) callables of r in d, in d^2/s.
+        Interpolating callables D_rr(r), D_tt(r) and D_rt(r) (None without D_rt): r in d, D in d^2/s.
 
     Raises
     ------
@@ -426,12 +426,12 @@ def read_diffusivity_csv(path):
     Returns
     -------
     tuple
-        (D_rr(r), D_tt(r), D_rt(r) or None) callables of r in d, in d^2/s.
+        The callables of table_diffusivity (r in d, D in d^2/s; D_rt None when the file has none).
 
     Raises
     ------
     ValueError
-        When a column is missing.
+        When the file lacks r_lo, r_hi, D_rr or D_tt.
     """
     df = pd.read_csv(Path(path))
     for col in ("r_lo", "r_hi", "D_rr", "D_tt"):

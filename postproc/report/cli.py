@@ -139,7 +139,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        The sub-parsers of the `couette` command.
+        Subparsers of `couette`, given `report`.
 
     Returns
     -------
@@ -180,7 +180,7 @@ def run_report(args) -> int:
     Returns
     -------
     int
-        Exit status, 0.
+        0, also when optional figures are placeholders.
 
     Raises
     ------
