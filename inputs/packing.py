@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .liggghts import LENGTH_UNIT_CM
 from .runner.errors import CheckFailed
 from .scene import FLOW_TYPES, Scene
 
@@ -40,8 +41,8 @@ def read_sphere_atoms(path: str | Path) -> dict:
 def packing_report(scene: Scene, data_file: str | Path) -> dict:
     """Area fraction of the flowing grains in the annulus, overlap statistics and contacts per grain.
 
-    Lengths are taken as the data file holds them, in d for a LAMMPS run; a LIGGGHTS system.data is in cm and
-    is not converted here.
+    A LIGGGHTS system.data is in cm (inputs.liggghts.LENGTH_UNIT_CM per d): its lengths are converted to d first, so
+    the report is in d on both engines.
 
     Parameters
     ----------
@@ -57,8 +58,9 @@ def packing_report(scene: Scene, data_file: str | Path) -> dict:
         overlap_max (d), contacts_per_grain (touching pairs with a flowing grain x 2 / n_flow).
     """
     atoms = read_sphere_atoms(data_file)
-    d, t = atoms["diameter"], atoms["type"]
-    xy = np.column_stack([atoms["x"], atoms["y"]])
+    per_d = LENGTH_UNIT_CM if scene.config["run"]["engine"] == "liggghts" else 1.0  # file length unit per d
+    d, t = atoms["diameter"] / per_d, atoms["type"]
+    xy = np.column_stack([atoms["x"], atoms["y"]]) / per_d
     flow = np.isin(t, FLOW_TYPES)
     pairs = cKDTree(xy).query_pairs(float(d.max()), output_type="ndarray")
     pairs = pairs[flow[pairs[:, 0]] | flow[pairs[:, 1]]]

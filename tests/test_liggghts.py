@@ -206,6 +206,10 @@ def test_prepared_packing(lig_run):
     overlap = 0.5 * (d[pairs[:, 0]] + d[pairs[:, 1]]) - np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1)
     assert overlap.max() < 0.08 and overlap[overlap > 0].mean() < 0.025  # the LAMMPS bounds (tests/test_tiny_run.py)
     assert (overlap > 0).sum() > flow.sum()
+    # the prepare stage's own packing check reads the cm data file in d too
+    rec = RunDir(lig_run).timing("prepare")["packing"]
+    assert rec["area_fraction"] == pytest.approx(np.sum(np.pi / 4 * d[flow] ** 2) / scene.annulus_area, rel=1e-9)
+    assert rec["overlap_max"] == pytest.approx(overlap.max(), rel=1e-9)
 
 
 @pytest.mark.lammps
