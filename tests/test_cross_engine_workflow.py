@@ -1,14 +1,11 @@
 """The `cross_engine` config key in Snakemake dry runs (no engine runs): the LIGGGHTS twins and the pairs sent
 to the report, and the config's validation."""
 import json
-import os
 import re
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from snakemake_dry import dry_run
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -17,11 +14,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _snakemake(workdir, *args):
-    exe = Path(sys.prefix) / "bin" / "snakemake"
-    cmd = [str(exe if exe.exists() else shutil.which("snakemake")), "-s", str(REPO / "Snakefile"),
-           "--directory", str(workdir), "--cores", "2", "-n", "-p", *args]
-    env = dict(os.environ, PATH=f"{Path(sys.prefix) / 'bin'}:{os.environ.get('PATH', '')}")
-    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    return dry_run(["-s", str(REPO / "Snakefile"), "--directory", str(workdir), "--cores", "2", "-n", "-p", *args])
 
 
 def _jobs(text):

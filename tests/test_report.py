@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from snakemake_dry import dry_run
 
 from postproc import report
 from postproc.figures import FIGURES
@@ -164,9 +165,7 @@ def test_report_rule_dry_runs_after_the_other_rules(tmp_path):
         'configfile: "workflow/config.yaml"\n'
         + "".join(f'include: "workflow/rules/{r}.smk"\n' for r in ("common", "scene", "analysis", "report"))
         + 'rule all:\n    default_target: True\n    input:\n        "results/report/report.md"\n')
-    exe = Path(sys.prefix) / "bin" / "snakemake"
-    proc = subprocess.run([str(exe if exe.exists() else shutil.which("snakemake")), "-n", "-p", "--cores", "1",
-                           "--config", "runs=[tiny]"], cwd=tmp_path, capture_output=True, text=True, timeout=300,
-                          env=dict(os.environ, PYTHONPATH=str(REPO)))
+    proc = dry_run(["-n", "-p", "--cores", "1", "--config", "runs=[tiny]"], cwd=tmp_path,
+                   env=dict(os.environ, PYTHONPATH=str(REPO)))
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert "rule report:" in proc.stdout and "report results/tiny --out results/report" in proc.stdout

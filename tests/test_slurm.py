@@ -21,6 +21,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from slurm.cluster import SlurmCluster, ensure_installed, why_unusable
+from snakemake_dry import dry_run
 
 from inputs.plan import make_plan
 from inputs.scene import Scene, load_config
@@ -40,15 +41,26 @@ slurm_plugin = pytest.importorskip(
 )
 
 
-def _snakemake(workdir: Path, *args: str, env_extra: dict | None = None, timeout: float = 300):
-    exe = Path(sys.prefix) / "bin" / "snakemake"
-    cmd = [str(exe if exe.exists() else shutil.which("snakemake")), "-s", str(REPO / "Snakefile"),
-           "--directory", str(workdir), *args]
+def _env(env_extra: dict | None = None) -> dict:
     env = {k: v for k, v in os.environ.items()
            if not k.startswith(("SLURM_", "SBATCH_", "SRUN_", "COUETTE_SLURM_"))}
     env["PATH"] = f"{Path(sys.prefix) / 'bin'}:{env.get('PATH', '')}"
     env.update(env_extra or {})
-    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout, cwd=workdir)
+    return env
+
+
+def _snakemake(workdir: Path, *args: str, env_extra: dict | None = None, timeout: float = 300):
+    """A real snakemake process (jobs run)."""
+    exe = Path(sys.prefix) / "bin" / "snakemake"
+    cmd = [str(exe if exe.exists() else shutil.which("snakemake")), "-s", str(REPO / "Snakefile"),
+           "--directory", str(workdir), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, env=_env(env_extra), timeout=timeout, cwd=workdir)
+
+
+def _dry(workdir: Path, *args: str, env_extra: dict | None = None):
+    """A dry run (``-n``) in this process (tests/snakemake_dry.py)."""
+    return dry_run(["-s", str(REPO / "Snakefile"), "--directory", str(workdir), "-n", *args], cwd=workdir,
+                   env=_env(env_extra))
 
 
 def _job_blocks(text: str) -> dict[str, dict]:
@@ -68,7 +80,7 @@ def _job_blocks(text: str) -> dict[str, dict]:
 # -- the profiles, dry runs (no cluster) ---------------------------------------------------------
 
 def test_slurm_profile_dry_run_paper_requests_64_srun_tasks(tmp_path):
-    proc = _snakemake(tmp_path, "-n", "--profile", str(SLURM_PROFILE), "--config", "runs=[paper]")
+    proc = _dry(tmp_path, "--profile", str(SLURM_PROFILE), "--config", "runs=[paper]")
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out[-4000:]
     jobs = _job_blocks(out)
@@ -93,7 +105,7 @@ def test_slurm_profile_dry_run_paper_requests_64_srun_tasks(tmp_path):
 
 
 def test_slurm_profile_takes_partition_and_account_from_environment(tmp_path):
-    proc = _snakemake(tmp_path, "-n", "--profile", str(SLURM_PROFILE), "--config", "runs=[tiny]",
+    proc = _dry(tmp_path, "--profile", str(SLURM_PROFILE), "--config", "runs=[tiny]",
                       env_extra={"COUETTE_SLURM_PARTITION": "short", "COUETTE_SLURM_ACCOUNT": "proj42"})
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out[-4000:]
@@ -108,7 +120,7 @@ def test_slurm_profile_takes_partition_and_account_from_environment(tmp_path):
 
 
 def test_slurm_profile_keeps_liggghts_twins_on_one_task_without_srun(tmp_path):
-    proc = _snakemake(tmp_path, "-n", "--profile", str(SLURM_PROFILE), "--config", "runs=[tiny]", "cross_engine=[tiny]")
+    proc = _dry(tmp_path, "--profile", str(SLURM_PROFILE), "--config", "runs=[tiny]", "cross_engine=[tiny]")
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out[-4000:]
     jobs = _job_blocks(out)
@@ -120,7 +132,7 @@ def test_slurm_profile_keeps_liggghts_twins_on_one_task_without_srun(tmp_path):
 
 
 def test_default_profile_runs_locally_with_mpirun(tmp_path):
-    proc = _snakemake(tmp_path, "-n", "--workflow-profile", str(DEFAULT_PROFILE), "--config", "runs=[small]")
+    proc = _dry(tmp_path, "--workflow-profile", str(DEFAULT_PROFILE), "--config", "runs=[small]")
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out[-4000:]
     jobs = _job_blocks(out)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from snakemake_dry import dry_run
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -42,8 +43,12 @@ def test_snakemake_tiny_end_to_end(tmp_path):
     assert "the report is" in proc.stdout + proc.stderr
 
 
+def _dry(workdir, *args):
+    return dry_run(["-s", str(REPO / "Snakefile"), "--directory", str(workdir), "--cores", "2", *args])
+
+
 def test_workflow_rejects_unknown_preset_before_running(tmp_path):
-    proc = _snakemake(tmp_path, "--config", "runs=[huge]")
+    proc = _dry(tmp_path, "-n", "--config", "runs=[huge]")
     assert proc.returncode != 0
     assert "huge" in proc.stdout + proc.stderr
     assert not (tmp_path / "results").exists()
@@ -58,11 +63,11 @@ def _sweep_config(tmp_path, rows):
 
 def test_sweep_is_expanded_by_paramspace_and_validated_first(tmp_path):
     rows = [{"drive.wheel_speed": 0.1, "drive.paper_frequency_mhz": 0.5}, {"drive.wheel_speed": 50.0}]
-    proc = _snakemake(tmp_path, "-n", "--configfile", str(_sweep_config(tmp_path, rows)))
+    proc = _dry(tmp_path, "-n", "--configfile", str(_sweep_config(tmp_path, rows)))
     assert proc.returncode != 0 and "drive.wheel_speed" in proc.stdout + proc.stderr  # 50 > 10: rejected
     rows = [{"drive.wheel_speed": 0.1, "drive.paper_frequency_mhz": 0.5},
             {"drive.wheel_speed": 0.2, "drive.paper_frequency_mhz": 1.0}]
-    proc = _snakemake(tmp_path, "-n", "-p", "--configfile", str(_sweep_config(tmp_path, rows)))
+    proc = _dry(tmp_path, "-n", "-p", "--configfile", str(_sweep_config(tmp_path, rows)))
     assert proc.returncode == 0, proc.stderr[-2000:]
     text = proc.stdout + proc.stderr
     render_lines = [l for l in text.splitlines() if " render --preset tiny" in l]
