@@ -107,10 +107,12 @@ def diffusivity_from_msd(msd: pd.DataFrame, fit_window=(5.0, 30.0), profile: pd.
     if missing := need - set(msd.columns):
         raise ValueError(f"msd table lacks columns {sorted(missing)}")
     win = msd[_window(msd["t"].to_numpy(), fit_window)]
+    in_window = dict(list(win.groupby(["r_lo", "r_hi"], sort=False)))  # bin -> its rows in the window, in order
+    empty = win.iloc[:0]
     rows = []
     for (lo, hi), g in msd.groupby(["r_lo", "r_hi"], sort=True):
         n = int(g["n"].iloc[0]) if "n" in g else -1
-        w = win[(win["r_lo"] == lo) & (win["r_hi"] == hi)]
+        w = in_window.get((lo, hi), empty)
         t = w["t"].to_numpy()
         row = dict(r_lo=lo, r_hi=hi, n=n, n_lags=int(w["msd_rr"].notna().sum()))
         for c in COMPONENTS:

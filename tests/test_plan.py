@@ -3,8 +3,6 @@ stated tolerance; the throughput model's calibration from a run's own timing fil
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -13,6 +11,7 @@ from inputs.rundir import RunDir
 from inputs.runner.logs import loop_totals
 from inputs.scene import Scene, load_config
 from inputs.throughput import calibrate, grid_imbalance, processor_grid
+from postproc.cli import main
 
 
 def test_plan_matches_a_real_tiny_run_exactly(tiny_run):
@@ -78,10 +77,17 @@ def test_plan_scales_with_ranks_and_stays_exact():
     assert runtime_minutes(many, "shear", safety=2.0) >= 2 * many["wall_s"]["shear"] / 60
 
 
-def test_cli_plan_json_keys():
-    proc = subprocess.run([sys.executable, "-m", "postproc.cli", "plan", "--preset", "small", "--json"],
-                          capture_output=True, text=True, check=True)
-    plan = json.loads(proc.stdout)
+def _cli(capsys, *argv):
+    """`couette ARGV` in this process: (exit status, stdout, stderr)."""
+    rc = main(list(argv))
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_cli_plan_json_keys(capsys):
+    rc, out, _ = _cli(capsys, "plan", "--preset", "small", "--json")
+    assert rc == 0
+    plan = json.loads(out)
     assert set(plan["steps"]) == {"prepare", "shear_min", "shear_max", "produce"}
     for key in ("cpu_s", "wall_s", "atom_steps"):
         assert set(plan[key]) == {"prepare", "shear", "produce", "total"}
@@ -89,16 +95,15 @@ def test_cli_plan_json_keys():
     assert plan["atoms"] == Scene(load_config("small")).n_atoms and plan["analysis_memory_bytes"] > 0
 
 
-def test_cli_plan_bad_input_names_the_field():
-    proc = subprocess.run([sys.executable, "-m", "postproc.cli", "plan", "--preset", "tiny", "--set",
-                           "drive.wheel_speed=-1"], capture_output=True, text=True)
-    assert proc.returncode == 2 and "drive.wheel_speed" in proc.stderr
+def test_cli_plan_bad_input_names_the_field(capsys):
+    rc, _, err = _cli(capsys, "plan", "--preset", "tiny", "--set", "drive.wheel_speed=-1")
+    assert rc == 2 and "drive.wheel_speed" in err
 
 
-def test_render_writes_the_plan_and_prints_its_line(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "postproc.cli", "render", "--preset", "small", "--out",
-                           str(tmp_path / "r")], capture_output=True, text=True, check=True)
+def test_render_writes_the_plan_and_prints_its_line(tmp_path, capsys):
+    rc, out, _ = _cli(capsys, "render", "--preset", "small", "--out", str(tmp_path / "r"))
+    assert rc == 0
     plan = RunDir(tmp_path / "r").plan()
     assert plan == json.loads(json.dumps(make_plan(Scene(load_config("small")))))
-    line = [x for x in proc.stdout.splitlines() if x.startswith("couette plan:")]
-    assert len(line) == 1 and f"{plan['atoms']} atoms" in line[0] and "predicted" in line[0], proc.stdout
+    line = [x for x in out.splitlines() if x.startswith("couette plan:")]
+    assert len(line) == 1 and f"{plan['atoms']} atoms" in line[0] and "predicted" in line[0], out

@@ -12,8 +12,9 @@ outputs are meant to change); tests/test_golden.py calls the same functions and 
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import shutil
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -33,12 +34,16 @@ REPORT_ARGS = ["--walkers", "2000", "--figures", "VvsR", "--dpi", "40", "--seed"
 
 
 def couette(*args: str) -> None:
-    """Run `couette ARGS` with this interpreter in a neutral folder (so the installed package, or PYTHONPATH,
-    chooses the code under test, not the current directory); raises RuntimeError with its output on failure."""
-    proc = subprocess.run([sys.executable, "-m", "postproc.cli", *args], cwd=tempfile.gettempdir(),
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"couette {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}")
+    """Run `couette ARGS` through the command line's own entry point (postproc.cli.main) in this process, its
+    output captured; raises RuntimeError with that output on failure. In process, the code under test is the
+    imported package (the installed one under pytest); a new interpreter per call would only add ~1.5 s of imports."""
+    from postproc.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(list(args))
+    if rc != 0:
+        raise RuntimeError(f"couette {' '.join(args)} failed:\n{out.getvalue()}\n{err.getvalue()}")
 
 
 def render_decks(out: Path) -> dict:
