@@ -228,3 +228,36 @@ def test_an_interrupt_at_any_point_of_the_fold_is_repaired_by_the_next(tmp_path,
         got = _state(run)
         assert got[:3] == (frames, contacts, torque), f"interrupted at step {stop_at}"
         assert [n for n in got[3] if not n.endswith(".tmp")] == names
+
+
+def _engine_pids(run):
+    """Processes whose working directory is `run` (the engine: mpirun and its ranks)."""
+    pids = []
+    for p in os.listdir("/proc"):
+        if p.isdigit():
+            try:
+                if os.readlink(f"/proc/{p}/cwd") == str(run):
+                    pids.append(int(p))
+            except OSError:
+                pass
+    return pids
+
+
+@pytest.mark.lammps
+def test_sigterm_to_couette_run_alone_stops_its_engine_and_frees_the_directory(tiny_run, tmp_path):
+    run = tmp_path / "run"
+    _sheared(tiny_run, run)
+    proc = _start(run, "--stage", "produce")
+    deadline = time.time() + 600
+    while time.time() < deadline and proc.poll() is None and _frames(run / "traj.partial.dcd") < 2:
+        time.sleep(0.02)
+    assert proc.poll() is None and _engine_pids(run), "the engine was not running"
+    os.kill(proc.pid, signal.SIGTERM)  # the parent only, as a scheduler or `kill PID` does
+    assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+    deadline = time.time() + 40
+    while time.time() < deadline and _engine_pids(run):
+        time.sleep(0.1)
+    assert not _engine_pids(run), "LAMMPS ran on after couette run was stopped"
+    again = _couette("run", run, "--stage", "produce", "--resume-if-stopped", "--quiet")  # the lock is free
+    assert again.returncode == 0, again.stderr
+    assert (run / "traj.dcd").exists()

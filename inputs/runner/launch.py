@@ -10,11 +10,14 @@ The wheel's liblammps.so needs the mpich wheel's libmpi.so.12: `lmp` finds it by
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 import time
 from importlib import metadata
 from pathlib import Path
@@ -218,15 +221,45 @@ def _launch(cmd: list[str], run_dir: Path, echo: bool, progress: Progress) -> tu
                             env=env)
     screen = []
     assert proc.stdout is not None
-    for line in proc.stdout:
-        screen.append(line)
-        if echo:
-            sys.stdout.write(line)
-        note = progress.update(line)
-        if note:
-            sys.stdout.write(note + "\n")
-            sys.stdout.flush()
-    return proc.wait(), "".join(screen)
+    with _engine_stops_with_us(proc):
+        for line in proc.stdout:
+            screen.append(line)
+            if echo:
+                sys.stdout.write(line)
+            note = progress.update(line)
+            if note:
+                sys.stdout.write(note + "\n")
+                sys.stdout.flush()
+        return proc.wait(), "".join(screen)
+
+
+@contextlib.contextmanager
+def _engine_stops_with_us(proc: subprocess.Popen):
+    """While the engine runs, a SIGTERM to this process (a scheduler's or a user's `kill`) stops the engine too
+    (SIGTERM to mpirun, which stops its ranks; SIGKILL after 30 s) and then exits with status 143; without this
+    the engine would run on, orphaned and outside the run lock. Only the main thread can set signal handlers:
+    elsewhere (benchmark threads) nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    except BaseException:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def run_stage(run_dir: str | Path, stage: str, ranks: int = 1, launcher: str = "mpirun",
