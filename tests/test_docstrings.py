@@ -1,4 +1,4 @@
-"""The docstring rule (notes/docrule.md), checked with ast on inputs/ and postproc/ (nothing is imported).
+"""The docstring rule (numpydoc sections, below), checked with ast on inputs/ and postproc/ (nothing is imported).
 
 In scope: every module whose file name does not start with "_" (__init__.py included); in it every public
 top-level function, every public class and every public method of a public class. Each needs a docstring whose
@@ -270,7 +270,7 @@ def test_package_docstrings(package):
     offenders, total = check_package(package)
     if offenders:
         pytest.fail(f"{len(offenders)} of {total} public callables in {package}/ break the docstring rule "
-                    "(notes/docrule.md):\n" + "\n".join(offenders), pytrace=False)
+                    "(the rule: tests/test_docstrings.py's docstring):\n" + "\n".join(offenders), pytrace=False)
 
 
 BAD_AND_GOOD = '''
