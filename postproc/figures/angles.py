@@ -22,7 +22,16 @@ from ._style import (
 
 
 def d_phiphi_vs_angle(run, *, ax) -> None:
-    """Fig. 14: D_φφ(φ) (d²/s) per initial-r bin, φ from r̂ toward θ̂, minimum φ_min marked by filled circles."""
+    """Fig. 14: D_φφ(φ) (d²/s) per initial-r bin, φ from r̂ toward θ̂, minimum φ_min marked by filled circles.
+
+
+    Parameters
+    ----------
+    run : RunData
+        The run: angles.csv (D_phiphi in d^2/s per phi in degrees) and phi_min.csv.
+    ax : matplotlib.axes.Axes
+        D_phiphi against phi, one curve per bin.
+    """
     fig = ax.figure
     _title(fig, 14, f"D along an axis at angle φ from r̂ ({run.label})")
     a = run.angles
@@ -57,7 +66,18 @@ def _phi_min_series(ax, pm, color, marker, label, exact=False, shift=0.0):
 
 def phi_min_profile(run, chain_angle=None, *, ax) -> None:
     """Fig. 15: φ_min(r) (degrees) with 95% CIs; the force-chain mean angle (this run's if measured, and the
-    paper's 20-30°) as bands."""
+
+    paper's 20-30°) as bands.
+
+    Parameters
+    ----------
+    run : RunData
+        The run whose phi_min.csv (degrees per r bin in d) is drawn.
+    chain_angle : dict, optional
+        The simulated force-chain angle: phi, lo, hi in degrees from r-hat.
+    ax : matplotlib.axes.Axes
+        phi_min against r, -90 to 90 degrees.
+    """
     fig = ax.figure
     _title(fig, 15, f"angle of minimum diffusivity vs r ({run.label})")
     _phi_min_series(ax, run.phi_min, "k", "o", "φ_min (parabola fit, paper's method)")
@@ -82,7 +102,16 @@ def phi_min_profile(run, chain_angle=None, *, ax) -> None:
 
 def phi_min_all_runs(runs, *, ax) -> None:
     """Fig. 16: φ_min(r) for every run given, resolvable bins only, and for the random walk (open circles,
-    linear fit), as the paper."""
+
+    linear fit), as the paper.
+
+    Parameters
+    ----------
+    runs : list of RunData
+        Every run given (phi_min.csv and profile.csv of each) and the main run's walk.
+    ax : matplotlib.axes.Axes
+        phi_min (degrees) against r (d) for all of them.
+    """
     fig = ax.figure
     _title(fig, 16, "φ_min vs r for every run and the random walk")
     cols = _run_colors(len(runs))

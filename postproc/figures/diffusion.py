@@ -34,7 +34,16 @@ def _shear_k(run, comp, method="msd"):
 
 def d_vs_shear_rate(run, *, ax) -> None:
     """Fig. 8: D_θθ and D_rr vs local shear rate γ̇ (log-log, one run) with this run's D = k γ̇ fits (r > 2 d)
-    and the paper's D_θθ = 0.200 γ̇ (solid), D_rr = 0.108 γ̇ (dashed)."""
+
+    and the paper's D_θθ = 0.200 γ̇ (solid), D_rr = 0.108 γ̇ (dashed).
+
+    Parameters
+    ----------
+    run : RunData
+        The run: diffusivity.csv (D in d^2/s, shear_rate in 1/s) and shear_fits.csv.
+    ax : matplotlib.axes.Axes
+        Log-log D against shear rate.
+    """
     fig = ax.figure
     _title(fig, 8, f"D vs local shear rate ({run.label})")
     d = run.diff
@@ -66,7 +75,16 @@ def d_vs_shear_rate(run, *, ax) -> None:
 
 def d_vs_shear_rate_all_runs(runs, *, axs) -> None:
     """Fig. 9: (A) D vs γ̇ for r > 2 d for every run (wheel frequencies), (B) D/γ̇ (d²) vs γ̇ with the
-    paper's D_θθ = 0.223 γ̇ (solid) and D_rr = 0.108 γ̇ (dashed)."""
+
+    paper's D_θθ = 0.223 γ̇ (solid) and D_rr = 0.108 γ̇ (dashed).
+
+    Parameters
+    ----------
+    runs : list of RunData
+        Every run given, one colour per wheel frequency f_mhz (mHz).
+    axs : numpy.ndarray of matplotlib.axes.Axes
+        (A) D in d^2/s and (B) D/shear rate in d^2, against shear rate (1/s).
+    """
     fig = axs[0, 0].figure
     _title(fig, 9, "D and D/γ̇ over all runs (r > 2 d)")
     marks = "o^sDvP*X"
@@ -118,7 +136,16 @@ def d_vs_shear_rate_all_runs(runs, *, axs) -> None:
 
 
 def d_rt_profile(run, *, ax) -> None:
-    """Fig. 10: D_rθ(r) from MSD slopes with 95% CIs, beside D_rr/10 for the 'order of magnitude below' scale."""
+    """Fig. 10: D_rθ(r) from MSD slopes with 95% CIs, beside D_rr/10 for the 'order of magnitude below' scale.
+
+
+    Parameters
+    ----------
+    run : RunData
+        The run whose diffusivity.csv gives D_rt and D_rr (d^2/s) per r bin (d).
+    ax : matplotlib.axes.Axes
+        D_rt(r) with its CIs.
+    """
     fig = ax.figure
     _title(fig, 10, f"off-diagonal diffusivity D_rθ ({run.label})")
     d = run.diff
@@ -135,7 +162,16 @@ def d_rt_profile(run, *, ax) -> None:
 
 def green_kubo_vs_msd(run, *, ax) -> None:
     """Fig. 17: D_rr, D_θθ from Green–Kubo integrals (points, 95% CIs) with the MSD-slope D(r) as lines
-    (solid tangential, dashed radial)."""
+
+    (solid tangential, dashed radial).
+
+    Parameters
+    ----------
+    run : RunData
+        The run: diffusivity_gk.csv against diffusivity.csv (d^2/s, r in d).
+    ax : matplotlib.axes.Axes
+        Green-Kubo points and MSD-slope lines against r.
+    """
     fig = ax.figure
     gk = run.gk
     _title(fig, 17, f"Green–Kubo vs MSD diffusivities ({run.label})")
@@ -154,7 +190,16 @@ def green_kubo_vs_msd(run, *, ax) -> None:
 
 def d_rt_cross_correlation(run, *, ax) -> None:
     """Fig. 18: D_rθ(r) from the symmetrised velocity cross-correlation (points, 95% CIs), from MSD slopes
-    (squares) and from the random walk with the measured v(r) (line)."""
+
+    (squares) and from the random walk with the measured v(r) (line).
+
+    Parameters
+    ----------
+    run : RunData
+        The run: diffusivity_gk.csv, diffusivity.csv and its walk (D_rt in d^2/s).
+    ax : matplotlib.axes.Axes
+        D_rt(r) three ways.
+    """
     fig = ax.figure
     _title(fig, 18, f"D_rθ from cross-correlation, MSD and walk ({run.label})")
     gk, d = run.gk, run.diff

@@ -28,7 +28,16 @@ def _msd_fit(t, y, t1):
 
 
 def msd_in_band(run, *, ax) -> None:
-    """Fig. 4: <(RΔθ)²> and <Δr²> vs t for grains starting at 2 < r < 3 d; dotted lines: linear fits t < 30 s."""
+    """Fig. 4: <(RΔθ)²> and <Δr²> vs t for grains starting at 2 < r < 3 d; dotted lines: linear fits t < 30 s.
+
+
+    Parameters
+    ----------
+    run : RunData
+        The run whose msd.csv (t in s, MSDs in d^2) is drawn for its 2 < r < 3 d bin.
+    ax : matplotlib.axes.Axes
+        One panel: the two MSDs and their fits against t.
+    """
     fig = ax.figure
     m, (lo, hi) = band_rows(run.msd)
     _title(fig, 4, f"MSD for {lo:g} < r < {hi:g} d ({run.label})")
@@ -93,7 +102,16 @@ def _msd_panels(run, axs, log: bool, walk=None):
 
 
 def msd_by_layer(run, *, axs) -> None:
-    """Fig. 6: radial (top) and tangential (bottom) MSDs for every initial-r bin, linear axes."""
+    """Fig. 6: radial (top) and tangential (bottom) MSDs for every initial-r bin, linear axes.
+
+
+    Parameters
+    ----------
+    run : RunData
+        The run: msd.csv, one curve per initial-r bin (d), MSDs in d^2 against t in s.
+    axs : numpy.ndarray of matplotlib.axes.Axes
+        Radial MSDs on top, tangential below, linear axes.
+    """
     fig = axs[0, 0].figure
     _msd_panels(run, axs, False)
     _title(fig, 6, f"MSDs at different distances from the wheel ({run.label})")
@@ -103,7 +121,16 @@ def msd_by_layer(run, *, axs) -> None:
 
 
 def msd_by_layer_log(run, *, axs) -> None:
-    """Fig. 7: the MSDs of Fig. 6 on log-log axes with a slope-1 (diffusive) line."""
+    """Fig. 7: the MSDs of Fig. 6 on log-log axes with a slope-1 (diffusive) line.
+
+
+    Parameters
+    ----------
+    run : RunData
+        Same run tables as msd_by_layer (msd.csv, d^2 against s).
+    axs : numpy.ndarray of matplotlib.axes.Axes
+        The top and bottom panels, now log-log.
+    """
     fig = axs[0, 0].figure
     _msd_panels(run, axs, True)
     _title(fig, 7, f"MSDs, log-log ({run.label})")
@@ -111,7 +138,16 @@ def msd_by_layer_log(run, *, axs) -> None:
 
 def velocity_autocorrelation(run, *, axs) -> None:
     """Fig. 5: velocity autocorrelation C(t)/C(0) for 2 < r < 3 d, radial and tangential (A), and the
-    running Green–Kubo integrals D(t) (d²/s) with the plateau window used (B)."""
+
+    running Green–Kubo integrals D(t) (d²/s) with the plateau window used (B).
+
+    Parameters
+    ----------
+    run : RunData
+        The run: vacf.csv (lag t in s) and diffusivity_gk.csv (D in d^2/s).
+    axs : numpy.ndarray of matplotlib.axes.Axes
+        (A) C(t)/C(0), (B) running Green-Kubo D(t).
+    """
     fig = axs[0, 0].figure
     vac = run.vacf
     if vac is None or not len(vac):

@@ -27,8 +27,32 @@ def _axis_line(ax, phi_deg, L, **kw):
 def stress_chain_images(rc: C.RunContacts, block: int = 0, r_max: float | None = None, px_per_d: float = 10.0,
                       window: float = 4.0, threshold: float = 0.2, chains_t: pd.DataFrame | None = None):
     """Fig. 13: (A) synthetic photoelastic image with the wheel marked, (B) polar -> cartesian unwrap
+
     (wheel at y = 0, x along the wheel's motion), (C) its 2D autocorrelation with the principal axis,
-    the strong-network fabric angle of the same snapshot for comparison."""
+    the strong-network fabric angle of the same snapshot for comparison.
+
+    Parameters
+    ----------
+    rc : RunContacts
+        The run's contacts and atoms (lengths in d).
+    block : int
+        The block (contact snapshot) to draw.
+    r_max : float, optional
+        Strip width from the wheel, in d (default up to the outermost flowing grain).
+    px_per_d : float
+        Pixels per d of the synthetic image.
+    window : float
+        Radius of the autocorrelation lags considered, in d.
+    threshold : float
+        Autocorrelation level bounding the central lobe.
+    chains_t : pandas.DataFrame, optional
+        forces.orientation_vs_time table of the run (computed when None).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Panels (A) lab image, (B) unwrapped strip, (C) autocorrelation; the caller saves it.
+    """
     import matplotlib.pyplot as plt
 
     res = P.image_method(rc, block, r_max=r_max, px_per_d=px_per_d, window=window, threshold=threshold)
@@ -120,8 +144,34 @@ def band_edge_trajectories(tracks, duration_s: float | None = 1000.0, r_max: flo
              targets=(2.5, 3.0, 3.5, 4.0, 4.5, 5.5, 6.5), smooth_s: float = 5.0, box=(None, (3.5, 5.5)),
              offset: float | None = None):
     """Fig. 19: (A) trajectories in the shear band over duration_s (x along the wheel, y = r), (B) a few
+
     trajectories from the dashed box (default r in 3.5-5.5 d), (C) tangential displacement vs time for one
-    grain per target r with a smooth_s running mean; grains nearer the wheel are offset upward."""
+    grain per target r with a smooth_s running mean; grains nearer the wheel are offset upward.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Grain trajectories (r in d, theta in rad, times in s).
+    duration_s : float, optional
+        How long the trajectories of (A) are followed, in s (None: the whole run).
+    r_max : float
+        Largest starting r of (A), in d.
+    sector_d : float, optional
+        Width of (A)'s starting sector along the wheel, in d (None: all of it).
+    targets : sequence of float
+        Target mean r of the grains of (C), in d.
+    smooth_s : float
+        Width of (C)'s running mean, in s.
+    box : tuple
+        (x range or None, (r_lo, r_hi) in d) of the dashed box whose grains (B) shows.
+    offset : float, optional
+        Vertical offset between (C)'s curves, in d (default 0.3 of the largest span).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Panels (A), (B) and (C), for the caller to save.
+    """
     import matplotlib.pyplot as plt
 
     bt = E.band_trajectories(tracks, duration_s=duration_s, r_max=r_max, sector_d=sector_d)
@@ -172,9 +222,32 @@ def band_edge_trajectories(tracks, duration_s: float | None = 1000.0, r_max: flo
 def vortex_window(tracks, t0: float | None = None, window_s: float = 25.0, detections: pd.DataFrame | None = None,
                half_width: float = 8.0, profile=None, **detect_kw):
     """Fig. 20: grain trajectories over window_s (dots, darker = later) around a vortex, and the window's
+
     fluctuating-displacement vorticity with the detected vortices circled.
 
     t0: window start (s); default the window of the strongest detection of vortex_census (or 0 when none).
+
+    Parameters
+    ----------
+    tracks : Tracks
+        The trajectories: r in d, theta in rad, frame_dt in s.
+    t0 : float, optional
+        Window start, in s (default the window of the strongest detection, or 0 when none).
+    window_s : float
+        Window length, in s.
+    detections : pandas.DataFrame, optional
+        vortices.vortex_census detections (computed when needed).
+    half_width : float
+        Half-width of the trajectory panel around the vortex, in d.
+    profile : pandas.DataFrame, optional
+        Velocity profile for the flow removal (computed when not given).
+    **detect_kw : dict
+        Further keyword arguments of vortices.detect_vortices.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Trajectories and vorticity side by side (the caller saves the figure).
     """
     import matplotlib.pyplot as plt
 

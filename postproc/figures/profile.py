@@ -27,7 +27,18 @@ def _profile_v(run):
 
 def cell_snapshot(run, tracks=None, *, ax) -> None:
     """Fig. 1 analogue: grains at the first frame (circles to scale), coloured by each grain's mean
-    tangential speed over the run (log colour scale, d/s); the wheel (r = 0) and the ring drawn as circles."""
+
+    tangential speed over the run (log colour scale, d/s); the wheel (r = 0) and the ring drawn as circles.
+
+    Parameters
+    ----------
+    run : RunData
+        The run (its sense and ring_radius).
+    tracks : Tracks, optional
+        Its trajectory (R in d, theta in rad, frame_dt in s); a note when None.
+    ax : matplotlib.axes.Axes
+        Receives the cell, x and y in d, equal aspect.
+    """
     from matplotlib.collections import EllipseCollection
     from matplotlib.colors import LogNorm
 
@@ -69,7 +80,16 @@ def cell_snapshot(run, tracks=None, *, ax) -> None:
 
 def velocity_profile(run, *, axs) -> None:
     """Fig. 2: v_θ/V0 vs r, (A) linear, (B) log, with this run's exponential and gaussian fits (r < 7.5 d)
-    and the paper's 1.071 exp(-0.521 r), 0.925 exp(-0.284 r - 0.0534 r²)."""
+
+    and the paper's 1.071 exp(-0.521 r), 0.925 exp(-0.284 r - 0.0534 r²).
+
+    Parameters
+    ----------
+    run : RunData
+        The run: profile.csv (r_mid in d, v_theta in d/s) and V0 (d/s).
+    axs : numpy.ndarray of matplotlib.axes.Axes
+        Two panels, linear (A) and log (B) v_theta/V0.
+    """
     from ..profile import fit_profile
 
     fig = axs[0, 0].figure
@@ -121,7 +141,16 @@ def velocity_profile(run, *, axs) -> None:
 
 def velocity_profiles_by_frame_rate(runs, *, axs) -> None:
     """Fig. 3: v_θ/V0 vs r for every run (frame rates 1/Δt), (A) all bins, (B) only bins inside each run's
-    resolvable window (1/N)(1/20)(d/Δt) <= v <= 0.1 d/Δt (Eq. 9, drawn as bands), with a line ∝ exp(-1.25 r)."""
+
+    resolvable window (1/N)(1/20)(d/Δt) <= v <= 0.1 d/Δt (Eq. 9, drawn as bands), with a line ∝ exp(-1.25 r).
+
+    Parameters
+    ----------
+    runs : list of RunData
+        Every run given; each run's frame rate is 1/frame_dt (Hz).
+    axs : numpy.ndarray of matplotlib.axes.Axes
+        Panels (A) all bins and (B) resolvable bins only.
+    """
     fig = axs[0, 0].figure
     _title(fig, 3, "velocity profile vs frame rate and the resolvable window")
     cols = _run_colors(len(runs))

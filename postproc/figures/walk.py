@@ -20,7 +20,16 @@ from .msd import _msd_panels
 
 def walk_msd_over_data(run, *, axs) -> None:
     """Fig. 11: the random walk's MSDs (dashed, walk with this run's measured v(r) and fitted c1, c2) over the
-    data's MSDs (thin solid), radial top, tangential bottom, same flow removal as the data."""
+
+    data's MSDs (thin solid), radial top, tangential bottom, same flow removal as the data.
+
+    Parameters
+    ----------
+    run : RunData
+        The run with its random walk (run.walk: msd, c1, c2 in d s^1/2) and msd.csv.
+    axs : numpy.ndarray of matplotlib.axes.Axes
+        Radial (top) and tangential (bottom) MSDs, d^2 against s.
+    """
     walk = getattr(run, "walk", None)
     if walk is None or walk.get("msd") is None:
         raise FigureUnavailable("random walk not run: " + str((walk or {}).get("error", "no walk")))
@@ -35,7 +44,16 @@ def walk_msd_over_data(run, *, axs) -> None:
 
 
 def d_profile_data_and_walk(run, *, ax) -> None:
-    """Fig. 12: D_rr(r), D_θθ(r) from the data (points, 95% CIs) and from the random walk (lines)."""
+    """Fig. 12: D_rr(r), D_θθ(r) from the data (points, 95% CIs) and from the random walk (lines).
+
+
+    Parameters
+    ----------
+    run : RunData
+        The run: diffusivity.csv and run.walk's diffusivity table (d^2/s).
+    ax : matplotlib.axes.Axes
+        D against r (d), data and walk.
+    """
     walk = getattr(run, "walk", None)
     fig = ax.figure
     _title(fig, 12, f"D vs r: data and random walk ({run.label})")

@@ -193,7 +193,9 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
     if fidelity:
         L += ["", fidelity.rstrip("\n")]
     L += ["", "## Figures", ""]
-    doc = {spec.name: (spec.func.__doc__ or "").strip() for spec in FIGURES}
+    # the prose before a numpydoc "Parameters" section is the figure's description
+    doc = {spec.name: re.split(r"\n\s*Parameters\n\s*-{3,}\n", spec.func.__doc__ or "")[0].strip()
+           for spec in FIGURES}
     skipped = [f for f in figures if f["status"] == "skipped"]
     if skipped:
         L += ["Not drawn this time (not requested with --figures): "
