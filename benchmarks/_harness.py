@@ -27,7 +27,7 @@ from inputs.runner.errors import CheckFailed
 from inputs.runner.logs import loop_totals
 from inputs.runner.stage import run_checked_stage
 from inputs.scene import RING_TYPE, WHEEL_TYPE, Scene, load_config, parse_set, validate
-from postproc.cross_engine import config_differences
+from postproc.run_scenes import config_differences
 
 WALL_TYPES = (WHEEL_TYPE, RING_TYPE)  # atom types of the wheel's and the ring's glued teeth
 

@@ -15,7 +15,8 @@ sigma_comb = sqrt(sigma_a^2 + sigma_b^2): for v_theta sigma is the standard erro
 D the bootstrap-over-grains 95% interval's half-width / 1.96. Printed: both profiles, the
 differences in units of sigma_comb, the fraction within 2 sigma, and each engine's throughput
 (atom-steps per second of its stages' loops, from the logs); cross_engine.png draws them. The comparison
-itself (loading, z per bin, summary, throughput, the figure) is postproc.cross_engine, which
+itself (loading, z per bin, summary, throughput, the figure) is postproc.cross_engine and the modules it
+uses (run_bins, bin_comparison, run_scenes, loop_throughput, figures.cross_engine), which
 `couette report --cross-engine` uses too. Nothing is asserted; timings depend on the machine and on
 what else runs on it.
 
@@ -34,9 +35,11 @@ import pandas as pd
 from _harness import BENCH_SCENES, bench_scene, run_variant
 
 from inputs.rundir import STAGES, RunDir
+from postproc import bin_comparison, run_bins
 from postproc import cross_engine as xe
-from postproc.cross_engine import ENGINES, throughput
 from postproc.figures.cross_engine import engines_side_by_side
+from postproc.loop_throughput import throughput
+from postproc.run_scenes import ENGINES
 
 
 def run_engine(name: str, engine: str, out: str, reuse: bool = False, seed: int | None = None,
@@ -68,12 +71,12 @@ def analyze(run_dir: Path, n_boot: int) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 
 def compare(out: Path, n_boot: int) -> dict:
-    """Analyse both engines' runs in OUT/lammps, OUT/liggghts; OUT/cross_engine.csv (postproc.cross_engine.compare)
+    """Analyse both engines' runs in OUT/lammps, OUT/liggghts; OUT/cross_engine.csv (postproc.bin_comparison.compare)
     and cross_engine.png; returns {table, summary}."""
     for e in ENGINES:
         analyze(out / e, n_boot)
     # errors: per bin the larger of over-grains and 3-time-block errors (over grains alone miss time correlation)
-    table = xe.compare(xe.load(out / "lammps", time_blocks=3), xe.load(out / "liggghts", time_blocks=3))
+    table = bin_comparison.compare(run_bins.load(out / "lammps", time_blocks=3), run_bins.load(out / "liggghts", time_blocks=3))
     table.to_csv(out / "cross_engine.csv", index=False)
     try:
         import matplotlib.pyplot as plt
@@ -83,7 +86,7 @@ def compare(out: Path, n_boot: int) -> dict:
         plt.close(fig)
     except Exception as exc:  # noqa: BLE001 - the printed tables are the benchmark's output
         print(f"cross_engine: no figure ({type(exc).__name__}: {exc})")
-    return {"table": table, "summary": xe.summary(table)}
+    return {"table": table, "summary": bin_comparison.summary(table)}
 
 
 def _print(out: Path, result: dict) -> None:
@@ -117,7 +120,7 @@ def load(run_dir: Path, n_boot: int) -> pd.DataFrame:
     missing value dropped)."""
     if not (run_dir / "analysis" / "diffusivity.csv").exists():
         analyze(run_dir, n_boot)
-    return xe.load(run_dir).dropna()
+    return run_bins.load(run_dir).dropna()
 
 
 def scatter_report(out: Path, others: list, n_boot: int) -> dict:
@@ -129,10 +132,10 @@ def scatter_report(out: Path, others: list, n_boot: int) -> dict:
     report = {}
     for e in ENGINES:
         for i in range(1, len(dirs)):
-            report[f"{e} {dirs[0].name} vs {e} {dirs[i].name} (same engine, other seed)"] = xe.summary(
-                xe.compare(runs[e, 0], runs[e, i], names=("a", "b")))
+            report[f"{e} {dirs[0].name} vs {e} {dirs[i].name} (same engine, other seed)"] = bin_comparison.summary(
+                bin_comparison.compare(runs[e, 0], runs[e, i], names=("a", "b")))
     for i, d in enumerate(dirs):
-        report[f"lammps {d.name} vs liggghts {d.name} (cross engine)"] = xe.summary(xe.compare(runs["lammps", i],
+        report[f"lammps {d.name} vs liggghts {d.name} (cross engine)"] = bin_comparison.summary(bin_comparison.compare(runs["lammps", i],
                                                                                                 runs["liggghts", i]))
     ens = xe.compare_ensembles([(d / "lammps", d / "liggghts") for d in dirs])
     report[f"ensemble of {len(dirs)} seeds, lammps vs liggghts (errors of the mean over seeds)"] = ens["summary"]

@@ -10,7 +10,7 @@ from RUN_DIR's steady.restart and runs the same paper-seconds of production, the
 --variants physics (Hertz, wheel speed = stiffness, rolling resistance, base friction: what changes the state)
 first re-shears 0.2 revolutions under the variant's own settings. Several RUN_DIRs (seeds): each variant is
 compared with the reference from the same state, and the relative differences are averaged over states
-(postproc.cross_engine.paired_relative), which keeps the seed-to-seed scatter out. --analysis adds the
+(postproc.bin_comparison.paired_relative), which keeps the seed-to-seed scatter out. --analysis adds the
 analysis choices (frame interval, frames, bins, flow removal, Green-Kubo) on the first state's reference.
 System size cannot start from a state: benchmarks/physics_off.py compares whole-run seed ensembles. Starting from one state removes what dominates the scatter between whole runs (each
 seed's packing relaxes to its own pressure under shear: P differs ~2x between seeds on the small
@@ -21,7 +21,7 @@ Errors: per r bin of 0-5 d, (x - x_ref) / x_ref for v_theta and D_rr, rms over t
 dt = t_c/50 on 1 rank. Noise: the reference again on 2 MPI ranks, which changes nothing but the order of
 floating-point sums (and so, through chaos, the trajectory): its error is what no variant can be told
 apart from. Also per variant: mean z^2 over those bins with z = (x - x_ref) / sqrt(s^2 + s_ref^2), s the
-larger of the over-grains and 3-time-block errors (postproc.cross_engine.load); ~1 means "within noise".
+larger of the over-grains and 3-time-block errors (postproc.run_bins.load); ~1 means "within noise".
 CPU time = the shear and produce loops' CPU seconds from LAMMPS's own accounting (benchmarks/_harness.py).
 
 Prints markdown tables, writes table.csv and speed_error_<set>.png (and with --analysis analysis_table.csv,
@@ -44,7 +44,7 @@ from dem_from_state_figures import analysis_figure, set_figure
 
 from inputs.rundir import RunDir
 from inputs.scene import Scene
-from postproc import cross_engine as xe
+from postproc import bin_comparison, run_bins
 
 # name -> (section.key=value overrides of the state's scene, what it varies); SCALED: name -> {section.key: factor}
 # multiplying the state's own value (kn/2 halves whatever kn the state ran with)
@@ -117,11 +117,11 @@ def run_one(state: Path, name: str, sets: list[str], out: Path, reshear: float =
 
 
 def paired_errors(tabs: list[pd.DataFrame], refs: list[pd.DataFrame], quantities=("v", "Drr", "Dtt")) -> dict:
-    """A variant against the reference from the same states (postproc.cross_engine.paired_relative over BINS):
+    """A variant against the reference from the same states (postproc.bin_comparison.paired_relative over BINS):
     per quantity the rms over bins of the mean relative difference ("err_q"), the mean over bins of z^2
     ("mean_z2_q": ~1 when within noise) and the per-bin means ("rel_q"). With one state: that pair's rms
     relative difference and mean z^2."""
-    p = xe.paired_relative(tabs, refs, bins=BINS)
+    p = bin_comparison.paired_relative(tabs, refs, bins=BINS)
     out = {}
     for q in quantities:
         out[f"err_{q}"] = float(np.sqrt(np.nanmean(p[f"{q}_rel"] ** 2)))
@@ -234,7 +234,7 @@ def analysis_table(state: Path, out: Path, reference: str) -> pd.DataFrame:
     D_rr, D_θθ against the full analysis, beside the full analysis's own rms relative standard error."""
     run = (out if (out / run_dir_name(reference)).exists() else out / state_label(state)) / run_dir_name(reference)
     tab = analysis_variants(run)
-    d = xe.load(run, time_blocks=3).loc[BINS]  # 1-sigma: larger of over-grains and 3-time-block errors
+    d = run_bins.load(run, time_blocks=3).loc[BINS]  # 1-sigma: larger of over-grains and 3-time-block errors
     noise = {q: float(np.sqrt(np.nanmean((d[f"{c}_err"] / d[c]) ** 2))) for q, c in (("D_rr", "Drr"), ("D_tt", "Dtt"))}
     tab.to_csv(out / "analysis_table.csv", index=False)
     print(f"\nanalysis choices on {run} (errors: rms over r < 6 d, relative to the full analysis; its own rms "
@@ -350,7 +350,7 @@ def run_set(args, set_name: str) -> pd.DataFrame:
     if args.no_noise:
         names.remove(noise_name)
     runs, failed = collect(args, set_name, names, reshear)
-    tabs = {j: xe.load(r, time_blocks=3) for j, r in runs.items()}
+    tabs = {j: run_bins.load(r, time_blocks=3) for j, r in runs.items()}
     rows, per_bin = variant_rows(args, set_name, names, runs, failed, tabs)
     if not any(r["variant"] == reference for r in rows):
         print(f"--variants {set_name}: its reference '{reference}' has not finished on any state; nothing to tabulate")

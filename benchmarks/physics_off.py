@@ -14,8 +14,8 @@ e.g. runs made by
       --set protocol.shear_revolutions=0.5 --set protocol.max_shear_revolutions=0.5 [--set contact.X=Y]
 (OUT/lammps is the run). --reference: runs of the preset at seeds other than the variants'; --noise: the preset
 at the variants' seeds; each --variant: the changed physics at those seeds. Each set of runs becomes a seed
-ensemble (postproc.cross_engine.ensemble: mean per r bin, error of the mean from the run-to-run scatter) and
-is compared with the reference ensemble (postproc.cross_engine.compare): the "noise" row is what the same
+ensemble (postproc.bin_comparison.ensemble: mean per r bin, error of the mean from the run-to-run scatter) and
+is compared with the reference ensemble (postproc.bin_comparison.compare): the "noise" row is what the same
 number of seeds of the preset itself gives, so a variant whose row looks like it changes nothing measurable.
 Errors: rms over r < 6 d of the relative difference; bins within 2 sigma and mean z^2 over all bins; p: the
 chi^2 probability of that mean z^2 over the n bins, after dividing by the noise row's mean z^2 when that
@@ -36,7 +36,7 @@ import numpy as np
 from _harness import bench_scene, run_dir_name, run_variant
 from _harness import cpu_seconds as run_cpu_seconds
 
-from postproc import cross_engine as xe
+from postproc import bin_comparison, run_bins
 
 BINS = [float(r) for r in range(6)]
 DEFAULT_BASE = ["protocol.shear_revolutions=0.5", "protocol.max_shear_revolutions=0.5"]
@@ -53,12 +53,12 @@ def row(name: str, ref, dirs, noise: dict | None = None) -> dict:
     probability p_q (mean z^2 first divided by max(1, noise[q]), the noise row's mean z^2)."""
     from scipy.stats import chi2
 
-    e = xe.ensemble([xe.load(Path(d), time_blocks=3) for d in dirs])
-    t = xe.compare(ref, e, names=("ref", "var"))
-    s = xe.summary(t)
+    e = bin_comparison.ensemble([run_bins.load(Path(d), time_blocks=3) for d in dirs])
+    t = bin_comparison.compare(ref, e, names=("ref", "var"))
+    s = bin_comparison.summary(t)
     near = t.r_lo.isin(BINS)
     out = {"set": name, "runs": len(dirs), "cpu_s": cpu_seconds(dirs)}
-    for q in xe.QUANTITIES:
+    for q in run_bins.QUANTITIES:
         rel = ((t[f"{q}_var"] - t[f"{q}_ref"]) / t[f"{q}_ref"])[near]
         n, z2 = s[q]["bins"], s[q]["mean_z2"]
         z2 = float("nan") if z2 is None else z2  # no bin with a finite z
@@ -73,7 +73,7 @@ def print_table(rows: list[dict]) -> None:
           "| mean z² v / D_rr / D_θθ | p v / D_rr / D_θθ |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
-        qs = list(xe.QUANTITIES)
+        qs = list(run_bins.QUANTITIES)
         print(f"| {r['set']} | {r['cpu_s']:.0f} | {r['rel_v']:.2f} | {r['rel_Drr']:.2f} | {r['rel_Dtt']:.2f} | "
               + " / ".join(str(r[f"within2_{q}"]) for q in qs) + f" (of {r['bins_v']}) | "
               + " / ".join(f"{r[f'mean_z2_{q}']:.1f}" for q in qs) + " | "
@@ -90,7 +90,7 @@ def figure(rows: list[dict], path: Path) -> None:
 
     noise, rest = rows[0], rows[1:]
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained")
-    for a, (q, (label, _, _)) in zip(ax, xe.QUANTITIES.items()):
+    for a, (q, (label, _, _)) in zip(ax, run_bins.QUANTITIES.items()):
         for r in rest:
             pq = r[f"p_{q}"]
             a.plot(r["cpu_s"], r[f"rel_{q}"], "o", color="0.6" if not np.isfinite(pq) else
@@ -192,10 +192,10 @@ def main(argv=None) -> int:
         print(f"{name}: {len(dirs)} run(s), an ensemble needs 2: left out of the table"
               + (" (a setting a check stops on a seed does not hold)" if args.make else ""))
     variants = [v for v in variants if len(v[1]) >= 2]
-    ref = xe.ensemble([xe.load(d, time_blocks=3) for d in reference])
+    ref = bin_comparison.ensemble([run_bins.load(d, time_blocks=3) for d in reference])
     print(f"reference: {len(reference)} runs; every other set against it\n")
     noise = row(f"the preset (noise, {len(noise_dirs)} runs)", ref, noise_dirs)
-    scale = {q: noise[f"mean_z2_{q}"] for q in xe.QUANTITIES}
+    scale = {q: noise[f"mean_z2_{q}"] for q in run_bins.QUANTITIES}
     rows = [noise] + [row(name, ref, dirs, scale) for name, dirs in variants]
     print_table(rows)
     figure(rows, args.figure or ((args.make or Path("benchmarks/out")) / "physics_off.png"))

@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from postproc import bin_comparison, loop_throughput, report, run_bins, run_scenes
 from postproc import cross_engine as xe
-from postproc import report
 
 REPO = Path(__file__).resolve().parents[1]
 Z95 = 1.959964
@@ -84,18 +84,18 @@ def pair(tmp_path):
 
 
 def test_load_gives_one_sigma_errors_per_bin(pair):
-    lam = xe.load(pair[0])
+    lam = run_bins.load(pair[0])
     assert list(lam.index) == list(R_LO) and list(lam.r_hi) == list(R_LO + 1)
     np.testing.assert_allclose(lam["v"], VALUE["v"])
     np.testing.assert_allclose(lam["v_err"], ERR["v"][0])
     np.testing.assert_allclose(lam["Drr_err"], ERR["Drr"][0], rtol=1e-9)  # 95% CI half-width / 1.96
     np.testing.assert_allclose(lam["Dtt_err"], ERR["Dtt"][0], rtol=1e-9)
-    lig = xe.load(pair[1])
+    lig = run_bins.load(pair[1])
     assert len(lig) == 6 and np.isnan(lig.loc[4.0, "Drr"]) and np.isfinite(lig.loc[4.0, "v"])
 
 
 def test_z_per_bin_and_summary_are_the_known_ones(pair):
-    t = xe.compare(xe.load(pair[0]), xe.load(pair[1]))
+    t = bin_comparison.compare(run_bins.load(pair[0]), run_bins.load(pair[1]))
     assert list(t.r_lo) == list(R_LO)  # the bins both runs have; LIGGGHTS's extra outer bin is left out
     for q in Z:
         expect, sigma = Z[q].copy(), np.full(5, SIGMA[q])
@@ -104,7 +104,7 @@ def test_z_per_bin_and_summary_are_the_known_ones(pair):
         np.testing.assert_allclose(t[f"{q}_sigma"], sigma, rtol=1e-9)
         np.testing.assert_allclose(t[f"{q}_z"], expect, rtol=1e-7, atol=1e-9)
         np.testing.assert_allclose(t[f"{q}_lammps"], VALUE[q])
-    s = xe.summary(t)
+    s = bin_comparison.summary(t)
     assert s["v"] == {"bins": 5, "within_1sigma": 3, "within_2sigma": 4, "max_abs_z": pytest.approx(2.5),
                       "mean_z2": pytest.approx(np.mean(Z["v"] ** 2))}
     # |z| = 0.98, 0.999, 0.2, 3 (the last bin's -2.2 has no LIGGGHTS D): 3 is outside 2 sigma
@@ -115,15 +115,15 @@ def test_z_per_bin_and_summary_are_the_known_ones(pair):
 
 
 def test_throughput_from_loop_time_lines(pair):
-    lam, lig = xe.throughput(pair[0]), xe.throughput(pair[1])
+    lam, lig = loop_throughput.throughput(pair[0]), loop_throughput.throughput(pair[1])
     # LAMMPS: (1000 + 2000 + 500 + 2500) steps x 100 atoms in 2 + 3 + 1 + 4 = 10 s
     assert lam["atom_steps"] == 600_000 and lam["loop_s"] == pytest.approx(10.0) and lam["steps"] == 6000
     assert lam["atom_steps_per_s"] == pytest.approx(60_000) and lam["n_atoms"] == 100
     # LIGGGHTS: 6500 steps x 100 atoms in 20 s (its 0-step loops add nothing)
     assert lig["atom_steps_per_s"] == pytest.approx(650_000 / (20 + 1e-6))
-    assert xe.throughput(pair[0], ("shear",))["atom_steps_per_s"] == pytest.approx(250_000 / 4.0)
+    assert loop_throughput.throughput(pair[0], ("shear",))["atom_steps_per_s"] == pytest.approx(250_000 / 4.0)
     (pair[0] / "log.produce.lammps").unlink()
-    assert xe.throughput(pair[0])["stages"] == ["prepare", "shear"]
+    assert loop_throughput.throughput(pair[0])["stages"] == ["prepare", "shear"]
 
 
 def test_pair_checks_engines_bins_and_scenes(pair, tmp_path):
@@ -134,21 +134,22 @@ def test_pair_checks_engines_bins_and_scenes(pair, tmp_path):
         xe.compare_pair(pair[1], pair[0])
     other = fake_run(tmp_path / "other", "liggghts", scene=dict(SCENE, drive={"wheel_speed": 0.2}))
     assert xe.compare_pair(pair[0], other)["scene_differences"] == ["drive.wheel_speed"]
-    wide = xe.load(pair[1])
+    wide = run_bins.load(pair[1])
     wide["r_hi"] = wide.index + 2.0
     with pytest.raises(ValueError, match="bin-width"):
-        xe.compare(xe.load(pair[0]), wide)
+        bin_comparison.compare(run_bins.load(pair[0]), wide)
 
 
 def test_benchmark_uses_the_module():
-    """benchmarks/bench_cross_engine.py keeps no copy of the comparison: its names are postproc.cross_engine's."""
+    """benchmarks/bench_cross_engine.py keeps no copy of the comparison: its names are postproc.cross_engine's
+    and its pieces'."""
     sys.path.insert(0, str(REPO / "benchmarks"))  # the benchmark scripts import their harness as a top-level module
     try:
         import bench_cross_engine as bench
     finally:
         sys.path.remove(str(REPO / "benchmarks"))
-    assert bench.throughput is xe.throughput and bench.ENGINES == xe.ENGINES
-    assert bench.xe is xe and not hasattr(bench, "pooled")  # seed pooling is xe.ensemble
+    assert bench.throughput is loop_throughput.throughput and bench.ENGINES == run_scenes.ENGINES
+    assert bench.xe is xe and not hasattr(bench, "pooled")  # seed pooling is bin_comparison.ensemble
 
 
 # -- seed ensembles -------------------------------------------------------------------------------------------
@@ -165,14 +166,14 @@ def test_ensemble_error_is_the_larger_of_run_scatter_and_own_errors():
     runs = [_table([1.0, 2.0, 5.0], [0.01, 0.3, 0.1]),
             _table([1.3, 2.0], [0.01, 0.3], r_lo=(0.0, 1.0)),
             _table([0.7, 2.0], [0.01, 0.3], r_lo=(0.0, 1.0))]
-    e = xe.ensemble(runs)
+    e = bin_comparison.ensemble(runs)
     np.testing.assert_allclose(e["v"], [1.0, 2.0, 5.0])
     # bin 0: scatter s = 0.3 over 3 runs -> 0.3 / sqrt(3); bin 1: no scatter, own errors 0.3 -> sqrt(3 * 0.09) / 3
     np.testing.assert_allclose(e["v_err"].iloc[:2], [0.3 / np.sqrt(3), 0.3 / np.sqrt(3)])
     np.testing.assert_allclose(e["v_scatter"].iloc[:2], [0.3, 0.0], atol=1e-15)
     assert list(e["v_runs"]) == [3, 3, 1] and np.isnan(e["v_err"].iloc[2])  # one run: no error, never 0
     with pytest.raises(ValueError, match=">= 2 runs"):
-        xe.ensemble(runs[:1])
+        bin_comparison.ensemble(runs[:1])
 
 
 def _states(scale, v_err, bins=200):
@@ -190,13 +191,13 @@ def test_pairing_per_state_sees_a_change_the_seed_scatter_hides():
     runs = _states(scale, 0.01)
     for t, _f in zip(runs, scale):  # the variant: +5% everywhere, plus its own noise of 1% (its stated error)
         t["v"] = t["v"] * 1.05 + rng.normal(0, 0.01, len(t)) * t["v"]
-    p = xe.paired_relative(runs, refs)
+    p = bin_comparison.paired_relative(runs, refs)
     assert abs(p["v_rel"].mean() - 0.05) < 0.002
     # own errors: hypot(1%, 1%) / ~1 per state (the +5% sits on 0.01 x_ref errors), over 4 states -> ~0.7%
     assert 0.006 < p["v_rel_err"].median() < 0.009
     assert (p["v_z"] > 2).mean() > 0.95
     # unpaired: the seed ensembles' means differ by 5%, but their errors of the mean are ~ the 4x scatter
-    unpaired = xe.compare(xe.ensemble(refs), xe.ensemble(runs), names=("ref", "var"))
+    unpaired = bin_comparison.compare(bin_comparison.ensemble(refs), bin_comparison.ensemble(runs), names=("ref", "var"))
     assert (unpaired["v_z"].abs() < 2).all()
 
 
@@ -205,15 +206,15 @@ def test_paired_relative_is_calibrated_without_a_change():
     refs, runs = _states([0.7, 1.3, 1.0], 0.02), _states([0.7, 1.3, 1.0], 0.02)
     for t in refs + runs:
         t["v"] = t["v"] * (1 + rng.normal(0, 0.02, len(t)))
-    z2 = (xe.paired_relative(runs, refs)["v_z"] ** 2).mean()
+    z2 = (bin_comparison.paired_relative(runs, refs)["v_z"] ** 2).mean()
     assert 0.7 < z2 < 1.3, z2  # mean z^2 ~ 1 over 200 bins when nothing changed
     # the error is the larger of own errors and the scatter between states: widen one state's difference only
     runs[0]["v"] *= 1.3
-    p = xe.paired_relative(runs, refs)
+    p = bin_comparison.paired_relative(runs, refs)
     rel = np.array([(a["v"] - b["v"]) / b["v"] for a, b in zip(runs, refs)])  # states x bins
     np.testing.assert_allclose(p["v_rel_err"], rel.std(axis=0, ddof=1) / np.sqrt(3), rtol=1e-9)
     with pytest.raises(ValueError, match="one reference per run"):
-        xe.paired_relative(runs, refs[:2])
+        bin_comparison.paired_relative(runs, refs[:2])
 
 
 def _seed_pairs(tmp_path, seeds, geometry=None):
@@ -246,8 +247,8 @@ def test_seed_groups_pool_only_seeds_of_one_scene(tmp_path):
     b = _seed_pairs(tmp_path / "b", (1, 2), geometry={"wheel_radius": 9.0, "ring_radius": 14.0})
     lone = _seed_pairs(tmp_path / "c", (5,), geometry={"wheel_radius": 7.0, "ring_radius": 14.0})
     dirs = [p[0] for p in a[:2] + b[:1] + lone + a[2:] + b[1:]]
-    assert xe.seed_groups(dirs) == [[0, 1, 4], [2, 5]]
-    assert xe.seed_groups([tmp_path / "nowhere", dirs[0]]) == []
+    assert run_scenes.seed_groups(dirs) == [[0, 1, 4], [2, 5]]
+    assert run_scenes.seed_groups([tmp_path / "nowhere", dirs[0]]) == []
 
 
 def test_report_pools_seed_pairs_into_an_ensemble_section(tmp_path):
@@ -330,8 +331,8 @@ def test_time_block_errors_catch_a_drifting_run(tmp_path):
     error is not, and load(time_blocks=3) takes the larger; a steady run keeps errors of the same size."""
     drift = _csv_run(tmp_path / "drift", slowdown=0.8, seed=1)
     steady = _csv_run(tmp_path / "steady", slowdown=0.0, seed=2)
-    plain, blocked = xe.load(drift), xe.load(drift, time_blocks=3)
-    b = xe.block_errors(drift, 3)
+    plain, blocked = run_bins.load(drift), run_bins.load(drift, time_blocks=3)
+    b = run_bins.block_errors(drift, 3)
     r0 = 2.0
     assert b.loc[r0, "v_err"] > 2 * plain.loc[r0, "v_err"]  # the drift shows in the blocks, much less over grains
     assert blocked.loc[r0, "v_err"] == pytest.approx(b.loc[r0, "v_err"])
@@ -339,6 +340,6 @@ def test_time_block_errors_catch_a_drifting_run(tmp_path):
     fin = np.isfinite(plain["v_err"])
     assert np.all(blocked.loc[fin, "v_err"] >= plain.loc[fin, "v_err"] - 1e-15)  # never smaller than over grains
     assert np.isfinite(b.loc[[1.0, 2.0, 3.0], "Drr_err"]).all()  # 40-frame blocks outlast the 30 s fit window
-    sb, sp = xe.block_errors(steady, 3), xe.load(steady)
+    sb, sp = run_bins.block_errors(steady, 3), run_bins.load(steady)
     ratio = (sb["v_err"] / sp["v_err"]).loc[[1.0, 2.0, 3.0]]
     assert (ratio < 3).all(), ratio  # no drift: the two error estimates are alike

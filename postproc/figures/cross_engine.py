@@ -1,6 +1,6 @@
 """The cross-engine figure: one run's (or seed ensemble's) v_θ(r), D_rr(r), D_θθ(r) per engine and z per r bin.
 
-Input: a postproc.cross_engine comparison table (r in d, v in d/s, D in d²/s, errors 1σ); matplotlib is imported
+Input: a postproc.bin_comparison.compare table (r in d, v in d/s, D in d²/s, errors 1σ); matplotlib is imported
 when the figure is drawn.
 """
 from __future__ import annotations
@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..cross_engine import ENGINE_LABELS, ENGINES, QUANTITIES
+from ..run_bins import QUANTITIES
+from ..run_scenes import ENGINE_LABELS, ENGINES
 
 
 def engines_side_by_side(table: pd.DataFrame, names=ENGINES, title: str | None = None):
@@ -19,7 +20,7 @@ def engines_side_by_side(table: pd.DataFrame, names=ENGINES, title: str | None =
     Parameters
     ----------
     table : pandas.DataFrame
-        A postproc.cross_engine.compare table: r_lo, r_hi (d), q_<name>, q_err_<name> (v in d/s, D in d^2/s) and
+        A postproc.bin_comparison.compare table: r_lo, r_hi (d), q_<name>, q_err_<name> (v in d/s, D in d^2/s) and
         q_z per quantity.
     names : sequence of two str
         The two engines' column suffixes (default "lammps", "liggghts").

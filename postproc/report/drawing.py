@@ -180,6 +180,7 @@ def cross_engine_section(pairs, out: Path, dpi: int = 110) -> list:
     import matplotlib.pyplot as plt
 
     from .. import cross_engine as xe
+    from .. import run_scenes
 
     records, seen = [], set()
     for a, b in pairs or []:
@@ -205,7 +206,7 @@ def cross_engine_section(pairs, out: Path, dpi: int = 110) -> list:
         fig.savefig(out / rec["file"], dpi=dpi, bbox_inches="tight" if getattr(fig, "_couette_tight", True) else None)
         plt.close(fig)
         records.append(rec)
-    for k, group in enumerate(xe.seed_groups([r["dirs"]["lammps"] for r in records])):
+    for k, group in enumerate(run_scenes.seed_groups([r["dirs"]["lammps"] for r in records])):
         # several seeds of one scene: compare the engines' seed ensembles
         members = [records[i] for i in group]
         ens = xe.compare_ensembles([(r["dirs"]["lammps"], r["dirs"]["liggghts"]) for r in members],

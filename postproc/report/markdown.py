@@ -33,7 +33,7 @@ def _md_escape(s: str) -> str:
 
 def _cross_engine_markdown(records: list) -> list:
     """Lines of the report's "Second engine: LAMMPS vs LIGGGHTS" section."""
-    from .. import cross_engine as xe
+    from .. import run_bins, run_scenes
 
     def z2(x):
         return "—" if x is None else f"{x:.2f}"
@@ -63,7 +63,7 @@ def _cross_engine_markdown(records: list) -> list:
             L += ["**The two scenes differ** beyond run.engine and run.ranks: "
                   + ", ".join(f"`{k}`" for k in rec["scene_differences"]) + ".", ""]
         L += ["| quantity | units | bins | within 1σ | within 2σ | max \\|z\\| | mean z² |", "|---|---|---|---|---|---|---|"]
-        for q, (label, units, _) in xe.QUANTITIES.items():
+        for q, (label, units, _) in run_bins.QUANTITIES.items():
             s = rec["summary"][q]
             L.append(f"| {label} | {units} | {s['bins']} | {s['within_1sigma']} | {s['within_2sigma']} | "
                      f"{z2(s['max_abs_z'])} | {z2(s['mean_z2'])} |")
@@ -74,11 +74,11 @@ def _cross_engine_markdown(records: list) -> list:
             t = rec["throughput"][eng]
             rate, ranks = t["atom_steps_per_s"], t["ranks"]
             per_rank[eng] = rate / ranks if rate and ranks else None
-            L.append(f"| {xe.ENGINE_LABELS[eng]} | `{run}` | {_fmt(ranks)} | {_fmt(t['n_atoms'] or None)} | "
+            L.append(f"| {run_scenes.ENGINE_LABELS[eng]} | `{run}` | {_fmt(ranks)} | {_fmt(t['n_atoms'] or None)} | "
                      f"{_fmt(t['steps'] or None)} | {_fmt(t['loop_s'] or None)} | {mega(rate)} | {mega(per_rank[eng])} |")
         if per_rank["lammps"] and per_rank["liggghts"]:
             L += ["", f"LIGGGHTS runs at {per_rank['liggghts'] / per_rank['lammps']:.2f}× LAMMPS's atom-steps/s per rank."]
-        missing = [xe.ENGINE_LABELS[e] for e in ("lammps", "liggghts") if not rec["throughput"][e]["stages"]]
+        missing = [run_scenes.ENGINE_LABELS[e] for e in ("lammps", "liggghts") if not rec["throughput"][e]["stages"]]
         if missing:
             L += ["", f"No log.*.lammps in the {' and '.join(missing)} run: throughput not measured."]
         if rec.get("error"):
@@ -89,7 +89,7 @@ def _cross_engine_markdown(records: list) -> list:
 
 def _ensemble_markdown(rec: dict, z2, mega) -> list:
     """Lines of the seed-ensemble subsection (postproc.cross_engine.compare_ensembles)."""
-    from .. import cross_engine as xe
+    from .. import run_bins, run_scenes
 
     n = len(rec["pairs"])
     seeds = ", ".join(str(s) for s in rec["seeds"])
@@ -106,17 +106,17 @@ def _ensemble_markdown(rec: dict, z2, mega) -> list:
               + ", ".join(f"`{k}`" for k in rec["scene_differences"]) + ".", ""]
     L += ["| quantity | units | bins | within 1σ | within 2σ | max \\|z\\| | mean z² | same engine, two seeds: within 2σ |",
           "|---|---|---|---|---|---|---|---|"]
-    for q, (label, units, _) in xe.QUANTITIES.items():
+    for q, (label, units, _) in run_bins.QUANTITIES.items():
         s = rec["summary"][q]
-        same = " / ".join(f"{xe.ENGINE_LABELS[e]} {rec['same_engine'][e][q]['within_2sigma']}/{rec['same_engine'][e][q]['bins']}"
-                          for e in xe.ENGINES)
+        same = " / ".join(f"{run_scenes.ENGINE_LABELS[e]} {rec['same_engine'][e][q]['within_2sigma']}/{rec['same_engine'][e][q]['bins']}"
+                          for e in run_scenes.ENGINES)
         L.append(f"| {label} | {units} | {s['bins']} | {s['within_1sigma']} | {s['within_2sigma']} | "
                  f"{z2(s['max_abs_z'])} | {z2(s['mean_z2'])} | {same} |")
     t = rec["throughput"]
-    rate = {e: t[e]["atom_steps_per_s"] for e in xe.ENGINES}
+    rate = {e: t[e]["atom_steps_per_s"] for e in run_scenes.ENGINES}
     L += ["", "Throughput over all runs: " + ", ".join(
-        f"{xe.ENGINE_LABELS[e]} {mega(rate[e])} M atom-steps/s ({t[e]['runs']} runs, {_fmt(t[e]['loop_s'] or None)} s "
-        f"of loops, {_fmt(t[e]['ranks'])} rank(s))" for e in xe.ENGINES)
+        f"{run_scenes.ENGINE_LABELS[e]} {mega(rate[e])} M atom-steps/s ({t[e]['runs']} runs, {_fmt(t[e]['loop_s'] or None)} s "
+        f"of loops, {_fmt(t[e]['ranks'])} rank(s))" for e in run_scenes.ENGINES)
         + (f"; LIGGGHTS/LAMMPS = {rate['liggghts'] / rate['lammps']:.2f}." if rate["lammps"] and rate["liggghts"] else "."),
         "", f"![cross-engine seed ensembles]({rec['file']})", ""]
     return L
