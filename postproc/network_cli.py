@@ -140,6 +140,7 @@ def run_forces(args) -> int:
     """
     import pandas as pd
 
+    from . import chain_diffusion
     from . import contacts as C
     from . import forces as F
     from . import photoelastic as P
@@ -180,9 +181,9 @@ def run_forces(args) -> int:
         walk = None
         if args.walk:
             prof = os.path.join(args.analysis, "profile.csv")
-            walk = F.walk_reference(prof if os.path.exists(prof) else None, seed=args.seed)
+            walk = chain_diffusion.walk_reference(prof if os.path.exists(prof) else None, seed=args.seed)
             walk.to_csv(os.path.join(args.out, "walk_diffusivity.csv"), index=False)
-        info["verdict"] = F.chain_diffusion_verdict(pm, tr, diff, walk, r_min=args.r_min)
+        info["verdict"] = chain_diffusion.chain_diffusion_verdict(pm, tr, diff, walk, r_min=args.r_min)
     _json(info, os.path.join(args.out, "forces.json"))
     ca = info["chain_angle"]
     print(f"couette forces: {len(rc.times)} snapshots, {len(rc.table)} contacts; strong-chain angle "

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from postproc import chain_diffusion, fabric
 from postproc import contacts as C
 from postproc import forces as F
 from postproc.angles import wrap180
@@ -110,9 +111,9 @@ def test_contact_geometry_radial_and_tangential(synth):
 
 def test_fabric_helpers():
     p = np.deg2rad(np.array([30.0, 30.0, -60.0]))
-    Fm = F.fabric(np.cos(p), np.sin(p))
-    assert abs(F.fabric_angle(Fm) - 30.0) < 1e-9
-    assert abs(F.fabric_anisotropy(Fm) - 1 / 3) < 1e-9
+    Fm = fabric.fabric(np.cos(p), np.sin(p))
+    assert abs(fabric.fabric_angle(Fm) - 30.0) < 1e-9
+    assert abs(fabric.fabric_anisotropy(Fm) - 1 / 3) < 1e-9
     assert wrap180(135.0) == -45.0 and wrap180(-90.0) == 90.0
 
 
@@ -126,16 +127,16 @@ def _verdict_tables(phi_min, drt, chain=25.0, se_phi=3.0, se_d=1e-4):
 
 
 def test_verdict_reproduced_contradicted_inconclusive():
-    v = F.chain_diffusion_verdict(*_verdict_tables(22.0, -1e-3))
+    v = chain_diffusion.chain_diffusion_verdict(*_verdict_tables(22.0, -1e-3))
     assert v["verdict"] == "reproduced" and v["phi_min_positive"] and v["drt_negative"] and v["phi_min_at_chain"]
     assert abs(v["phi_min_deg"] - 22.0) < 1e-9 and v["n_bins"] == 6
-    v = F.chain_diffusion_verdict(*_verdict_tables(-8.0, 1e-3))
+    v = chain_diffusion.chain_diffusion_verdict(*_verdict_tables(-8.0, 1e-3))
     assert v["verdict"] == "contradicted"
-    v = F.chain_diffusion_verdict(*_verdict_tables(1.0, 0.0, se_phi=10, se_d=1e-3))
+    v = chain_diffusion.chain_diffusion_verdict(*_verdict_tables(1.0, 0.0, se_phi=10, se_d=1e-3))
     assert v["verdict"] == "inconclusive"
     walk = pd.DataFrame(dict(flow_removal="current", r_lo=np.arange(8.0), r_hi=np.arange(8.0) + 1, D_rt=2e-4,
                              D_rt_lo=1e-4, D_rt_hi=3e-4))
-    v = F.chain_diffusion_verdict(*_verdict_tables(22.0, -1e-3), walk=walk)
+    v = chain_diffusion.chain_diffusion_verdict(*_verdict_tables(22.0, -1e-3), walk=walk)
     assert v["walk_drt_positive"] is True and abs(v["walk_D_rt"] - 2e-4) < 1e-12
 
 

@@ -313,7 +313,7 @@ def phi_min_against_chains(verdict: dict, phi_min: pd.DataFrame, chains_r: pd.Da
     Parameters
     ----------
     verdict : dict
-        forces.chain_diffusion_verdict result (pooled angles in degrees, r_min in d, verdict).
+        chain_diffusion.chain_diffusion_verdict result (pooled angles in degrees, r_min in d, verdict).
     phi_min : pandas.DataFrame
         phi_min.csv: r_lo, r_hi (d), phi_min_deg, phi_min_lo, phi_min_hi (deg).
     chains_r : pandas.DataFrame
@@ -321,7 +321,7 @@ def phi_min_against_chains(verdict: dict, phi_min: pd.DataFrame, chains_r: pd.Da
     diffusivity : pandas.DataFrame
         diffusivity.csv: r_lo, r_hi (d), D_rt, D_rt_lo, D_rt_hi (d^2/s).
     walk : pandas.DataFrame, optional
-        forces.walk_reference table (D_rt in d^2/s per flow removal).
+        chain_diffusion.walk_reference table (D_rt in d^2/s per flow removal).
     flow_removal : str
         Which of the walk's flow removals to draw.
 

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from .. import angles as pang
+from .. import chain_diffusion
 from .. import contacts as C
 from .. import events as E
 from .. import forces as F
@@ -106,7 +107,7 @@ def chain_analysis(run: RunData) -> dict:
         chains_t = F.orientation_vs_time(rc.table)
         summ = F.summary(chains_t)
         walk_tab = run.walk.get("table") if run.walk else None
-        verdict = F.chain_diffusion_verdict(run.phi_min, chains_r, run.diff, walk_tab, r_min=2.0)
+        verdict = chain_diffusion.chain_diffusion_verdict(run.phi_min, chains_r, run.diff, walk_tab, r_min=2.0)
         return dict(chains_r=chains_r, chains_t=chains_t, summary=summ, verdict=verdict, contacts=rc)
     except Exception as exc:  # noqa: BLE001
         return dict(error=f"postproc.forces failed: {type(exc).__name__}: {exc}")

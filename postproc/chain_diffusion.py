@@ -1,0 +1,170 @@
+"""Is diffusion suppressed along the strong force chains (§V-VI, paper Figs. 14-16, 18)?
+
+Compares the angle phi_min of the least diffusion (phi_min.csv) and the sign of D_rt (diffusivity.csv) with the
+strong network's orientation (postproc.forces.orientation_vs_r) and with the paper's random walk
+(postproc.models), pooling r bins by inverse-variance weighting.
+
+Units: r in mean grain diameters d from the wheel surface; angles in degrees from r-hat toward theta-hat;
+diffusivities in d^2/s on the paper's clock; intervals are 95% (standard errors from their half-widths / 1.96).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .tables import Z95, se_from_ci
+
+
+def walk_reference(profile_csv: str | None = None, r0_range=(0.0, 10.0), n_walkers: int = 20000, n_steps: int = 60,
+                   fit_window=(5.0, 30.0), seed: int = 0) -> pd.DataFrame:
+    """The paper's random walk (postproc.models, c1 = 0.48, c2 = 0.66 d s^1/2): its diffusivity table per flow removal.
+
+    Parameters
+    ----------
+    profile_csv : str, optional
+        A `couette analyze` profile.csv (the data's v_theta(r)), or None for the paper's exponential profile.
+    r0_range : sequence of two floats
+        Range of the walkers' starting r, in d.
+    n_walkers : int
+        Number of walkers.
+    n_steps : int
+        Number of walk steps.
+    fit_window : sequence of two floats
+        MSD-slope fit window, in s.
+    seed : int
+        Seed of the walk.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The model's diffusivity rows (D_rr, D_tt, D_rt in d^2/s with Monte-Carlo CIs, r in d) with a flow_removal
+        column ("current", "initial").
+    """
+    from .models import paper_walk_fields, random_walk
+    from .models.calibrate import model_diffusivity
+
+    fields = paper_walk_fields("table", profile_csv=profile_csv) if profile_csv else paper_walk_fields()
+    msd = random_walk(fields, n_walkers=n_walkers, n_steps=n_steps, r0_range=r0_range, seed=seed)
+    out = []
+    for fr in ("current", "initial"):
+        d = model_diffusivity(msd, fields, fit_window, fr)
+        d.insert(0, "flow_removal", fr)
+        out.append(d)
+    return pd.concat(out, ignore_index=True)
+
+
+
+def _wmean(x, se):
+    x, se = np.asarray(x, float), np.asarray(se, float)
+    ok = np.isfinite(x) & np.isfinite(se) & (se > 0)
+    if not ok.any():
+        ok = np.isfinite(x)
+        if not ok.any():
+            return np.nan, np.nan
+        return float(x[ok].mean()), np.nan
+    w = 1 / se[ok] ** 2
+    return float((w * x[ok]).sum() / w.sum()), float(1 / np.sqrt(w.sum()))
+
+
+
+def _ci95(m, s):
+    """[m - 1.96 s, m + 1.96 s], or NaNs when the standard error s is not finite."""
+    return [m - Z95 * s, m + Z95 * s] if np.isfinite(s) else [np.nan, np.nan]
+
+
+def _r_window(tab: pd.DataFrame, r_min: float, r_max: float | None) -> pd.DataFrame:
+    """The rows of a binned table with r_lo >= r_min and (when r_max is given) r_hi <= r_max, d (1e-9 slack)."""
+    sel = tab["r_lo"] >= r_min - 1e-9
+    if r_max is not None:
+        sel &= tab["r_hi"] <= r_max + 1e-9
+    return tab[sel]
+
+
+def _walk_drt(walk: pd.DataFrame | None, flow_removal: str, r_min: float, r_max: float | None) -> dict:
+    """The verdict's walk entries: the walk's pooled D_rt (d^2/s), its 95% CI and whether the CI is above 0."""
+    if walk is None:
+        return {"walk_D_rt": np.nan, "walk_D_rt_ci": [np.nan, np.nan], "walk_drt_positive": None}
+    w = walk[walk["flow_removal"] == flow_removal] if "flow_removal" in walk else walk
+    if "flow_removal" in walk and w.empty:
+        raise ValueError(f"flow_removal: the walk table has {sorted(set(walk['flow_removal']))}, "
+                         f"not {flow_removal!r}")
+    w = _r_window(w, r_min, r_max)
+    wm, ws = _wmean(w["D_rt"], se_from_ci(w["D_rt_lo"], w["D_rt_hi"]))
+    ci = _ci95(wm, ws)
+    return {"walk_D_rt": wm, "walk_D_rt_ci": ci, "walk_drt_positive": bool(ci[0] > 0), "walk_flow_removal": flow_removal}
+
+
+def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffusivity: pd.DataFrame,
+                            walk: pd.DataFrame | None = None, r_min: float = 2.0, r_max: float | None = None,
+                            flow_removal: str = "current") -> dict:
+    """Is diffusion suppressed along the strong chains (paper Figs. 14-16, 18)?
+
+    Bins with r_lo >= r_min (and r_hi <= r_max) are pooled by inverse-variance weighting (SE from the 95% CIs).
+
+    Parameters
+    ----------
+    phi_min : pandas.DataFrame
+        `couette analyze` phi_min.csv: r_lo, r_hi (d), phi_min_deg, phi_min_lo, phi_min_hi (deg).
+    chains_r : pandas.DataFrame
+        The table of orientation_vs_r.
+    diffusivity : pandas.DataFrame
+        diffusivity.csv: r_lo, r_hi (d), D_rt, D_rt_lo, D_rt_hi (d^2/s).
+    walk : pandas.DataFrame, optional
+        The table of walk_reference.
+    r_min : float
+        Smallest r_lo pooled, in d.
+    r_max : float, optional
+        Largest r_hi pooled, in d (default no limit).
+    flow_removal : str
+        Which of the walk's flow removals to use ("current" or "initial").
+
+    Returns
+    -------
+    dict
+        r_min, r_max (d), n_bins, per-bin rows ("bins", "drt_bins"); pooled phi_min_deg and chain_deg with their 95%
+        CIs phi_min_ci, chain_ci (deg); phi_min_minus_chain_deg and its CI (deg); D_rt and D_rt_ci, walk_D_rt and
+        walk_D_rt_ci (d^2/s); the booleans phi_min_positive (pooled phi_min's CI above 0), phi_min_at_chain (the
+        difference's CI holds 0), drt_negative (the data's D_rt CI below 0), walk_drt_positive (None without a
+        walk); and verdict: "reproduced" (phi_min > 0 and D_rt < 0), "contradicted" (phi_min CI below or D_rt CI
+        above 0), else "inconclusive".
+
+    Raises
+    ------
+    ValueError
+        When the walk table has no rows for flow_removal.
+    """
+    pm = _r_window(phi_min, r_min, r_max)
+    mid = 0.5 * (pm["r_lo"].to_numpy() + pm["r_hi"].to_numpy())
+    cr = chains_r[np.isfinite(chains_r["phi_deg"])]
+    ch = np.interp(mid, cr["r_mid"], cr["phi_deg"]) if len(cr) else np.full(len(mid), np.nan)
+    ch_lo = np.interp(mid, cr["r_mid"], cr["phi_lo"]) if len(cr) else np.full(len(mid), np.nan)
+    ch_hi = np.interp(mid, cr["r_mid"], cr["phi_hi"]) if len(cr) else np.full(len(mid), np.nan)
+    df = _r_window(diffusivity, r_min, r_max)
+    p_mean, p_se = _wmean(pm["phi_min_deg"], se_from_ci(pm["phi_min_lo"], pm["phi_min_hi"]))
+    c_mean, c_se = _wmean(ch, se_from_ci(ch_lo, ch_hi))
+    d_mean, d_se = _wmean(df["D_rt"], se_from_ci(df["D_rt_lo"], df["D_rt_hi"]))
+    out = dict(r_min=r_min, r_max=r_max, n_bins=int(len(pm)),
+               bins=pd.DataFrame(dict(r_lo=pm["r_lo"].to_numpy(), r_hi=pm["r_hi"].to_numpy(),
+                                      phi_min_deg=pm["phi_min_deg"].to_numpy(), phi_min_lo=pm["phi_min_lo"].to_numpy(),
+                                      phi_min_hi=pm["phi_min_hi"].to_numpy(), chain_deg=ch, chain_lo=ch_lo,
+                                      chain_hi=ch_hi)).to_dict("records"),
+               phi_min_deg=p_mean, phi_min_ci=_ci95(p_mean, p_se), chain_deg=c_mean, chain_ci=_ci95(c_mean, c_se),
+               D_rt=d_mean, D_rt_ci=_ci95(d_mean, d_se),
+               drt_bins=df[["r_lo", "r_hi", "D_rt", "D_rt_lo", "D_rt_hi"]].to_dict("records"))
+    plo, phi_ = out["phi_min_ci"]
+    dlo, dhi = out["D_rt_ci"]
+    out["phi_min_positive"] = bool(plo > 0)
+    gap, gse = p_mean - c_mean, np.hypot(p_se, c_se)
+    out["phi_min_minus_chain_deg"] = gap
+    out["phi_min_minus_chain_ci"] = _ci95(gap, gse)
+    out["phi_min_at_chain"] = bool(abs(gap) <= Z95 * gse) if np.isfinite(gap) and np.isfinite(gse) else False
+    out["drt_negative"] = bool(dhi < 0)
+    out.update(_walk_drt(walk, flow_removal, r_min, r_max))
+    if out["phi_min_positive"] and out["drt_negative"]:
+        v = "reproduced"
+    elif phi_ < 0 or dlo > 0:
+        v = "contradicted"
+    else:
+        v = "inconclusive"
+    out["verdict"] = v
+    return out
