@@ -3,7 +3,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from postproc.models.fields import paper_walk_fields, read_diffusivity_csv, read_profile_csv, uniform_shear_fields
+from postproc.models.diffusivity_tables import read_diffusivity_csv
+from postproc.models.fields import paper_walk_fields, uniform_shear_fields
+from postproc.models.velocity_profiles import read_profile_csv
 
 
 def test_paper_defaults():

@@ -4,10 +4,12 @@ and a deterministic solver of the Fokker-Planck moment equations with a reflecti
 Units throughout: r, x in mean grain diameters d; t in paper seconds; v in d/s; D in d^2/s.
 """
 from .calibrate import fit_step_constants, model_diffusivity
-from .fields import Fields, paper_walk_fields, table_diffusivity, table_profile, uniform_shear_fields
+from .diffusivity_tables import table_diffusivity
+from .fields import Fields, paper_walk_fields, uniform_shear_fields
 from .moment_solver import solve_moments
 from .random_walk import MSD_COLUMNS, random_walk
 from .shear_moments import fit_uniform_shear, naive_diffusivity, uniform_shear_moments
+from .velocity_profiles import table_profile
 
 __all__ = ["Fields", "paper_walk_fields", "uniform_shear_fields", "table_profile", "table_diffusivity",
            "uniform_shear_moments", "fit_uniform_shear", "naive_diffusivity", "random_walk", "MSD_COLUMNS",

@@ -15,6 +15,7 @@ import pandas as pd
 
 from . import fields as F
 from .calibrate import fit_step_constants, model_diffusivity
+from .diffusivity_tables import read_diffusivity_csv
 from .moment_solver import solve_moments
 from .random_walk import random_walk
 
@@ -114,7 +115,7 @@ def build_fields(args) -> tuple[F.Fields, dict]:
     if args.diffusivity_csv:
         if not os.path.exists(args.diffusivity_csv):
             raise FileNotFoundError(f"--diffusivity-csv: no such file {args.diffusivity_csv}")
-        f = f.with_diffusivity(*F.read_diffusivity_csv(args.diffusivity_csv)[:2],
+        f = f.with_diffusivity(*read_diffusivity_csv(args.diffusivity_csv)[:2],
                                label=f"v: {args.profile}, D: {args.diffusivity_csv}")
     info.update(label=f.label, c1=c1, c2=c2)
     return f, info
