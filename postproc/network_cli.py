@@ -143,7 +143,7 @@ def run_forces(args) -> int:
     from . import chain_diffusion
     from . import contacts as C
     from . import forces as F
-    from . import photoelastic as P
+    from . import image_method as IM
 
     _pos("bin_width", args.bin_width, allowed="> 0 d")
     _pos("px_per_d", args.px_per_d, allowed="> 0 pixels per d")
@@ -168,7 +168,7 @@ def run_forces(args) -> int:
     info = dict(source=rc.meta["contacts"], n_blocks=len(rc.times), n_contacts=len(rc.table),
                 strong_fraction=float(rc.table["strong"].mean()), chain_angle=F.summary(tt))
     if not args.no_image:
-        im = P.image_angles(rc, tt, r_max=args.strip, px_per_d=args.px_per_d, fringe_stress=args.fringe_stress,
+        im = IM.image_angles(rc, tt, r_max=args.strip, px_per_d=args.px_per_d, fringe_stress=args.fringe_stress,
                             window=args.acf_window, threshold=args.acf_threshold)
         im.to_csv(os.path.join(args.out, "image_angles.csv"), index=False)
         p = np.deg2rad(im["phi_image_deg"].dropna().to_numpy())

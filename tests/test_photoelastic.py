@@ -3,6 +3,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from postproc import image_method as IM
 from postproc import photoelastic as P
 from postproc.angles import wrap180
 from postproc.contacts import RunContacts
@@ -18,8 +19,8 @@ def stripes(phi_deg, shape=(200, 400), period_px=14.0, px_per_d=10.0):
 
 @pytest.mark.parametrize("phi", [0.0, 25.0, -40.0, 60.0])
 def test_stripes_angle(phi):
-    C = P.autocorrelation(stripes(phi), periodic_x=False, max_lag_px=60)
-    ax = P.principal_axis(C, px_per_d=10.0, window=5.0, threshold=0.2)
+    C = IM.autocorrelation(stripes(phi), periodic_x=False, max_lag_px=60)
+    ax = IM.principal_axis(C, px_per_d=10.0, window=5.0, threshold=0.2)
     assert abs(wrap180(ax["phi_deg"] - phi)) < 2.0
     assert ax["anisotropy"] > 0.5
 
@@ -27,7 +28,7 @@ def test_stripes_angle(phi):
 def test_autocorrelation_normalised_and_isotropic_noise():
     rng = np.random.default_rng(0)
     img = rng.random((128, 256))
-    C = P.autocorrelation(img, max_lag_px=10)
+    C = IM.autocorrelation(img, max_lag_px=10)
     assert C.shape == (21, 21) and C[10, 10] == pytest.approx(1.0)
     assert np.abs(np.delete(C.ravel(), 10 * 21 + 10)).max() < 0.05
 
@@ -70,13 +71,13 @@ def test_chains_in_lab_frame_through_unwrap(phi, sense):
     ext = (Ri - 2, Ri + 14, -40, 40)
     img = P.render_disks(x, y, np.full(x.size, a * 0.98), np.ones(x.size), ext, px_per_d=10)
     # only the sector: unwrap about a centre at the origin, crop the columns of the sector
-    strip = P.unwrap(img, ext, (0.0, 0.0), Ri, 12.0, px_per_d=10, sense=sense, arc_radius=Ri)
+    strip = IM.unwrap(img, ext, (0.0, 0.0), Ri, 12.0, px_per_d=10, sense=sense, arc_radius=Ri)
     n = strip["image"].shape[1]
     keep = np.r_[n - 400:n, 0:400]  # theta in (-0.2, 0.2) rad
     sec = strip["image"][:, keep]
     assert sec.sum() > 100
-    C = P.autocorrelation(sec, periodic_x=False, max_lag_px=60)
-    ax = P.principal_axis(C, px_per_d=10, window=4.0, threshold=0.2)
+    C = IM.autocorrelation(sec, periodic_x=False, max_lag_px=60)
+    ax = IM.principal_axis(C, px_per_d=10, window=4.0, threshold=0.2)
     assert abs(wrap180(ax["phi_deg"] - phi)) < 3.0
 
 
@@ -99,7 +100,7 @@ def test_image_method_on_run_contacts():
     rc = RunContacts(table=tab, x=x[None], y=y[None], ids=ids, radius=np.full(n, a), types=np.ones(n, int),
                      times=np.zeros(1), center=(0.0, 0.0), wheel_radius=Ri, sense=1, wall_types=(3, 4),
                      flow_types=(1, 2))
-    res = P.image_method(rc, 0, r_max=8.0, px_per_d=10)
+    res = IM.image_method(rc, 0, r_max=8.0, px_per_d=10)
     assert abs(res["phi_deg"]) < 3.0
     assert res["strip"]["image"].shape[0] == 80
 

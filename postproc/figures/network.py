@@ -11,7 +11,7 @@ import pandas as pd
 from .. import contacts as C
 from .. import events as E
 from .. import forces as F
-from .. import photoelastic as P
+from .. import image_method as IM
 from .. import vortices as V
 from ..paper import CHAIN_ANGLE
 from ..paper import text as _paper_text
@@ -55,7 +55,7 @@ def stress_chain_images(rc: C.RunContacts, block: int = 0, r_max: float | None =
     """
     import matplotlib.pyplot as plt
 
-    res = P.image_method(rc, block, r_max=r_max, px_per_d=px_per_d, window=window, threshold=threshold)
+    res = IM.image_method(rc, block, r_max=r_max, px_per_d=px_per_d, window=window, threshold=threshold)
     if chains_t is None:
         chains_t = F.orientation_vs_time(rc.table, n_boot=0)
     row = chains_t[chains_t["block"] == block]
@@ -108,7 +108,7 @@ def chain_angles_vs_r_and_time(chains_r: pd.DataFrame, chains_t: pd.DataFrame, i
     chains_t : pandas.DataFrame
         forces.orientation_vs_time table (t in s, angles in degrees).
     image : pandas.DataFrame, optional
-        photoelastic.image_angles table (t in s, phi_image_deg in degrees).
+        image_method.image_angles table (t in s, phi_image_deg in degrees).
 
     Returns
     -------
