@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from postproc import events as E
+from postproc import power_law_tail
 from postproc import vortices as V
 from postproc.tracks import Tracks
 
@@ -15,7 +16,7 @@ from postproc.tracks import Tracks
 def test_power_law_exponent(alpha):
     rng = np.random.default_rng(3)
     x = 0.2 * (1 - rng.random(4000)) ** (-1 / (alpha - 1))
-    res = E.fit_power_law_tail(x, n_boot=100)
+    res = power_law_tail.fit_power_law_tail(x, n_boot=100)
     assert abs(res["alpha"] - alpha) < 3 * res["alpha_se"] + 0.05
     assert res["power_law"] and res["ks_p"] >= 0.1 and res["z_exp"] > 0 and res["z_gauss"] > 0
     assert res["levy"] == (alpha < 3)
@@ -26,7 +27,7 @@ def test_power_law_body_below_cutoff():
     rng = np.random.default_rng(4)
     body = rng.uniform(0.01, 1.0, 3000)
     tail = (1 - rng.random(1500)) ** (-1 / 1.6)
-    res = E.fit_power_law_tail(np.concatenate([body, tail]), n_boot=50)
+    res = power_law_tail.fit_power_law_tail(np.concatenate([body, tail]), n_boot=50)
     assert 0.8 < res["L_min"] < 1.3 and abs(res["alpha"] - 2.6) < 0.15
 
 
@@ -34,15 +35,15 @@ def test_power_law_body_below_cutoff():
 def test_light_tails_not_power_law(law):
     rng = np.random.default_rng(5)
     x = rng.exponential(0.3, 4000) if law == "exponential" else np.abs(rng.normal(0, 0.3, 4000))
-    res = E.fit_power_law_tail(x, n_boot=100)
+    res = power_law_tail.fit_power_law_tail(x, n_boot=100)
     assert not res["power_law"] and not res["levy"]
 
 
 def test_fixed_lmin_and_small_samples():
-    res = E.fit_power_law_tail(np.full(5, 2.0))
+    res = power_law_tail.fit_power_law_tail(np.full(5, 2.0))
     assert np.isnan(res["alpha"]) and res["power_law"] is False
     with pytest.raises(ValueError, match="L_min"):
-        E.fit_power_law_tail(np.arange(1.0, 200.0), L_min=0.0)
+        power_law_tail.fit_power_law_tail(np.arange(1.0, 200.0), L_min=0.0)
 
 
 def lattice(n=40, h=1.0):
