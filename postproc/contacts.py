@@ -110,6 +110,26 @@ def read_contacts(path: str) -> ContactDump:
 # ----------------------------------------------------------------------------- geometry
 
 
+def _atom_columns(atom_ids: np.ndarray, id_i: np.ndarray, id_j: np.ndarray):
+    """Column indices into atom_ids of each contact's two atom ids; ValueError when one is not there."""
+    order = np.argsort(atom_ids)
+    pos_i = np.searchsorted(atom_ids[order], id_i)
+    pos_j = np.searchsorted(atom_ids[order], id_j)
+    if np.any(pos_i >= len(atom_ids)) or np.any(pos_j >= len(atom_ids)) \
+            or np.any(atom_ids[order][np.minimum(pos_i, len(atom_ids) - 1)] != id_i) \
+            or np.any(atom_ids[order][np.minimum(pos_j, len(atom_ids) - 1)] != id_j):
+        raise ValueError("contacts: some contact ids are not in the topology's atom ids")
+    return order[pos_i], order[pos_j]
+
+
+def _block_mean(block: np.ndarray, f: np.ndarray, n_blocks: int) -> np.ndarray:
+    """Mean of f per block (NaN for a block without samples)."""
+    fsum = np.bincount(block, f, minlength=n_blocks)
+    fcnt = np.bincount(block, minlength=n_blocks)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return fsum / fcnt
+
+
 def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.ndarray, radius: np.ndarray,
                   types: np.ndarray, *, center=(0.0, 0.0), wheel_radius: float, sense: int = 1,
                   wall_types=(3, 4), times: np.ndarray | None = None) -> pd.DataFrame:
@@ -161,15 +181,7 @@ def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.
     y = np.atleast_2d(np.asarray(y, np.float64))
     if x.shape[0] != dump.n_blocks or x.shape != y.shape:
         raise ValueError(f"positions: need (n_blocks={dump.n_blocks}, n_atoms) arrays, got {x.shape}, {y.shape}")
-    atom_ids = np.asarray(atom_ids)
-    order = np.argsort(atom_ids)
-    pos_i = np.searchsorted(atom_ids[order], e["id_i"].to_numpy())
-    pos_j = np.searchsorted(atom_ids[order], e["id_j"].to_numpy())
-    if np.any(pos_i >= len(atom_ids)) or np.any(pos_j >= len(atom_ids)) \
-            or np.any(atom_ids[order][np.minimum(pos_i, len(atom_ids) - 1)] != e["id_i"].to_numpy()) \
-            or np.any(atom_ids[order][np.minimum(pos_j, len(atom_ids) - 1)] != e["id_j"].to_numpy()):
-        raise ValueError("contacts: some contact ids are not in the topology's atom ids")
-    ai, aj = order[pos_i], order[pos_j]
+    ai, aj = _atom_columns(np.asarray(atom_ids), e["id_i"].to_numpy(), e["id_j"].to_numpy())
     b = e["block"].to_numpy()
     dist = e["dist"].to_numpy(np.float64)
     nx, ny = e["dx"].to_numpy(np.float64) / dist, e["dy"].to_numpy(np.float64) / dist
@@ -185,12 +197,8 @@ def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.
     types = np.asarray(types).astype(np.int64)
     ti, tj = types[ai], types[aj]
     wall = np.isin(ti, wall_types) | np.isin(tj, wall_types)
-    gg = ~wall
     nb = dump.n_blocks
-    fsum = np.bincount(b[gg], f[gg], minlength=nb)
-    fcnt = np.bincount(b[gg], minlength=nb)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        fmean = fsum / fcnt
+    fmean = _block_mean(b[~wall], f[~wall], nb)
     t = np.full(nb, np.nan) if times is None else np.asarray(times, np.float64)
     return pd.DataFrame(dict(
         block=b, step=e["step"].to_numpy(), t=t[b], id_i=e["id_i"].to_numpy(), id_j=e["id_j"].to_numpy(),
