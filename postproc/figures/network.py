@@ -219,6 +219,28 @@ def band_edge_trajectories(tracks, duration_s: float | None = 1000.0, r_max: flo
     return fig
 
 
+def _draw_window_trajectories(a, tracks, coords, f0, W, centre, half_width, window_s):
+    """Fig. 20's left panel: positions (d) of the grains near centre over frames f0..f0+W, mean flow removed."""
+    cx, cy = centre
+    # trajectories in the sense-normalised lab frame, in the frame co-moving with the mean flow at each grain
+    th = coords["theta"][f0:f0 + W + 1]
+    R = coords["r"][f0:f0 + W + 1] + tracks.wheel_radius
+    s = coords["s"][f0:f0 + W + 1]
+    thf = th[0][None, :] + (s - s[0][None, :]) / R  # mean flow removed
+    X, Y = R * np.cos(thf), R * np.sin(thf)
+    near = (np.abs(X[0] - cx) < half_width) & (np.abs(Y[0] - cy) < half_width)
+    tt = np.broadcast_to(np.arange(W + 1)[:, None], X.shape)
+    a.scatter(X[:, near].ravel(), Y[:, near].ravel(), c=tt[:, near].ravel(), cmap="Greys", vmin=-W * 0.3, vmax=W,
+              s=4)
+    a.set_xlim(cx - half_width, cx + half_width)
+    a.set_ylim(cy - half_width, cy + half_width)
+    a.set_aspect("equal")
+    a.set_title(f"grain positions over {window_s:g} s from t = {f0 * tracks.frame_dt:.0f} s "
+                "(mean flow removed; darker = later)", fontsize=9)
+    a.set_xlabel("X (d)")
+    a.set_ylabel("Y (d)")
+
+
 def vortex_window(tracks, t0: float | None = None, window_s: float = 25.0, detections: pd.DataFrame | None = None,
                half_width: float = 8.0, profile=None, **detect_kw):
     """Fig. 20: grain trajectories over window_s (dots, darker = later) around a vortex, and the window's
@@ -267,23 +289,7 @@ def vortex_window(tracks, t0: float | None = None, window_s: float = 25.0, detec
     else:
         cx, cy = float(np.median(fld["X"])), float(np.median(fld["Y"]))
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 5.5))
-    # trajectories in the sense-normalised lab frame, in the frame co-moving with the mean flow at each grain
-    th = coords["theta"][f0:f0 + W + 1]
-    R = coords["r"][f0:f0 + W + 1] + tracks.wheel_radius
-    s = coords["s"][f0:f0 + W + 1]
-    thf = th[0][None, :] + (s - s[0][None, :]) / R  # mean flow removed
-    X, Y = R * np.cos(thf), R * np.sin(thf)
-    near = (np.abs(X[0] - cx) < half_width) & (np.abs(Y[0] - cy) < half_width)
-    tt = np.broadcast_to(np.arange(W + 1)[:, None], X.shape)
-    a.scatter(X[:, near].ravel(), Y[:, near].ravel(), c=tt[:, near].ravel(), cmap="Greys", vmin=-W * 0.3, vmax=W,
-              s=4)
-    a.set_xlim(cx - half_width, cx + half_width)
-    a.set_ylim(cy - half_width, cy + half_width)
-    a.set_aspect("equal")
-    a.set_title(f"grain positions over {window_s:g} s from t = {f0 * tracks.frame_dt:.0f} s "
-                "(mean flow removed; darker = later)", fontsize=9)
-    a.set_xlabel("X (d)")
-    a.set_ylabel("Y (d)")
+    _draw_window_trajectories(a, tracks, coords, f0, W, (cx, cy), half_width, window_s)
     om = np.where(G["mask"], G["omega"], np.nan)
     v = np.nanmax(np.abs(om)) if np.isfinite(om).any() else 1.0
     im = b.imshow(om, origin="lower", cmap="RdBu_r", vmin=-v, vmax=v,
