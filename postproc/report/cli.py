@@ -43,6 +43,22 @@ def fidelity_section(path) -> str:
                              source=str(path))
 
 
+def _main_walk(main, out: Path, n_walkers: int, seed: int) -> dict:
+    """The main run's random walk (run_walk), its tables written to DIR/walk/<run>/; {error} when it fails."""
+    try:
+        res = run_walk(main, n_walkers=n_walkers, seed=seed)
+        wdir = out / "walk" / main.name.replace("/", "_")
+        wdir.mkdir(parents=True, exist_ok=True)
+        res["msd"].to_csv(wdir / "msd.csv", index=False)
+        res["diff"].to_csv(wdir / "diffusivity.csv", index=False)
+        res["table"].to_csv(wdir / "diffusivity_by_flow_removal.csv", index=False)
+        (wdir / "walk.json").write_text(json.dumps({k: res[k] for k in ("c1", "c2", "how", "tau", "n_walkers")},
+                                                   indent=1, default=float))
+    except Exception as exc:  # noqa: BLE001
+        return dict(error=f"{type(exc).__name__}: {exc}")
+    return res
+
+
 def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forces: bool = True,
                  events: bool = True, seed: int = 0, figures=None, dpi: int = 110, cross_engine=None,
                  fidelity=None) -> dict:
@@ -99,20 +115,7 @@ def build_report(run_dirs, out, n_walkers: int = 40_000, walk: bool = True, forc
         cross = []
     main = runs[0]
     t = time.perf_counter()
-    if walk:
-        try:
-            main.walk = run_walk(main, n_walkers=n_walkers, seed=seed)
-            wdir = out / "walk" / main.name.replace("/", "_")
-            wdir.mkdir(parents=True, exist_ok=True)
-            main.walk["msd"].to_csv(wdir / "msd.csv", index=False)
-            main.walk["diff"].to_csv(wdir / "diffusivity.csv", index=False)
-            main.walk["table"].to_csv(wdir / "diffusivity_by_flow_removal.csv", index=False)
-            (wdir / "walk.json").write_text(json.dumps({k: main.walk[k] for k in ("c1", "c2", "how", "tau", "n_walkers")},
-                                                       indent=1, default=float))
-        except Exception as exc:  # noqa: BLE001
-            main.walk = dict(error=f"{type(exc).__name__}: {exc}")
-    else:
-        main.walk = dict(error="disabled (--no-walk)")
+    main.walk = _main_walk(main, out, n_walkers, seed) if walk else dict(error="disabled (--no-walk)")
     timings["random walk"] = time.perf_counter() - t
     t = time.perf_counter()
     main.chains = chain_analysis(main) if forces else dict(error="disabled (--no-forces)")

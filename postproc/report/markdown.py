@@ -122,6 +122,33 @@ def _ensemble_markdown(rec: dict, z2, mega) -> list:
     return L
 
 
+def _figures_markdown(figures: list) -> list:
+    """Lines of the "Figures" section: per drawn figure its heading, its description (the figure function's
+    docstring before "Parameters") or placeholder note, and the image."""
+    L = ["", "## Figures", ""]
+    # the prose before a numpydoc "Parameters" section is the figure's description
+    doc = {spec.name: re.split(r"\n\s*Parameters\n\s*-{3,}\n", spec.func.__doc__ or "")[0].strip()
+           for spec in FIGURES}
+    skipped = [f for f in figures if f["status"] == "skipped"]
+    if skipped:
+        L += ["Not drawn this time (not requested with --figures): "
+              + ", ".join(f"Fig. {f['number']} `{f['label']}`" for f in skipped) + ".", ""]
+    for f in figures:
+        if f["status"] == "skipped":
+            continue
+        L.append(f"### Fig. {f['number']} `{f['label']}` — {f['caption']}")
+        L.append("")
+        if f["status"] != "real":
+            L.append(f"**Placeholder**: {f['note']}")
+            L.append("")
+        elif doc.get(f["func"]):
+            L.append(re.sub(r"\s+", " ", doc[f["func"]]))
+            L.append("")
+        L.append(f"![Fig. {f['number']} {f['label']}]({f['file']})")
+        L.append("")
+    return L
+
+
 def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, timings: dict,
                    cross: list | None = None, fidelity: str = "") -> Path:
     """Write out/report.md: runs, missing figures and notes, the numbers table, the figures and the timings.
@@ -192,27 +219,7 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
                                                               ci, row["units"], row["where"], row["note"])) + " |")
     if fidelity:
         L += ["", fidelity.rstrip("\n")]
-    L += ["", "## Figures", ""]
-    # the prose before a numpydoc "Parameters" section is the figure's description
-    doc = {spec.name: re.split(r"\n\s*Parameters\n\s*-{3,}\n", spec.func.__doc__ or "")[0].strip()
-           for spec in FIGURES}
-    skipped = [f for f in figures if f["status"] == "skipped"]
-    if skipped:
-        L += ["Not drawn this time (not requested with --figures): "
-              + ", ".join(f"Fig. {f['number']} `{f['label']}`" for f in skipped) + ".", ""]
-    for f in figures:
-        if f["status"] == "skipped":
-            continue
-        L.append(f"### Fig. {f['number']} `{f['label']}` — {f['caption']}")
-        L.append("")
-        if f["status"] != "real":
-            L.append(f"**Placeholder**: {f['note']}")
-            L.append("")
-        elif doc.get(f["func"]):
-            L.append(re.sub(r"\s+", " ", doc[f["func"]]))
-            L.append("")
-        L.append(f"![Fig. {f['number']} {f['label']}]({f['file']})")
-        L.append("")
+    L += _figures_markdown(figures)
     if cross:
         L += _cross_engine_markdown(cross)
     L += ["## Timings", "", "| step | s |", "|---|---|"] + [f"| {k} | {v:.2f} |" for k, v in timings.items()]
