@@ -128,6 +128,46 @@ def grid_field(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, min_density: f
                 mask=mask & np.isfinite(omega), h=h)
 
 
+def _vortices_of_sense(sgn, G, thr, q_ratio, X, Y, ux, uy, min_area, min_grains, coherence, azimuthal) -> list:
+    """detect_vortices' rows (dicts) of the regions turning in sense sgn (+1 counter-clockwise, -1 clockwise)."""
+    om, Q, m = G["omega"], G["Q"], G["mask"]
+    rows = []
+    hh = G["h"] ** 2
+    cand = m & (sgn * np.nan_to_num(om) > thr) & (np.nan_to_num(Q) > q_ratio * np.nan_to_num(om) ** 2)
+    lab, nlab = ndimage.label(cand, structure=np.ones((3, 3)))
+    if nlab == 0:
+        return rows
+    idx = np.arange(1, nlab + 1)
+    npx = ndimage.sum_labels(np.ones_like(om), lab, idx)
+    w = np.where(cand, np.abs(np.nan_to_num(om)), 0.0)
+    wsum = ndimage.sum_labels(w, lab, idx)
+    yy, xx = np.meshgrid(G["y"], G["x"], indexing="ij")
+    cx = ndimage.sum_labels(w * xx, lab, idx) / wsum
+    cy = ndimage.sum_labels(w * yy, lab, idx) / wsum
+    peak = ndimage.maximum(w, lab, idx)
+    circ = sgn * wsum * hh
+    for k in range(nlab):
+        area = npx[k] * hh
+        if area < min_area:
+            continue
+        rad = np.sqrt(area / np.pi)
+        dxg, dyg = X - cx[k], Y - cy[k]
+        rho = np.hypot(dxg, dyg)
+        near = (rho <= rad + 1.0) & (rho > 1e-9)
+        nn = int(near.sum())
+        if nn < min_grains:
+            continue
+        vx, vy = ux[near] - ux[near].mean(), uy[near] - uy[near].mean()  # patch translation removed
+        u_phi = (dxg[near] * vy - dyg[near] * vx) / rho[near]
+        coh = float(np.mean(sgn * u_phi > azimuthal * np.hypot(vx, vy)))
+        if coh < coherence:
+            continue
+        rows.append(dict(x=float(cx[k]), y=float(cy[k]), omega_peak=float(sgn * peak[k]),
+                         rotation_deg=float(np.degrees(sgn * peak[k] / 2)), sense=sgn, area=float(area),
+                         radius=float(rad), n_grains=nn, coherence=coh, circulation=float(circ[k])))
+    return rows
+
+
 def detect_vortices(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, n_sigma: float = 3.0,
                     omega_min: float = 0.2, q_ratio: float = 0.25, min_area: float = 3.0, min_grains: int = 5,
                     coherence: float = 0.7, azimuthal: float = 0.7, grid: dict | None = None) -> tuple[pd.DataFrame, dict]:
@@ -180,7 +220,7 @@ def detect_vortices(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, n_sigma: 
     X, Y, ux, uy = (np.asarray(v, np.float64) for v in (X, Y, ux, uy))
     cols = ["x", "y", "omega_peak", "rotation_deg", "sense", "area", "radius", "n_grains", "coherence", "circulation"]
     G = grid or grid_field(X, Y, ux, uy, h, smooth)
-    om, Q, m = G["omega"], G["Q"], G["mask"]
+    om, m = G["omega"], G["mask"]
     vals = om[m]
     if vals.size == 0:
         return pd.DataFrame(columns=cols), G
@@ -188,40 +228,8 @@ def detect_vortices(X, Y, ux, uy, h: float = 0.5, smooth: float = 1.0, n_sigma: 
     thr = max(n_sigma * robust, omega_min)
     G["threshold"] = thr
     rows = []
-    hh = G["h"] ** 2
     for sgn in (1, -1):
-        cand = m & (sgn * np.nan_to_num(om) > thr) & (np.nan_to_num(Q) > q_ratio * np.nan_to_num(om) ** 2)
-        lab, nlab = ndimage.label(cand, structure=np.ones((3, 3)))
-        if nlab == 0:
-            continue
-        idx = np.arange(1, nlab + 1)
-        npx = ndimage.sum_labels(np.ones_like(om), lab, idx)
-        w = np.where(cand, np.abs(np.nan_to_num(om)), 0.0)
-        wsum = ndimage.sum_labels(w, lab, idx)
-        yy, xx = np.meshgrid(G["y"], G["x"], indexing="ij")
-        cx = ndimage.sum_labels(w * xx, lab, idx) / wsum
-        cy = ndimage.sum_labels(w * yy, lab, idx) / wsum
-        peak = ndimage.maximum(w, lab, idx)
-        circ = sgn * wsum * hh
-        for k in range(nlab):
-            area = npx[k] * hh
-            if area < min_area:
-                continue
-            rad = np.sqrt(area / np.pi)
-            dxg, dyg = X - cx[k], Y - cy[k]
-            rho = np.hypot(dxg, dyg)
-            near = (rho <= rad + 1.0) & (rho > 1e-9)
-            nn = int(near.sum())
-            if nn < min_grains:
-                continue
-            vx, vy = ux[near] - ux[near].mean(), uy[near] - uy[near].mean()  # patch translation removed
-            u_phi = (dxg[near] * vy - dyg[near] * vx) / rho[near]
-            coh = float(np.mean(sgn * u_phi > azimuthal * np.hypot(vx, vy)))
-            if coh < coherence:
-                continue
-            rows.append(dict(x=float(cx[k]), y=float(cy[k]), omega_peak=float(sgn * peak[k]),
-                             rotation_deg=float(np.degrees(sgn * peak[k] / 2)), sense=sgn, area=float(area),
-                             radius=float(rad), n_grains=nn, coherence=coh, circulation=float(circ[k])))
+        rows += _vortices_of_sense(sgn, G, thr, q_ratio, X, Y, ux, uy, min_area, min_grains, coherence, azimuthal)
     return pd.DataFrame(rows, columns=cols), G
 
 
