@@ -140,9 +140,10 @@ def run_forces(args) -> int:
     """
     import pandas as pd
 
+    from . import chain_diffusion
     from . import contacts as C
     from . import forces as F
-    from . import photoelastic as P
+    from . import image_method as IM
 
     _pos("bin_width", args.bin_width, allowed="> 0 d")
     _pos("px_per_d", args.px_per_d, allowed="> 0 pixels per d")
@@ -167,7 +168,7 @@ def run_forces(args) -> int:
     info = dict(source=rc.meta["contacts"], n_blocks=len(rc.times), n_contacts=len(rc.table),
                 strong_fraction=float(rc.table["strong"].mean()), chain_angle=F.summary(tt))
     if not args.no_image:
-        im = P.image_angles(rc, tt, r_max=args.strip, px_per_d=args.px_per_d, fringe_stress=args.fringe_stress,
+        im = IM.image_angles(rc, tt, r_max=args.strip, px_per_d=args.px_per_d, fringe_stress=args.fringe_stress,
                             window=args.acf_window, threshold=args.acf_threshold)
         im.to_csv(os.path.join(args.out, "image_angles.csv"), index=False)
         p = np.deg2rad(im["phi_image_deg"].dropna().to_numpy())
@@ -180,9 +181,9 @@ def run_forces(args) -> int:
         walk = None
         if args.walk:
             prof = os.path.join(args.analysis, "profile.csv")
-            walk = F.walk_reference(prof if os.path.exists(prof) else None, seed=args.seed)
+            walk = chain_diffusion.walk_reference(prof if os.path.exists(prof) else None, seed=args.seed)
             walk.to_csv(os.path.join(args.out, "walk_diffusivity.csv"), index=False)
-        info["verdict"] = F.chain_diffusion_verdict(pm, tr, diff, walk, r_min=args.r_min)
+        info["verdict"] = chain_diffusion.chain_diffusion_verdict(pm, tr, diff, walk, r_min=args.r_min)
     _json(info, os.path.join(args.out, "forces.json"))
     ca = info["chain_angle"]
     print(f"couette forces: {len(rc.times)} snapshots, {len(rc.table)} contacts; strong-chain angle "
