@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -182,3 +183,14 @@ def run_variant(scene: Scene, run: Path, stages=STAGES, state: Path | None = Non
     if analysis:
         analyze(run, n_boot)
     return result(run)
+
+
+def publish(title: str, command: str, table: str, load: float, out: Path | None = None) -> str:
+    """A result table as Markdown: `title`, the command that made it, the load average when it started and the
+    table; printed, and written to `out` when given. Returns the text."""
+    text = (f"# {title}\n\nMade with\n\n    {command}\n\nLoad average at the start: {load:.1f} on "
+            f"{os.cpu_count()} cores.\n\n{table}\n")
+    print(text)
+    if out:
+        Path(out).write_text(text)
+    return text

@@ -18,6 +18,7 @@ import subprocess
 from pathlib import Path
 
 import pandas as pd
+from _harness import publish
 
 from inputs.runner.launch import lammps_command
 from inputs.runner.logs import loop_totals
@@ -61,13 +62,9 @@ def main(argv=None) -> int:
     for r in rows:
         r["efficiency"] = round(r["M atom-steps/s"] / (r["ranks"] * r["threads"] * base), 2)
     table = pd.DataFrame(rows).to_markdown(index=False)
-    text = (f"# Scaling of the shear stage (benchmarks/scaling.py)\n\nMade with\n\n    python benchmarks/scaling.py "
-            f"{args.run_dir} --cases {' '.join(args.cases)}"
-            f"{f' --steps {args.steps}' if args.steps else ''}\n\nLoad average at the start: {load:.1f} on "
-            f"{os.cpu_count()} cores.\n\n{table}\n")
-    print(text)
-    if args.out:
-        args.out.write_text(text)
+    command = (f"python benchmarks/scaling.py {args.run_dir} --cases {' '.join(args.cases)}"
+               f"{f' --steps {args.steps}' if args.steps else ''}")
+    publish("Scaling of the shear stage (benchmarks/scaling.py)", command, table, load, args.out)
     return 0
 
 
