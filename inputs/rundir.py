@@ -38,7 +38,7 @@ def stage_outputs(engine: str = "lammps") -> dict[str, tuple[str, ...]]:
     Parameters
     ----------
     engine : str
-        lammps or liggghts.
+        lammps or liggghts (the trajectory's name differs).
 
     Returns
     -------
@@ -48,7 +48,7 @@ def stage_outputs(engine: str = "lammps") -> dict[str, tuple[str, ...]]:
     Raises
     ------
     ValueError
-        An unknown engine.
+        For an engine that is neither of ENGINES.
     """
     if engine not in ENGINES:
         raise ValueError(f"run.engine = {engine!r}: must be one of {', '.join(ENGINES)}")
@@ -106,7 +106,7 @@ class RunDir:
         Returns
         -------
         bool
-            True when the directory holds scene.json.
+            False for a bare trajectory directory.
         """
         return self.scene_file.is_file()
 
@@ -116,7 +116,7 @@ class RunDir:
         Returns
         -------
         bool
-            True when the directory holds run.yaml.
+            True once `couette render` has written it.
         """
         return self.run_file.is_file()
 
@@ -224,12 +224,12 @@ class RunDir:
         Parameters
         ----------
         stage : str
-            A stage name (prepare, shear, produce; resume for a resumed production).
+            prepare, shear or produce; resume is the deck that continues a stopped production.
 
         Returns
         -------
         Path
-            The deck's path.
+            in.<stage>.lmp below the run directory (it may not exist yet).
         """
         return self.path / f"in.{stage}.lmp"
 
@@ -239,12 +239,12 @@ class RunDir:
         Parameters
         ----------
         stage : str
-            A stage name (prepare, shear, produce; resume for a resumed production).
+            The stage whose engine wrote the log (LIGGGHTS too uses the .lammps ending).
 
         Returns
         -------
         Path
-            The log's path.
+            Where the engine writes it.
         """
         return self.path / f"log.{stage}.lammps"
 
@@ -254,12 +254,12 @@ class RunDir:
         Parameters
         ----------
         stage : str
-            A stage name (prepare, shear, produce; resume for a resumed production).
+            Named as in timing_name.
 
         Returns
         -------
         Path
-            The file's path.
+            The record's file, whether or not `couette run` has written it.
         """
         return self.path / timing_name(stage)
 
@@ -269,7 +269,7 @@ class RunDir:
         Parameters
         ----------
         stage : str
-            A stage name (prepare, shear, produce; resume for a resumed production).
+            Whose record: prepare, shear, produce, or resume after a stopped production.
 
         Returns
         -------

@@ -93,7 +93,7 @@ def engine_binary(engine: str = "lammps") -> str:
     Parameters
     ----------
     engine : str
-        lammps or liggghts.
+        lammps, or liggghts for the Debian package's binary.
 
     Returns
     -------
