@@ -47,10 +47,8 @@ def ghost_factor(atoms: int, ranks: int) -> float:
 
     Parameters
     ----------
-    atoms : int
-        Atoms in the run.
-    ranks : int
-        MPI ranks.
+    atoms, ranks : int
+        The run's atoms and the MPI ranks that share them.
 
     Returns
     -------
@@ -67,10 +65,8 @@ def size_factor(atoms: int, ranks: int) -> float:
 
     Parameters
     ----------
-    atoms : int
-        Atoms in the run.
-    ranks : int
-        MPI ranks.
+    atoms, ranks : int
+        Atoms in the run, spread over that many MPI ranks (0 counts as 1).
 
     Returns
     -------
@@ -86,7 +82,7 @@ def processor_grid(ranks: int) -> tuple[int, int]:
     Parameters
     ----------
     ranks : int
-        MPI ranks.
+        The number of MPI ranks to factor.
 
     Returns
     -------
@@ -161,10 +157,8 @@ class Throughput:
             prepare, shear or produce.
         atom_steps : float
             Atoms x steps of the stage.
-        atoms : int
-            Atoms in the run.
-        ranks : int
-            MPI ranks.
+        atoms, ranks : int
+            Atoms of the run and the MPI ranks it runs on (for ghost_factor and size_factor).
 
         Returns
         -------
@@ -178,10 +172,8 @@ class Throughput:
 
         Parameters
         ----------
-        atoms : int
-            Atoms in the run.
-        ranks : int
-            MPI ranks.
+        atoms, ranks : int
+            As for ghost_factor.
 
         Returns
         -------
@@ -198,7 +190,7 @@ class Throughput:
         scene : Scene
             The scene (its geometry and render.layout: grid, or tiled = rcb-balanced).
         ranks : int
-            MPI ranks.
+            MPI ranks of the run.
 
         Returns
         -------
