@@ -16,7 +16,7 @@ def render_run(scene: Scene) -> tuple[dict[str, str], dict]:
     Parameters
     ----------
     scene : Scene
-        The validated scene.
+        A validated scene of either engine.
 
     Returns
     -------

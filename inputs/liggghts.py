@@ -158,7 +158,7 @@ def insertion(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     Parameters
     ----------
     scene : Scene
-        The validated scene (run.engine = liggghts).
+        The validated scene; its geometry, counts and protocol.seed fix the placement.
 
     Returns
     -------
@@ -227,7 +227,7 @@ def deck_values(scene: Scene) -> dict:
     Parameters
     ----------
     scene : Scene
-        The validated scene (run.engine = liggghts).
+        A validated liggghts scene (render.deck_values gives its sim-unit values).
 
     Returns
     -------
@@ -305,7 +305,7 @@ def render_decks(scene: Scene) -> dict[str, str]:
     Parameters
     ----------
     scene : Scene
-        The validated scene (run.engine = liggghts).
+        The validated scene to write LIGGGHTS decks for.
 
     Returns
     -------
@@ -322,10 +322,12 @@ def render_decks(scene: Scene) -> dict[str, str]:
 def run_metadata(scene: Scene) -> dict:
     """run.yaml for a LIGGGHTS run: the text dump in cm, geometry in cm, diameter = cm per d.
 
+    Starts from render.run_metadata and rescales it to the engine's cgs units.
+
     Parameters
     ----------
     scene : Scene
-        The validated scene (run.engine = liggghts).
+        The validated scene, run.engine = liggghts.
 
     Returns
     -------

@@ -37,7 +37,7 @@ def stage_steps(scene: Scene) -> dict[str, int]:
     Parameters
     ----------
     scene : Scene
-        The validated scene.
+        The validated scene: its protocol and derived step counts.
 
     Returns
     -------
@@ -55,7 +55,7 @@ def disk_bytes(scene: Scene) -> dict[str, int]:
     Parameters
     ----------
     scene : Scene
-        The validated scene.
+        The validated scene; its atom count, frames and dump intervals set the sizes.
 
     Returns
     -------
@@ -79,7 +79,7 @@ def make_plan(scene: Scene, ranks: int | None = None, throughput: Throughput | N
     Parameters
     ----------
     scene : Scene
-        The validated scene.
+        The validated scene to plan.
     ranks : int, optional
         MPI ranks (default: the scene's run.ranks).
     throughput : Throughput, optional
@@ -144,7 +144,7 @@ def plan_line(plan: dict) -> str:
     Parameters
     ----------
     plan : dict
-        A plan from make_plan (or plan.json).
+        The run's plan (make_plan's dict, or plan.json read back).
 
     Returns
     -------
@@ -164,7 +164,7 @@ def plan_text(plan: dict) -> str:
     Parameters
     ----------
     plan : dict
-        A plan from make_plan (or plan.json).
+        A plan, as make_plan returns it or plan.json holds it.
 
     Returns
     -------

@@ -47,7 +47,7 @@ def deck_values(scene: Scene) -> dict:
     Parameters
     ----------
     scene : Scene
-        The validated scene.
+        The validated scene; liggghts.deck_values starts from the same values.
 
     Returns
     -------
@@ -117,7 +117,7 @@ def render_resume_deck(scene: Scene, restart: str) -> str:
     Parameters
     ----------
     scene : Scene
-        The validated scene.
+        The scene of the stopped production, validated.
     restart : str
         The restart file to read, a name from rundir.RESUME_FILES.
 
@@ -137,7 +137,7 @@ def render_decks(scene: Scene) -> dict[str, str]:
     Parameters
     ----------
     scene : Scene
-        The validated scene.
+        A validated scene whose run.engine is lammps.
 
     Returns
     -------
@@ -156,7 +156,7 @@ def run_metadata(scene: Scene) -> dict:
     Parameters
     ----------
     scene : Scene
-        The validated scene.
+        The validated scene (also the base of liggghts.run_metadata).
 
     Returns
     -------
