@@ -64,7 +64,7 @@ def parse_log(text: str) -> dict:
     Parameters
     ----------
     text : str
-        A LAMMPS or LIGGGHTS log.
+        A whole log of either engine, as read from log.<stage>.lammps.
 
     Returns
     -------
@@ -110,7 +110,7 @@ def loop_totals(text: str) -> dict:
     Parameters
     ----------
     text : str
-        A LAMMPS or LIGGGHTS log.
+        A log; parse_log reads its Loop and '% CPU use' lines.
 
     Returns
     -------
@@ -190,7 +190,7 @@ def startup_line(screen_text: str) -> str:
     Parameters
     ----------
     screen_text : str
-        The engine's screen output (stdout and stderr).
+        What the engine printed, for mpi_startup_failed's match.
 
     Returns
     -------
@@ -212,7 +212,7 @@ def balance_factors(text: str) -> list[tuple[float, float]]:
     Parameters
     ----------
     text : str
-        A LAMMPS or LIGGGHTS log.
+        A log (one without balance lines gives an empty list).
 
     Returns
     -------
