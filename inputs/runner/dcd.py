@@ -42,7 +42,7 @@ def dcd_layout(path: Path) -> tuple[int, int, int]:
     Parameters
     ----------
     path : str or Path
-        A LAMMPS DCD file.
+        A LAMMPS DCD file (its header and first records are read).
 
     Returns
     -------
@@ -79,7 +79,7 @@ def dcd_frames(path: Path) -> int:
     Parameters
     ----------
     path : str or Path
-        A LAMMPS DCD file.
+        A DCD file, complete or still being written.
 
     Returns
     -------
@@ -95,7 +95,7 @@ def frame_count(path: str | Path) -> tuple[int, int]:
     Parameters
     ----------
     path : str or Path
-        A LAMMPS DCD file.
+        The DCD file to measure (its size against dcd_layout's).
 
     Returns
     -------

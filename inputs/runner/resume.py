@@ -33,7 +33,7 @@ def can_resume(run_dir: Path) -> bool:
     Parameters
     ----------
     run_dir : Path
-        The run directory.
+        The run directory; its production (LAMMPS) may have stopped part-way.
 
     Returns
     -------
@@ -84,7 +84,7 @@ def latest_restart(run_dir: Path) -> tuple[str, int]:
     Parameters
     ----------
     run_dir : Path
-        The run directory.
+        Where production wrote produce.a.restart and produce.b.restart.
 
     Returns
     -------
