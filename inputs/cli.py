@@ -55,7 +55,7 @@ def add_parsers(sub) -> None:
     Parameters
     ----------
     sub : argparse._SubParsersAction
-        The `couette` parser's subparsers (from add_subparsers).
+        The `couette` parser's subparsers, which gain render and run.
     """
     p = sub.add_parser("render", help="render a scene preset/config into LAMMPS decks")
     p.add_argument("--preset", choices=PRESETS, help="a built-in preset (default: the config's `base`, else tiny)")

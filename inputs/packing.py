@@ -26,7 +26,7 @@ def read_sphere_atoms(path: str | Path) -> dict:
     Parameters
     ----------
     path : str or Path
-        The data file (system.data).
+        A write_data file of either engine, e.g. system.data.
 
     Returns
     -------

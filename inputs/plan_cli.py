@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
     Parameters
     ----------
     sub : argparse._SubParsersAction
-        The `couette` parser's subparsers (from add_subparsers).
+        What add_subparsers returned for the `couette` parser.
     """
     p = sub.add_parser("plan", help="a scene's atoms, steps, predicted CPU/wall time, disk and memory before a run")
     src = p.add_mutually_exclusive_group(required=True)

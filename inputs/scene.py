@@ -143,7 +143,7 @@ def check_engine(config: dict, ranks: int | None = None) -> None:
     Parameters
     ----------
     config : dict
-        A scene config.
+        A scene config (run.engine, run.ranks and contact.model are read).
     ranks : int, optional
         MPI ranks, replacing run.ranks (a command line's --ranks).
 

@@ -33,7 +33,7 @@ def read_trace(path: str | Path) -> np.ndarray:
     Parameters
     ----------
     path : str or Path
-        The trace file (shear_trace.dat).
+        The shear stage's shear_trace.dat (it may have no rows yet).
 
     Returns
     -------
