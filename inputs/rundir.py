@@ -106,7 +106,7 @@ class RunDir:
         Returns
         -------
         bool
-            False for a bare trajectory directory.
+            True when scene.json is there; False e.g. for a bare trajectory directory.
         """
         return self.scene_file.is_file()
 
