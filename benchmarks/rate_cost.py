@@ -30,17 +30,18 @@ from inputs.rundir import RunDir
 WORK = Path("benchmarks/out/rate_cost")
 
 
-def speed_scene(preset: str, speed: float, revolutions: float):
+def speed_scene(preset: str, speed: float, revolutions: float, ranks: int | None = None):
     sets = [f"drive.wheel_speed={speed!r}", f"protocol.shear_revolutions={revolutions!r}",
             f"protocol.max_shear_revolutions={revolutions!r}", "protocol.require_steady=false"]
-    return scene_from(preset, sets)
+    return scene_from(preset, sets + ([f"run.ranks={ranks}"] if ranks else []))
 
 
-def measure(preset: str, speeds: list[float], revolutions: float) -> pd.DataFrame:
+def measure(preset: str, speeds: list[float], revolutions: float, ranks: int | None = None) -> pd.DataFrame:
     rows, first = [], None
+    tag = "" if ranks is None and revolutions == 1.0 else f"-n{ranks or 'p'}-rev{revolutions:g}"
     for speed in speeds:
-        scene = speed_scene(preset, speed, revolutions)
-        run = WORK / f"{preset}-v{speed:g}"
+        scene = speed_scene(preset, speed, revolutions, ranks)
+        run = WORK / f"{preset}-v{speed:g}{tag}"
         stages = ("prepare", "shear") if first is None else ("shear",)
         if first is not None and not (run / "prepared.restart").exists():
             run_variant(scene, run, stages=(), analysis=False, reuse=False)  # render only
@@ -72,13 +73,16 @@ def main(argv=None) -> int:
     p.add_argument("--preset", default="small")
     p.add_argument("--speeds", type=float, nargs="+", default=[0.15, 0.075, 0.0375])
     p.add_argument("--revolutions", type=float, default=1.0)
+    p.add_argument("--ranks", type=int, help="MPI ranks (default: the preset's); 1 rank keeps CPU seconds true on a "
+                   "loaded machine, where mpich's waiting ranks spin and inflate them")
     p.add_argument("--out", type=Path)
     args = p.parse_args(argv)
-    load = os.getloadavg()[0]
-    table = measure(args.preset, args.speeds, args.revolutions).to_markdown(index=False)
     command = (f"python benchmarks/rate_cost.py --preset {args.preset} --speeds {' '.join(map(str, args.speeds))} "
-               f"--revolutions {args.revolutions}")
-    publish("Cost per revolution at three wheel speeds (benchmarks/rate_cost.py)", command, table, load, args.out)
+               f"--revolutions {args.revolutions}{f' --ranks {args.ranks}' if args.ranks else ''}")
+    load = os.getloadavg()[0]
+    table = measure(args.preset, args.speeds, args.revolutions, args.ranks)
+    publish("Cost per revolution at three wheel speeds (benchmarks/rate_cost.py)", command,
+            table.to_markdown(index=False), load, args.out)
     return 0
 
 
