@@ -28,6 +28,15 @@ def _workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
+def _grain_major(x: np.ndarray, rows: int = 256) -> np.ndarray:
+    """x (T, G) as a C-contiguous (G, T) copy, transposed `rows` frames at a time (cache-friendly); the same
+    values as np.ascontiguousarray(x.T)."""
+    out = np.empty((x.shape[1], x.shape[0]), dtype=x.dtype)
+    for a in range(0, x.shape[0], rows):
+        out[:, a:a + rows] = x[a:a + rows].T
+    return out
+
+
 def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators: list, n_bins: int,
                         max_lag: int, keep_lag: int, groups: np.ndarray, n_groups: int,
                         mem_bytes: float = 4e8, block: int | None = None):
@@ -94,11 +103,15 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     per_group = np.zeros((n_groups, n_bins, n_acc, keep + 1))
     grp = np.asarray(groups, dtype=np.int64)
     ok = ~excl
-    gcol = np.broadcast_to(np.arange(G, dtype=np.int64)[None, :], bins.shape)
-    seen = np.zeros(n_bins * G, dtype=bool)
-    seen[(bins * G + gcol)[ok]] = True
-    visits = seen.reshape(n_bins, G).sum(1).astype(np.int64)
-    del seen, gcol
+    acc_ids = [a for a in range(n_acc) if spec_terms[a]]
+    if acc_ids:  # counted per block of rows below
+        visits = np.zeros(n_bins, dtype=np.int64)
+    else:
+        gcol = np.broadcast_to(np.arange(G, dtype=np.int64)[None, :], bins.shape)
+        seen = np.zeros(n_bins * G, dtype=bool)
+        seen[(bins * G + gcol)[ok]] = True
+        visits = seen.reshape(n_bins, G).sum(1).astype(np.int64)
+        del seen, gcol
     if tail:  # right field == 1: sum_{t <= T-1-tau} sum_g [bin = b] L(t, g), per group
         seg = (grp[None, :] * n_bins + bins) * T + np.arange(T, dtype=np.int64)[:, None]
         seg = seg[ok] if not full else seg.ravel()
@@ -113,7 +126,6 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             total[:, a] += coef * C.sum(0)
             per_group[:, :, a] += coef * C[..., :keep + 1]
         del seg, cache
-    acc_ids = [a for a in range(n_acc) if spec_terms[a]]
     if not acc_ids:
         return total, per_group, visits
     sl = sorted({fl for a in acc_ids for _, fl, _ in spec_terms[a]})
@@ -132,6 +144,9 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     nfield = len(set(sl) | set(sr))
     per_grain = nblk * nf * 16 * (2 * nfield + 4) * 2 + nblk * nfft * 8 * 6
     chunk = int(max(4, mem_bytes // per_grain))
+    # grain-major copies (G, T): a group's grains are then rows, gathered contiguously
+    bins_t = _grain_major(bins)
+    fields_t = {f: _grain_major(fields[f]) for f in sorted(set(sl) | set(sr)) if not (unit[f] and f not in sr)}
     for g_ in range(n_groups):
         members = np.nonzero(grp == g_)[0]
         for c0 in range(0, members.size, chunk):
@@ -139,20 +154,24 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             g = gsel.size
             nr = g * nblk  # row = grain * nblk + block
 
-            def blocks(x, fill=0.0, dtype=np.float64, width=B, g=g, gsel=gsel, nr=nr):
-                xp = np.full((g, nblk, width), fill, dtype=dtype)
-                xt = np.full((g, nblk * B), fill, dtype=dtype) if nblk * B != T else None
-                src = x[:, gsel].T
-                if xt is not None:
+            def blocks(xt, fill=0.0, dtype=np.float64, width=B, g=g, gsel=gsel, nr=nr, pad=None):
+                src = xt[gsel]  # (g, T), one grain per row, from the grain-major copy
+                if nblk * B != T:
+                    xt = np.full((g, nblk * B), fill, dtype=dtype)
                     xt[:, :T] = src
                     src = xt
-                xp[:, :, :B] = src.reshape(g, nblk, B)
-                return xp.reshape(nr, width)
+                rows = src.reshape(nr, B)
+                if width == B:
+                    return rows
+                pad[:, :B] = rows  # zero-padded to width (the tail of pad stays 0)
+                return pad
 
-            bb = blocks(bins, -1, np.int64)
+            bb = blocks(bins_t, -1, np.int64)
+            pad = np.zeros((nr, nfft))  # one zero-padded operand, reused by every field's transform
             cnt = np.bincount((np.arange(nr)[:, None] * (n_bins + 1) + (bb + 1)).ravel(),
                               minlength=nr * (n_bins + 1)).reshape(nr, n_bins + 1)[:, 1:]
             has = cnt > 0
+            visits += has.reshape(g, nblk, n_bins).any(1).sum(0)
             rowok = has.any(1)
             if not rowok.any():
                 continue
@@ -174,7 +193,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
                     if nm:
                         LM[f] = sfft.rfft(mmask, axis=-1, workers=W)
                     continue
-                tb = blocks(fields[f], width=nfft)
+                tb = blocks(fields_t[f], width=nfft, pad=pad)
                 A = sfft.rfft(tb, axis=-1, workers=W)  # (nr, nf)
                 if f in sl:
                     LD[f] = A
@@ -217,6 +236,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
                             acc += buf
                     spec[g_, a] += S @ acc
             del LD, LM, RT, RM, acc_d, buf_d, acc_m, buf_m
+    del bins_t, fields_t
     np.conjugate(spec, out=spec)
     per_group += sfft.irfft(spec, n=nfft, axis=-1, workers=W)[..., :keep + 1].transpose(0, 2, 1, 3)
     total += sfft.irfft(spec.sum(0), n=nfft, axis=-1, workers=W)[..., :L + 1].transpose(1, 0, 2)

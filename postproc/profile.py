@@ -127,27 +127,36 @@ def profile_sums(tracks: Tracks, edges: np.ndarray, n_blocks: int = 4) -> dict:
     into the table. Velocities in d/s, r in d.
     """
     nb = len(edges) - 1
-    st = steps(tracks)
-    b = digitize(st["r_mid"] if st["valid"].all() else np.where(st["valid"], st["r_mid"], np.nan), edges)
+    r, th = tracks.r, tracks.theta
+    ok = np.isfinite(r) & np.isfinite(th)
+    valid = ok[1:] & ok[:-1]
+    every_valid = bool(valid.all())
+    r_mid = r[1:] + r[:-1]
+    r_mid *= 0.5
+    dth = wrap_angle(th[1:] - th[:-1])
+    vfull = r_mid + tracks.wheel_radius  # R_mid
+    vfull *= dth
+    vfull /= tracks.frame_dt  # R_mid dtheta / dt, d/s
+    b = digitize(r_mid if every_valid else np.where(valid, r_mid, np.nan), edges)
     sel = b >= 0
     every = bool(sel.all())  # then flat views, in the same order as the selection
     pick = (lambda a: a.ravel()) if every else (lambda a: a[sel])
     bb = pick(b)
-    v = pick(st["R_mid"] * st["dtheta"]) / tracks.frame_dt
-    om = pick(st["dtheta"]) / tracks.frame_dt
-    rm = pick(st["r_mid"])
+    v = pick(vfull)
+    dth /= tracks.frame_dt
     out = dict(cnt=np.bincount(bb, minlength=nb).astype(np.float64), sv=np.bincount(bb, v, nb),
-               so=np.bincount(bb, om, nb), sr=np.bincount(bb, rm, nb))
+               so=np.bincount(bb, pick(dth), nb), sr=np.bincount(bb, pick(r_mid), nb))
+    del dth
     # per-grain means in each bin -> standard error over grains
-    g = pick(np.broadcast_to(np.arange(tracks.n_grains)[None, :], b.shape))
-    gb = g * nb + bb
+    gb = (np.arange(tracks.n_grains, dtype=np.int64) * nb)[None, :] + b
+    gb = pick(gb)
     gc = np.bincount(gb, minlength=nb * tracks.n_grains)
     gs = np.bincount(gb, v, nb * tracks.n_grains)
     has = gc > 0
     with np.errstate(invalid="ignore", divide="ignore"):
         out["gmean"] = gs[has] / gc[has]
     out["gbin"] = np.nonzero(has)[0] % nb
-    out["blocks"] = _block_sums(b, st["R_mid"] * st["dtheta"] / tracks.frame_dt, nb, n_blocks)
+    out["blocks"] = _block_sums(b, vfull, nb, n_blocks, every)
     return out
 
 
@@ -208,16 +217,22 @@ def _block_error(b: np.ndarray, v: np.ndarray, nb: int, n_blocks: int) -> np.nda
     return _block_error_from_sums(_block_sums(b, v, nb, n_blocks), nb)
 
 
-def _block_sums(b: np.ndarray, v: np.ndarray, nb: int, n_blocks: int):
-    """(count, total) per (time block, bin) of v over steps with b >= 0; None with < 2 blocks."""
+def _block_sums(b: np.ndarray, v: np.ndarray, nb: int, n_blocks: int, every: bool = False):
+    """(count, total) per (time block, bin) of v over steps with b >= 0; None with < 2 blocks.
+
+    every: b >= 0 everywhere (then no selection is made; the same sums)."""
     T = b.shape[0]
     if n_blocks < 2 or T < n_blocks:
         return None
     blk = np.minimum(np.arange(T) * n_blocks // T, n_blocks - 1)[:, None]
-    ok = b >= 0
-    key = (np.broadcast_to(blk, b.shape) * nb + b)[ok]
+    key = blk * nb + b
+    if every:
+        key, w = key.ravel(), v.ravel()
+    else:
+        ok = b >= 0
+        key, w = key[ok], v[ok]
     cnt = np.bincount(key, minlength=n_blocks * nb).reshape(n_blocks, nb)
-    tot = np.bincount(key, np.where(ok, v, 0.0)[ok], minlength=n_blocks * nb).reshape(n_blocks, nb)
+    tot = np.bincount(key, w, minlength=n_blocks * nb).reshape(n_blocks, nb)
     return cnt, tot
 
 

@@ -21,6 +21,7 @@ from .tracks import Tracks
 
 BYTES_PER_PARTICLE_FRAME = 400  # working set of one chunk: float64 polar fields, MSD and VACF operands
 DEFAULT_CHUNK_BYTES = 2.0e9
+DEFAULT_CACHE_BYTES = 1.0e9  # built chunks kept for the next pass (16 bytes per particle-frame: float64 r, theta)
 
 
 def chunk_grains(n_grains: int, n_frames: int, chunk_bytes: float = DEFAULT_CHUNK_BYTES) -> int:
@@ -68,10 +69,11 @@ class TracksSource(_Source):
 class DCDSource(_Source):
     """Grain chunks of a DCD trajectory kept as its float32 x, y (io.dcd_positions); Tracks built per chunk by
     the readers' own conversion, so each chunk's numbers equal those of io.read_dcd to the bit. Geometry as
-    io.read_dcd (trajectory length units; frame_dt in s). The all-grains chunk is kept once built."""
+    io.read_dcd (trajectory length units; frame_dt in s). Built chunks are kept while they fit in cache_bytes
+    (bytes), so the passes over the chunks (checks, profile, correlations) convert each grain once."""
 
     def __init__(self, trajectory, topology, *, center, wheel_radius, frame_dt, diameter=1.0, sense=1, types=None,
-                 chunk_bytes: float = DEFAULT_CHUNK_BYTES):
+                 chunk_bytes: float = DEFAULT_CHUNK_BYTES, cache_bytes: float = DEFAULT_CACHE_BYTES):
         _check_geometry(center, wheel_radius, diameter, frame_dt, sense)
         self.x, self.y, self.ids, self.diam, meta = pio.dcd_positions(trajectory, topology, types=types)
         self.geo = dict(center=center, wheel_radius=wheel_radius, diameter=diameter, frame_dt=frame_dt, sense=sense)
@@ -80,11 +82,20 @@ class DCDSource(_Source):
         self.wheel_radius = float(wheel_radius) / float(diameter)
         self.meta = dict(meta, length_unit=float(diameter))
         self.chunk_bytes = float(chunk_bytes)
-        self._whole = None
+        self.cache_bytes = float(cache_bytes)
+        self._cache = {}
 
     def r_range(self) -> tuple:
-        """(min, max) of the finite r, d (the r of the chunks, to the bit), read 2e7 positions at a time."""
+        """(min, max) of the finite r, d (the r of the chunks, to the bit): from the chunks themselves when they
+        all fit in the cache (built once, kept for the passes that follow), else read 2e7 positions at a time."""
         lo, hi = np.inf, -np.inf
+        if 16.0 * self.n_frames * self.n_grains <= self.cache_bytes:
+            for sl in self.slices():
+                r = self.chunk(sl).r
+                r = r[np.isfinite(r)]
+                if r.size:
+                    lo, hi = min(lo, float(r.min())), max(hi, float(r.max()))
+            return (lo, hi) if np.isfinite(lo) else (np.nan, np.nan)
         for sl in _slices(self.n_grains, max(1, int(2e7 // max(self.n_frames, 1)))):
             a, b = radial_range(self.x[:, sl], self.y[:, sl], center=self.geo["center"],
                                 wheel_radius=self.geo["wheel_radius"], diameter=self.geo["diameter"])
@@ -93,12 +104,14 @@ class DCDSource(_Source):
         return (lo, hi) if np.isfinite(lo) else (np.nan, np.nan)
 
     def chunk(self, sl: slice) -> Tracks:
-        whole = sl == slice(0, self.n_grains)
-        if whole and self._whole is not None:
-            return self._whole
+        key = (sl.start, sl.stop)
+        tr = self._cache.get(key)
+        if tr is not None:
+            return tr
         tr = _build(self.x[:, sl], self.y[:, sl], self.ids[sl], self.diam[sl], None, meta=self.meta, **self.geo)
-        if whole:
-            self._whole = tr
+        held = sum(t.r.nbytes + t.theta.nbytes for t in self._cache.values())
+        if held + tr.r.nbytes + tr.theta.nbytes <= self.cache_bytes:
+            self._cache[key] = tr
         return tr
 
 

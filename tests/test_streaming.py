@@ -103,7 +103,13 @@ def test_analyze_streams_a_dcd_over_chunks_with_the_in_memory_tables(tmp_path):
     t1 = analyze.analyze(full, str(tmp_path / "whole"), **kw)
     t3 = analyze.analyze(src, str(tmp_path / "chunks"), **kw)
     assert_tables_close(t1, t3, ("profile", "msd", "diffusivity", "diffusivity_gk", "vacf", "phi_min"))
-    assert src._whole is None  # no chunk of all grains was ever built
+    assert sorted(src._cache) == [(0, 64), (64, 128), (128, 150)]  # each chunk built once, none of all grains
+    assert src.chunk(slice(64, 128)) is src._cache[(64, 128)]
+    small = streaming.DCDSource(str(tmp_path / "traj.dcd"), str(tmp_path / "system.data"), **geo,
+                                chunk_bytes=src.chunk_bytes, cache_bytes=0)
+    c = small.chunk(slice(0, 64))
+    assert not small._cache and c is not small.chunk(slice(0, 64))  # over the budget: rebuilt, same numbers
+    np.testing.assert_array_equal(c.theta, src.chunk(slice(0, 64)).theta)
 
 
 def test_guards_see_every_chunk_of_a_source():
