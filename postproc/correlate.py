@@ -139,7 +139,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
         U = sfft.rfft(ones, axis=-1)
     # spectra are accumulated conjugated: L * conj(R) (conj(L) R is the correlation's), so that no left
     # transform needs a conjugated copy; undone before the inverse transform
-    spec = np.zeros((n_groups, n_acc, n_bins, nf), dtype=np.complex128)
+    spec = np.zeros((n_groups, len(acc_ids), n_bins, nf), dtype=np.complex128)  # accumulators with FFT terms
     phase_c = np.conj(phase)
     nfield = len(set(sl) | set(sr))
     per_grain = nblk * nf * 16 * (2 * nfield + 4) * 2 + nblk * nfft * 8 * 6
@@ -214,7 +214,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             buf_d = np.empty((nr, nf), dtype=np.complex128)
             acc_m = np.empty((nm, nf), dtype=np.complex128) if nm else None
             buf_m = np.empty((nm, nf), dtype=np.complex128) if nm else None
-            for a in acc_ids:
+            for ai, a in enumerate(acc_ids):
                 for is_dom, LL, RR, S, acc, buf in ((True, LD, RT, SD, acc_d, buf_d), (False, LM, RM, SM if nm else None, acc_m, buf_m)):
                     if acc is None:
                         continue
@@ -234,10 +234,10 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
                         else:
                             buf *= coef
                             acc += buf
-                    spec[g_, a] += S @ acc
+                    spec[g_, ai] += S @ acc
             del LD, LM, RT, RM, acc_d, buf_d, acc_m, buf_m
     del bins_t, fields_t
     np.conjugate(spec, out=spec)
-    per_group += sfft.irfft(spec, n=nfft, axis=-1, workers=W)[..., :keep + 1].transpose(0, 2, 1, 3)
-    total += sfft.irfft(spec.sum(0), n=nfft, axis=-1, workers=W)[..., :L + 1].transpose(1, 0, 2)
+    per_group[:, :, acc_ids] += sfft.irfft(spec, n=nfft, axis=-1, workers=W)[..., :keep + 1].transpose(0, 2, 1, 3)
+    total[:, acc_ids] += sfft.irfft(spec.sum(0), n=nfft, axis=-1, workers=W)[..., :L + 1].transpose(1, 0, 2)
     return total, per_group, visits
