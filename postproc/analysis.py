@@ -77,8 +77,25 @@ class Results(dict):
 def as_tracks(obj, *, center=None, wheel_radius=None, frame_dt=None, diameter: float = 1.0, sense: int = 1) -> Tracks:
     """Tracks from Tracks (returned as is) or an MDAnalysis Universe / AtomGroup (every frame of its trajectory).
 
-    center (x, y), wheel_radius and diameter are in the Universe's length units (diameter: the mean grain
-    diameter d they are divided by); frame_dt in s between frames; sense +1 for a counter-clockwise wheel.
+    Parameters
+    ----------
+    obj : Tracks or MDAnalysis Universe / AtomGroup
+        The input.
+    center : (float, float) or None
+        Wheel centre (x, y), the Universe's length units.
+    wheel_radius : float or None
+        R_i, the Universe's length units.
+    frame_dt : float or None
+        Time between frames, s.
+    diameter : float
+        The mean grain diameter d the lengths are divided by, the Universe's length units.
+    sense : int
+        +1 for a counter-clockwise wheel, -1 clockwise.
+
+    Returns
+    -------
+    Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
     """
     if isinstance(obj, Tracks):
         return obj
@@ -96,8 +113,22 @@ def as_tracks(obj, *, center=None, wheel_radius=None, frame_dt=None, diameter: f
 
 
 def as_source(obj, *, chunk_bytes: float | None = None, **geometry):
-    """A grain-chunk source (postproc.streaming) from a source (as is), Tracks, or a Universe / AtomGroup (read
-    into Tracks by as_tracks with `geometry`)."""
+    """A grain-chunk source (postproc.streaming) from a source (as is), Tracks, or a Universe / AtomGroup.
+
+    Parameters
+    ----------
+    obj : streaming source, Tracks, or MDAnalysis Universe / AtomGroup
+        The input (a Universe is read into Tracks by as_tracks with `geometry`).
+    chunk_bytes : float or None
+        Working memory per grain chunk, bytes (None keeps the source's).
+    **geometry
+        as_tracks's center, wheel_radius, frame_dt, diameter, sense.
+
+    Returns
+    -------
+    TracksSource or DCDSource
+        The source.
+    """
     if isinstance(obj, streaming._Source):
         return streaming.as_source(obj, chunk_bytes)
     return streaming.as_source(as_tracks(obj, **geometry), chunk_bytes)
@@ -135,7 +166,13 @@ class _Analysis:
 
 def run_together(*analyses) -> None:
     """Run analyses of the same source in one pass over its grain chunks (each chunk built once, its polar
-    coordinates shared); each analysis's `seconds` gets its own wall time."""
+    coordinates shared); each analysis's `seconds` gets its own wall time, s.
+
+    Parameters
+    ----------
+    *analyses : VelocityProfile, PolarMSD or GreenKubo
+        Analyses of one source (ValueError otherwise); their results are filled in place.
+    """
     src = analyses[0].source
     if any(a.source is not src for a in analyses):
         raise ValueError("run_together: the analyses must share one source")
@@ -175,6 +212,18 @@ def _add_sums(total, part):
 
 class VelocityProfile(_Analysis):
     """Mean tangential velocity per r bin (paper Fig. 2) and its exponential / gaussian fits.
+
+    Parameters
+    ----------
+    tracks : Tracks or MDAnalysis Universe / AtomGroup or streaming source
+        The trajectory (a DCDSource streams a DCD over grain chunks).
+    params : AnalysisParameters or None
+        Bin width (d), windows (s), ... (default AnalysisParameters()).
+    chunk_bytes : float or None
+        Working memory per grain chunk, bytes (default the source's).
+    **geometry
+        For a Universe: center, wheel_radius, diameter (its length units), frame_dt (s), sense (see
+        as_tracks).
 
     results.edges : r bin edges, d
     results.profile : profile.csv (r_lo, r_hi, r_mid, n, v_theta and v_theta_err in d/s, Eq. 9 limits, ...)
@@ -220,7 +269,17 @@ class _Correlations(_Analysis):
 class PolarMSD(_Correlations):
     """MSDs in the (r, theta) frame per initial-r bin (Figs. 4, 6, 7) and D from their slopes (Figs. 8, 10).
 
-    profile : a VelocityProfile already run on the same source (made here when None).
+    Parameters
+    ----------
+    tracks : Tracks or MDAnalysis Universe / AtomGroup or streaming source
+        The trajectory (a DCDSource streams a DCD over grain chunks).
+    params : AnalysisParameters or None
+        Bin width (d), windows (s), ... (default AnalysisParameters()).
+    **kw
+        chunk_bytes (bytes) and, for a Universe: center, wheel_radius, diameter (its length units), frame_dt
+        (s), sense (see as_tracks).
+    profile : VelocityProfile or None
+        A VelocityProfile already run on the same source (made here when None).
 
     results.msd : msd.csv (r_lo, r_hi, n, t in s, msd_rr, msd_tt, msd_rt in d^2, ...)
     results.diffusivity : diffusivity.csv (D_rr, D_tt, D_rt in d^2/s with 95% CIs, shear_rate in 1/s, ...)
@@ -253,8 +312,20 @@ class PolarMSD(_Correlations):
 class GreenKubo(_Correlations):
     """Velocity autocorrelation per initial-r bin (Fig. 5) and D from its Green-Kubo plateau (Figs. 17, 18).
 
-    profile : a VelocityProfile already run on the same source (made here when None). Run together with a
-    PolarMSD (run_together) it shares each chunk's polar coordinates when the flow removal is "current" or "none".
+    Run together with a PolarMSD (run_together) it shares each chunk's polar coordinates when the flow removal
+    is "current" or "none".
+
+    Parameters
+    ----------
+    tracks : Tracks or MDAnalysis Universe / AtomGroup or streaming source
+        The trajectory (a DCDSource streams a DCD over grain chunks).
+    params : AnalysisParameters or None
+        Bin width (d), windows (s), ... (default AnalysisParameters()).
+    **kw
+        chunk_bytes (bytes) and, for a Universe: center, wheel_radius, diameter (its length units), frame_dt
+        (s), sense (see as_tracks).
+    profile : VelocityProfile or None
+        A VelocityProfile already run on the same source (made here when None).
 
     results.vacf : vacf.csv (t in s, c_rr, c_tt, c_rt in d^2/s^2, running integrals D_*_run in d^2/s)
     results.diffusivity : diffusivity_gk.csv (D_rr, D_tt, D_rt in d^2/s with 95% CIs, gk_t0, gk_t1 in s)
@@ -280,8 +351,13 @@ class GreenKubo(_Correlations):
 
 
 class DiffusionAngles:
-    """D_φφ(φ) along every axis (Fig. 14) and the angle of minimum diffusivity φ_min per bin (Figs. 15, 16),
+    """D_phiphi(phi) along every axis (Fig. 14) and the angle of minimum diffusivity phi_min per bin (Figs. 15, 16),
     from a PolarMSD that has run (its diffusivity and bootstrap samples).
+
+    Parameters
+    ----------
+    msd : PolarMSD
+        A PolarMSD that has run (ValueError otherwise).
 
     results.angles : angles.csv (phi_deg, D_phiphi in d^2/s with 95% CIs)
     results.phi_min : phi_min.csv (phi_min_deg by the paper's parabola and phi_min_exact_deg, with 95% CIs)
@@ -294,6 +370,13 @@ class DiffusionAngles:
         self.results = Results()
 
     def run(self):
+        """Compute the tables into self.results.
+
+        Returns
+        -------
+        DiffusionAngles
+            self (angles in degrees, D_phiphi in d^2/s).
+        """
         diff, samples = self.msd.results.diffusivity, self.msd.results.samples
         self.results.update(angles=pang.angles_table(diff, samples=samples),
                             phi_min=pang.phi_min_table(diff, samples=samples))
@@ -301,7 +384,20 @@ class DiffusionAngles:
 
 
 def shear_fits(msd: PolarMSD, gk: GreenKubo) -> pd.DataFrame:
-    """shear_fits.csv: the MSD and Green-Kubo D = k shear rate fits, one `method` column (msd | green_kubo)."""
+    """shear_fits.csv: the MSD and Green-Kubo D = k shear rate fits, one `method` column (msd | green_kubo).
+
+    Parameters
+    ----------
+    msd : PolarMSD
+        A PolarMSD that has run.
+    gk : GreenKubo
+        A GreenKubo that has run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        method, then the columns of diffusion.fit_shear_scaling (k in d^2, ...).
+    """
     a = msd.results.shear_fits.copy()
     a.insert(0, "method", "msd")
     b = gk.results.shear_fits.copy()

@@ -37,7 +37,18 @@ from .streaming import DCDSource
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the `analyze` sub-command to an argparse subparsers object."""
+    """Add the `analyze` sub-command to an argparse subparsers object.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The CLI's subparsers (couette's).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The `analyze` parser (its func is run_analyze).
+    """
     p = subparsers.add_parser(
         "analyze", help="measure v(r), MSDs, D tensors, Green-Kubo, D_phiphi on a trajectory",
         description=__doc__.splitlines()[0])
@@ -71,8 +82,22 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def resolve_geometry(args, cfg: dict) -> dict:
-    """Trajectory, topology and geometry from a run.yaml dict `cfg` and the flags in `args` (flags win): center
-    (d), wheel_radius (d), diameter (d), frame_dt (s), sense, types; ValueError naming a missing field."""
+    """Trajectory, topology and geometry from a run.yaml dict and the flags (flags win); ValueError naming a
+    missing field.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed `couette analyze` flags.
+    cfg : dict
+        The run.yaml (io.load_run_config), or {}.
+
+    Returns
+    -------
+    dict
+        trajectory, topology (paths), center (x, y), wheel_radius, diameter (trajectory length units),
+        frame_dt (s), sense (+1 / -1), types.
+    """
     pick = lambda flag, key, default=None: flag if flag is not None else cfg.get(key, default)  # noqa: E731
     g = dict(
         trajectory=pick(args.trajectory, "trajectory"),
@@ -98,7 +123,18 @@ def resolve_geometry(args, cfg: dict) -> dict:
 
 
 def resolve_inputs(args) -> dict:
-    """Merge --config with flags (flags win); check every geometry field and the analysis windows."""
+    """Merge --config with flags (flags win); check every geometry field and the analysis windows.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed `couette analyze` flags (windows in s, bin width in d).
+
+    Returns
+    -------
+    dict
+        As resolve_geometry (lengths in trajectory units, frame_dt in s).
+    """
     g = resolve_geometry(args, pio.load_run_config(args.config) if args.config else {})
     t0, t1 = args.fit_window
     if not (0 <= t0 < t1):
@@ -117,10 +153,35 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
             flow_removal="current", max_lag=None, n_boot=200, seed=0, chunk_bytes=None) -> dict:
     """Run every measurement on `tracks` (postproc.analysis classes) and write the tables into `out`.
 
-    tracks: Tracks or a postproc.streaming source (a DCDSource streams a DCD over grain chunks). Parameters as
-    postproc.analysis.AnalysisParameters (bin_width in d, windows in s, max_lag in frames); chunk_bytes: working
-    memory per grain chunk, bytes (default the source's, streaming.DEFAULT_CHUNK_BYTES).
-    Returns {table name: DataFrame}; also writes analysis.json (parameters, sizes, per-step wall seconds).
+    Also writes analysis.json (parameters, sizes, per-stage wall seconds).
+
+    Parameters
+    ----------
+    tracks : Tracks or streaming source
+        The trajectory (a DCDSource streams a DCD over grain chunks).
+    out : str
+        Output directory (made if missing).
+    bin_width : float
+        Width of the r bins, d.
+    fit_window : (float, float)
+        MSD-slope fit window, s.
+    gk_window : (float, float)
+        Green-Kubo plateau window, s.
+    flow_removal : str
+        "current", "initial" or "none".
+    max_lag : int or None
+        Longest MSD lag, frames.
+    n_boot : int
+        Bootstrap resamples for the CIs.
+    seed : int
+        Random seed (bootstrap, grain groups).
+    chunk_bytes : float or None
+        Working memory per grain chunk, bytes (default the source's, streaming.DEFAULT_CHUNK_BYTES).
+
+    Returns
+    -------
+    dict
+        {table name: pandas.DataFrame}, the tables written (lengths in d, times in s, D in d^2/s).
     """
     params = AnalysisParameters(bin_width=bin_width, fit_window=tuple(fit_window), gk_window=tuple(gk_window),
                                 flow_removal=flow_removal, max_lag=max_lag, n_boot=n_boot, seed=seed)
@@ -152,8 +213,21 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
 
 
 def read_source(g: dict, engine: str = "fast"):
-    """The trajectory of resolved inputs `g` (resolve_inputs): a DCD with its topology as a streaming.DCDSource
-    (float32 x, y kept; polar Tracks built per grain chunk), any other format read whole as Tracks."""
+    """The trajectory of resolved inputs: a DCD with its topology as a streaming.DCDSource (float32 x, y kept;
+    polar Tracks built per grain chunk), any other format read whole as Tracks.
+
+    Parameters
+    ----------
+    g : dict
+        resolve_inputs's dict (lengths in trajectory units, frame_dt in s).
+    engine : str
+        Dump text parser: "fast" or "mdanalysis".
+
+    Returns
+    -------
+    DCDSource or Tracks
+        The trajectory.
+    """
     geo = dict(center=g["center"], wheel_radius=g["wheel_radius"], frame_dt=g["frame_dt"], diameter=g["diameter"],
                sense=g["sense"], types=g["types"])
     if pio.trajectory_format(g["trajectory"]) == "dcd" and g["topology"] is not None:
@@ -162,7 +236,18 @@ def read_source(g: dict, engine: str = "fast"):
 
 
 def run_analyze(args) -> int:
-    """Entry point of `couette analyze` (see add_parser); returns 0 on success."""
+    """Entry point of `couette analyze` (see add_parser).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed flags.
+
+    Returns
+    -------
+    int
+        0 on success (errors raise).
+    """
     g = resolve_inputs(args)
     t = time.perf_counter()
     tracks = read_source(g, args.engine)

@@ -16,7 +16,22 @@ import scipy.fft as sfft
 
 
 def grain_groups(n_grains: int, n_groups: int, seed: int) -> np.ndarray:
-    """Random assignment of grains to n_groups groups of near-equal size."""
+    """Random assignment of grains to n_groups groups of near-equal size (the bootstrap's resampling units).
+
+    Parameters
+    ----------
+    n_grains : int
+        Number of grains.
+    n_groups : int
+        Number of groups (at most n_grains, at least 1).
+    seed : int
+        Seed of numpy's default_rng.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_grains,) int64, the group of each grain in 0..n_groups-1.
+    """
     n_groups = max(1, min(n_groups, n_grains))
     perm = np.random.default_rng(seed).permutation(n_grains)
     g = np.empty(n_grains, dtype=np.int64)
@@ -44,11 +59,38 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
 
     Numerical kernel (one function on purpose: the FFT blocks, masks and group sums share their buffers).
 
-    bins: (T, G) int, bin of each origin, -1 to exclude. left / right: lists of (T, G) float arrays
-    (zero where invalid; pass the same array object in both lists where a left field equals a right
-    field). accumulators: list of lists of (coef, i, j). Returns (total, per_group, visits): total
-    (n_bins, n_acc, max_lag + 1); per_group (n_groups, n_bins, n_acc, keep_lag + 1); visits (n_bins,)
-    distinct grains with an origin in each bin.
+    Parameters
+    ----------
+    bins : numpy.ndarray
+        (T, G) int, bin of each grain at each origin frame, -1 to exclude the origin.
+    left, right : list of numpy.ndarray
+        (T, G) float fields, zero where invalid, in the caller's units (d, d^2, d/s, ...); pass the same
+        array object in both lists where a left field equals a right field (transformed once).
+    accumulators : list of list of (float, int, int)
+        Per accumulator, its terms (coef, i, j): coef * left[i](t) * right[j](t + tau).
+    n_bins : int
+        Number of bins (bins take values 0..n_bins-1).
+    max_lag : int
+        Longest lag summed, frames.
+    keep_lag : int
+        Longest lag kept per grain group, frames.
+    groups : numpy.ndarray
+        (G,) int, the group of each grain in 0..n_groups-1.
+    n_groups : int
+        Number of grain groups.
+    mem_bytes : float
+        Working memory per batch of grains, bytes.
+    block : int or None
+        Origin block length B, frames (default max(max_lag, 64)).
+
+    Returns
+    -------
+    total : numpy.ndarray
+        (n_bins, n_acc, max_lag + 1) sums over all grains, in the fields' product units.
+    per_group : numpy.ndarray
+        (n_groups, n_bins, n_acc, keep_lag + 1) the same sums per grain group.
+    visits : numpy.ndarray
+        (n_bins,) int64, distinct grains with an origin in each bin.
 
     Method (exact, float64): time is cut into blocks of B >= max_lag frames (default max(max_lag, 64)).
     Every field's blocks are Fourier transformed once (zero-padded to >= 2B); the right operand over

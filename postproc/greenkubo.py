@@ -30,7 +30,25 @@ _VACF_ACC = [[(1, 2, 2)], [(1, 0, 0)], [(1, 1, 1)], [(1, 0, 1)], [(1, 1, 0)]]  #
 
 @dataclass
 class VACFResult:
-    """Velocity-correlation sums per bin: sums (n_bins, 5, n_lags) = N, rr, tt, rt, tr; group_sums per grain group."""
+    """Velocity-correlation sums per bin of r at each step's start, over grains and origins.
+
+    Parameters
+    ----------
+    edges : numpy.ndarray
+        Bin edges, d.
+    frame_dt : float
+        Time between frames, s.
+    sums : numpy.ndarray
+        (n_bins, 5, n_lags) sums over all grains: N (pairs), rr, tt, rt, tr (d^2/s^2).
+    group_sums : numpy.ndarray
+        (n_groups, n_bins, 5, keep_lag + 1) the same per grain group.
+    n : numpy.ndarray
+        (n_bins,) distinct grains with an origin in each bin.
+    flow_removal : str
+        "current", "initial" or "none" (the velocities remove the flow per step unless "none").
+    n_frames : int
+        Frames of the trajectory (for the plateau detection of short runs).
+    """
 
     edges: np.ndarray
     frame_dt: float
@@ -42,14 +60,28 @@ class VACFResult:
 
     @property
     def lags(self):
+        """Lags, frames (0 .. n_lags - 1)."""
         return np.arange(self.sums.shape[-1])
 
     @property
     def t(self):
+        """Lag times, s."""
         return self.lags * self.frame_dt
 
     def correlations(self, sums=None) -> dict:
-        """c_rr, c_tt, c_rt (symmetrised), c_tr_raw... in d^2/s^2 and running integrals D_*_run (d^2/s)."""
+        """Velocity correlations and their running Green-Kubo integrals.
+
+        Parameters
+        ----------
+        sums : numpy.ndarray or None
+            (..., n_bins, 5, n_lags) sums, possibly with leading (bootstrap) axes; None for self.sums.
+
+        Returns
+        -------
+        dict
+            n_pairs, c_rr, c_tt, c_rt (symmetrised) in d^2/s^2 and the running integrals D_rr_run, D_tt_run,
+            D_rt_run in d^2/s, each (..., n_bins, n_lags).
+        """
         S = self.sums if sums is None else sums
         with np.errstate(invalid="ignore", divide="ignore"):
             N = np.rint(S[..., 0, :])
@@ -64,7 +96,14 @@ class VACFResult:
         return out
 
     def table(self) -> pd.DataFrame:
-        """Tidy: r_lo, r_hi, n, lag, t, n_pairs, c_rr, c_tt, c_rt (d^2/s^2), D_rr_run, D_tt_run, D_rt_run (d^2/s)."""
+        """Tidy velocity-correlation table, one row per (bin, lag).
+
+        Returns
+        -------
+        pandas.DataFrame
+            r_lo, r_hi (d), n, lag (frames), t (s), n_pairs, c_rr, c_tt, c_rt (d^2/s^2), D_rr_run, D_tt_run,
+            D_rt_run (d^2/s).
+        """
         c = self.correlations()
         nb, L = c["c_rr"].shape
         rep = lambda a: np.repeat(a, L)
@@ -81,11 +120,39 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
                  pc: dict | None = None, groups: np.ndarray | None = None) -> VACFResult:
     """Velocity auto/cross-correlations per bin over grains and origins (FFT, float64), see module docstring.
 
-    flow_removal "current" (default) or "initial" remove the mean flow per step at the current radius
-    (a per-lag subtraction is not a velocity); "none" keeps it. max_lag in frames (default n_frames - 2);
-    keep_lag: lags per grain group kept for the bootstrap (default up to 185 s). pc: polar_coordinates
-    of tracks with flow removal "current" ("none" when flow_removal is "none"), if already computed.
-    groups: (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default random from seed).
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    bin_width : float
+        Width of the r bins, d (used when edges is None).
+    edges : numpy.ndarray or None
+        Explicit bin edges, d.
+    profile : pandas.DataFrame or None
+        velocity_profile table (computed on the same edges if None and the flow is removed).
+    flow_removal : str
+        "current" (default) or "initial" remove the mean flow per step at the current radius (a per-lag
+        subtraction is not a velocity); "none" keeps it.
+    max_lag : int or None
+        Longest lag, frames (default n_frames - 2).
+    keep_lag : int or None
+        Lags kept per grain group for the bootstrap, frames (default up to 185 s).
+    n_groups : int
+        Random grain groups that carry the bootstrap.
+    seed : int
+        Seed of the grain groups.
+    mem_bytes : float
+        Working memory of the correlation kernel, bytes.
+    pc : dict or None
+        polar_coordinates of tracks with flow removal "current" ("none" when flow_removal is "none"), if
+        already computed.
+    groups : numpy.ndarray or None
+        (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default random from seed).
+
+    Returns
+    -------
+    VACFResult
+        The correlation sums (d^2/s^2 times pairs) per bin and lag, over all grains and per group.
     """
     check_flow_removal(flow_removal)
     T = tracks.n_frames
@@ -125,9 +192,21 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
 def plateau_window(res: VACFResult, window=(85.0, 185.0)) -> tuple:
     """The plateau window (s): `window` when the correlations reach its end, else one detected.
 
-    Detection (short runs): t0 = twice the first lag at which the all-bin correlation c_rr + c_tt
-    reaches zero (at least 2 frames); t1 = t0 + min(window width, 0.2 x run length) (the paper's
-    window ends at ~0.2 of its 1000 s run), at least t0 + 2 frames and at most the longest lag.
+    Detection (short runs): t0 = twice the first lag at which the all-bin correlation c_rr + c_tt reaches zero
+    (at least 2 frames); t1 = t0 + min(window width, 0.2 x run length) (the paper's window ends at ~0.2 of its
+    1000 s run), at least t0 + 2 frames and at most the longest lag.
+
+    Parameters
+    ----------
+    res : VACFResult
+        The correlation sums.
+    window : (float, float)
+        Requested plateau window (T0, T1), s, 0 <= T0 < T1.
+
+    Returns
+    -------
+    tuple of float
+        (t0, t1), s.
     """
     t0, t1 = float(window[0]), float(window[1])
     if not (0 <= t0 < t1):
@@ -151,7 +230,22 @@ def plateau_window(res: VACFResult, window=(85.0, 185.0)) -> tuple:
 
 
 def gk_tensor(res: VACFResult, window, sums=None) -> np.ndarray:
-    """(..., n_bins, 3) D_rr, D_tt, D_rt (d^2/s): running integrals averaged over lags with t in window (s)."""
+    """Green-Kubo D per bin: the running integrals averaged over the lags with t in window.
+
+    Parameters
+    ----------
+    res : VACFResult
+        The correlation sums.
+    window : (float, float)
+        Plateau window (t0, t1), s.
+    sums : numpy.ndarray or None
+        (..., n_bins, 5, n_lags) sums to use instead of res.sums (bootstrap resamples).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., n_bins, 3) D_rr, D_tt, D_rt, d^2/s.
+    """
     c = res.correlations(sums)
     L = c["c_rr"].shape[-1]
     t = res.t[:L]
@@ -167,7 +261,30 @@ def gk_tensor(res: VACFResult, window, sums=None) -> np.ndarray:
 
 def green_kubo_table(res: VACFResult, window=(85.0, 185.0), profile: pd.DataFrame | None = None,
                      n_boot: int = 200, seed: int = 0, ci: float = 0.95, min_grains: int = 3) -> pd.DataFrame:
-    """Green-Kubo D per bin (DIFF_COLUMNS + gk_t0, gk_t1), CIs by bootstrap over grain groups (level ci)."""
+    """Green-Kubo D per bin (DIFF_COLUMNS + gk_t0, gk_t1), CIs by bootstrap over grain groups.
+
+    Parameters
+    ----------
+    res : VACFResult
+        The correlation sums.
+    window : (float, float)
+        Plateau window (T0, T1), s (detected when the run is shorter, see plateau_window).
+    profile : pandas.DataFrame or None
+        velocity_profile table, for the shear_rate column (1/s).
+    n_boot : int
+        Bootstrap resamples (0: no CIs).
+    seed : int
+        Seed of the bootstrap.
+    ci : float
+        Confidence level of the intervals (0.95: 95%).
+    min_grains : int
+        Bins with fewer distinct grains are NaN.
+
+    Returns
+    -------
+    pandas.DataFrame
+        r_lo, r_hi (d), n, shear_rate (1/s), D_rr, D_tt, D_rt with _lo/_hi CIs (d^2/s), gk_t0, gk_t1 (s).
+    """
     w = plateau_window(res, window)
     D = gk_tensor(res, w)
     G = res.group_sums.shape[0]
@@ -194,7 +311,30 @@ def green_kubo_table(res: VACFResult, window=(85.0, 185.0), profile: pd.DataFram
 
 def green_kubo(tracks: Tracks, window=(85.0, 185.0), bin_width: float = 1.0, flow_removal: str = "current",
                n_boot: int = 200, seed: int = 0, **kw) -> pd.DataFrame:
-    """Green-Kubo diffusivity table straight from Tracks (see green_kubo_table)."""
+    """Green-Kubo diffusivity table straight from Tracks (see green_kubo_table).
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    window : (float, float)
+        Plateau window, s.
+    bin_width : float
+        Width of the r bins, d.
+    flow_removal : str
+        "current", "initial" or "none".
+    n_boot : int
+        Bootstrap resamples.
+    seed : int
+        Seed of the grain groups and the bootstrap.
+    **kw
+        Further arguments of compute_vacf.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The green_kubo_table (D in d^2/s, window in s).
+    """
     edges = bin_edges(tracks.r, bin_width)
     profile = velocity_profile(tracks, edges=edges)
     keep = int(np.ceil(window[1] / tracks.frame_dt)) + 1

@@ -32,11 +32,21 @@ FORMATS = {".dcd": "dcd", ".csv": "csv", ".dump": "dump", ".lammpstrj": "dump"}
 
 
 def read_data_atoms(path: str) -> pd.DataFrame:
-    """Atoms section of a LAMMPS data file as a table sorted by id: id, type, and with atom_style sphere
-    diameter, x, y (d) -- the one reader of data files (postproc and inputs.packing).
+    """Atoms section of a LAMMPS data file as a table sorted by id -- the one reader of data files (postproc and
+    inputs.packing).
 
-    Columns follow the ``# style`` comment of the Atoms header when present (sphere: id type diameter
-    density x y z [ix iy iz]); otherwise id and type are the first two columns.
+    Columns follow the ``# style`` comment of the Atoms header when present (sphere: id type diameter density
+    x y z [ix iy iz]); otherwise id and type are the first two columns.
+
+    Parameters
+    ----------
+    path : str
+        The data file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        id, type, and with atom_style sphere diameter, x, y (the file's length units).
     """
     if not os.path.exists(path):
         raise FileNotFoundError(f"topology: no such data file {path}")
@@ -72,7 +82,34 @@ def read_data_atoms(path: str) -> pd.DataFrame:
 
 def read_dcd(trajectory: str, topology: str, *, center, wheel_radius, frame_dt, diameter=1.0, sense=1,
              types=None, atom_style="id type diameter density x y z") -> Tracks:
-    """DCD trajectory + LAMMPS data file -> Tracks of the atoms whose type is in `types` (default all)."""
+    """DCD trajectory + LAMMPS data file -> Tracks of the atoms whose type is in `types` (default all).
+
+    Parameters
+    ----------
+    trajectory : str
+        The DCD file.
+    topology : str
+        The LAMMPS data file.
+    center : (float, float)
+        Wheel centre (x, y), trajectory length units.
+    wheel_radius : float
+        R_i, the wheel surface, trajectory length units.
+    frame_dt : float
+        Time between frames, s of the paper's clock.
+    diameter : float
+        Mean grain diameter d, trajectory length units (lengths are divided by it).
+    sense : int
+        +1 if the wheel turns counter-clockwise, -1 if clockwise.
+    types : list or None
+        Atom types of the flowing grains (default all).
+    atom_style : str
+        The data file's atom style (MDAnalysis's atom_style string).
+
+    Returns
+    -------
+    Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    """
     x, y, ids, diam, meta = dcd_positions(trajectory, topology, types=types, atom_style=atom_style)
     return _build(x, y, ids, diam, None, center=center, wheel_radius=wheel_radius,
                   diameter=diameter, frame_dt=frame_dt, sense=sense, meta=meta)
@@ -80,8 +117,28 @@ def read_dcd(trajectory: str, topology: str, *, center, wheel_radius, frame_dt, 
 
 def dcd_positions(trajectory: str, topology: str, *, types=None, atom_style="id type diameter density x y z",
                   frame_block: int = 64):
-    """(x, y, ids, diameters, meta) of the atoms of `types` in a DCD: x, y (frames, atoms) float32 as stored
-    (trajectory units), read frame_block frames at a time so that no frames x atoms x 3 copy is made."""
+    """The positions of the atoms of `types` in a DCD, float32 as stored, read frame_block frames at a time so that
+    no frames x atoms x 3 copy is made.
+
+    Parameters
+    ----------
+    trajectory : str
+        The DCD file.
+    topology : str
+        The LAMMPS data file.
+    types : list or None
+        Atom types kept (default all).
+    atom_style : str
+        The data file's atom style (MDAnalysis's atom_style string).
+    frame_block : int
+        Frames read per block.
+
+    Returns
+    -------
+    tuple
+        (x, y, ids, diameters, meta): x, y (n_frames, n_atoms) float32 in trajectory length units; ids; diameters
+        in trajectory length units; meta (source, topology, format).
+    """
     import MDAnalysis as mda
 
     for name, p in (("trajectory", trajectory), ("topology", topology)):
@@ -123,6 +180,28 @@ def read_csv_tracks(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, 
     """trackpy-style CSV (frame, particle, x, y [, diameter or size]) -> Tracks; missing frames become NaN.
 
     frame is an integer frame number (frame_dt apart); a `type` column, if present, is filtered by `types`.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file.
+    center : (float, float)
+        Wheel centre (x, y), trajectory length units.
+    wheel_radius : float
+        R_i, the wheel surface, trajectory length units.
+    frame_dt : float
+        Time between frames, s of the paper's clock.
+    diameter : float
+        Mean grain diameter d, trajectory length units (lengths are divided by it).
+    sense : int
+        +1 if the wheel turns counter-clockwise, -1 if clockwise.
+    types : list or None
+        Atom types of the flowing grains (default all).
+
+    Returns
+    -------
+    Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
     """
     if not os.path.exists(path):
         raise FileNotFoundError(f"trajectory: no such file {path}")
@@ -172,7 +251,18 @@ def read_csv_tracks(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, 
 
 
 def trajectory_format(path: str) -> str:
-    """'dcd', 'dump' or 'csv' from the file extension."""
+    """'dcd', 'dump' or 'csv' from the file extension (ValueError for any other).
+
+    Parameters
+    ----------
+    path : str
+        Trajectory file name.
+
+    Returns
+    -------
+    str
+        The format.
+    """
     ext = os.path.splitext(path)[1].lower()
     if ext not in FORMATS:
         raise ValueError(f"trajectory: cannot tell the format of {path!r} from its extension; "
@@ -182,7 +272,34 @@ def trajectory_format(path: str) -> str:
 
 def read_tracks(trajectory: str, topology: str | None = None, *, center, wheel_radius, frame_dt, diameter=1.0,
                 sense=1, types=None, engine="fast") -> Tracks:
-    """Any supported trajectory -> Tracks, the format from the extension (see module docstring)."""
+    """Any supported trajectory -> Tracks, the format from the extension (see module docstring).
+
+    Parameters
+    ----------
+    trajectory : str
+        The trajectory (.dcd, .dump / .lammpstrj, .csv).
+    topology : str or None
+        LAMMPS data file (needed for .dcd).
+    center : (float, float)
+        Wheel centre (x, y), trajectory length units.
+    wheel_radius : float
+        R_i, the wheel surface, trajectory length units.
+    frame_dt : float
+        Time between frames, s of the paper's clock.
+    diameter : float
+        Mean grain diameter d, trajectory length units (lengths are divided by it).
+    sense : int
+        +1 if the wheel turns counter-clockwise, -1 if clockwise.
+    types : list or None
+        Atom types of the flowing grains (default all).
+    engine : str
+        Dump text parser: "fast" or "mdanalysis".
+
+    Returns
+    -------
+    Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    """
     fmt = trajectory_format(trajectory)
     geo = dict(center=center, wheel_radius=wheel_radius, frame_dt=frame_dt, diameter=diameter, sense=sense,
                types=types)
@@ -196,8 +313,22 @@ def read_tracks(trajectory: str, topology: str | None = None, *, center, wheel_r
 
 
 def load_run_config(path: str, paths=("trajectory", "topology", "contacts")) -> dict:
-    """A run.yaml (written by `couette render`) as a dict; the file names in `paths` are made absolute
-    (relative to the yaml's folder). Raises FileNotFoundError / ValueError naming the file."""
+    """A run.yaml (written by `couette render`) as a dict, with the file names in `paths` made absolute.
+
+    Raises FileNotFoundError / ValueError naming the file.
+
+    Parameters
+    ----------
+    path : str
+        The run.yaml.
+    paths : tuple of str
+        Keys whose values are file names relative to the yaml's folder.
+
+    Returns
+    -------
+    dict
+        The configuration (lengths in the trajectory's units, frame_dt in s).
+    """
     if not os.path.exists(path):
         raise FileNotFoundError(f"config: no such file {path}")
     from inputs.guards import read_yaml  # noqa: PLC0415  (strict: file:line errors, no duplicate keys)

@@ -34,6 +34,18 @@ MSD_COLUMNS = ["r_lo", "r_hi", "n", "lag", "t", "msd_rr", "msd_tt", "msd_rt", "f
 
 
 def check_flow_removal(mode: str) -> str:
+    """The flow-removal mode itself if it is one of FLOW_REMOVAL, else ValueError naming the allowed ones.
+
+    Parameters
+    ----------
+    mode : str
+        "current", "initial" or "none".
+
+    Returns
+    -------
+    str
+        mode.
+    """
     if mode not in FLOW_REMOVAL:
         raise ValueError(f"flow_removal must be one of {', '.join(FLOW_REMOVAL)}; got {mode!r}")
     return mode
@@ -42,9 +54,21 @@ def check_flow_removal(mode: str) -> str:
 def polar_coordinates(tracks: Tracks, profile: pd.DataFrame | None = None, flow_removal: str = "current"):
     """Radial and tangential coordinates of every grain, frames x grains, in d.
 
-    Returns dict: r (d, gaps filled), s (d, cumulative arc length along theta-hat with the mean flow
-    removed per step for ``flow_removal="current"``, raw otherwise; s = 0 at frame 0),
-    R (d, distance from centre), valid (frames x grains bool: position known).
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    profile : pandas.DataFrame or None
+        velocity_profile table (omega in rad/s per bin); needed for flow_removal "current".
+    flow_removal : str
+        "current" removes omega(r_mid) dt per step; "initial" and "none" keep the raw arc length here.
+
+    Returns
+    -------
+    dict
+        r (d, gaps filled), s (d, cumulative arc length along theta-hat with the mean flow removed per step
+        for "current", raw otherwise; s = 0 at frame 0), R (d, distance from centre), valid (frames x grains
+        bool: position known).
     """
     check_flow_removal(flow_removal)
     valid = np.isfinite(tracks.r) & np.isfinite(tracks.theta)
@@ -65,7 +89,22 @@ def polar_coordinates(tracks: Tracks, profile: pd.DataFrame | None = None, flow_
 
 
 def origin_bins(tracks: Tracks, pc: dict, edges: np.ndarray) -> np.ndarray:
-    """Bin (digitize on edges) of every grain's r at every frame, -1 where unknown; cached in pc."""
+    """Bin (digitize on edges) of every grain's r at every frame, -1 where unknown; cached in pc.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d).
+    pc : dict
+        polar_coordinates of tracks (its "valid" mask is used; the bins are cached under "_bins").
+    edges : numpy.ndarray
+        Bin edges, d.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_frames, n_grains) int64 bin index, -1 outside the edges or unknown.
+    """
     hit = pc.get("_bins")
     if hit is not None and hit[0] is edges:
         return hit[1]
@@ -96,9 +135,30 @@ _MSD_ACC_INITIAL = [
 class MSDResult:
     """Raw sums behind the MSD table, kept for fits and the bootstrap over grains.
 
-    edges (d); lags (frames); t (s); sums (n_bins, n_acc, n_lags) over all grains; group_sums
-    (n_groups, n_bins, n_acc, keep_lag + 1) per random grain group; n (n_bins,) distinct grains;
-    omega_bin (rad/s) used by flow_removal="initial".
+    Parameters
+    ----------
+    edges : numpy.ndarray
+        Bin edges of initial r, d.
+    lags : numpy.ndarray
+        Lags, frames.
+    frame_dt : float
+        Time between frames, s.
+    sums : numpy.ndarray
+        (n_bins, n_acc, n_lags) accumulator sums over all grains (pairs, d, d^2).
+    group_sums : numpy.ndarray
+        (n_groups, n_bins, n_acc, keep_lag + 1) the same per random grain group.
+    n : numpy.ndarray
+        (n_bins,) distinct grains with an origin in each bin.
+    flow_removal : str
+        "current", "initial" or "none".
+    omega_bin : numpy.ndarray
+        (n_bins,) angular velocity per bin, rad/s, used by flow_removal "initial".
+    wheel_radius : float
+        R_i, d.
+    meta : dict
+        bin_by and the grain groups.
+    has_means : bool
+        Whether the mean displacements (sums of dr, ds) were accumulated.
     """
 
     edges: np.ndarray
@@ -115,12 +175,22 @@ class MSDResult:
 
     @property
     def t(self) -> np.ndarray:
+        """Lag times, s (lags x frame_dt)."""
         return self.lags * self.frame_dt
 
     def moments(self, sums: np.ndarray | None = None) -> dict:
-        """msd_rr, msd_tt, msd_rt, mean_dr, mean_dt (d^2, d) and n_pairs from `sums` (default: all grains).
+        """msd_rr, msd_tt, msd_rt, mean_dr, mean_dt and n_pairs from `sums` (default: all grains).
 
-        `sums` may carry leading axes (..., n_bins, n_acc, n_lags); NaN where no pairs.
+        Parameters
+        ----------
+        sums : numpy.ndarray or None
+            (..., n_bins, n_acc, n_lags) sums, possibly with leading (bootstrap) axes; None for self.sums.
+
+        Returns
+        -------
+        dict
+            n_pairs (pairs), msd_rr, msd_tt, msd_rt (d^2), mean_dr, mean_dt (d; NaN unless has_means), each
+            (..., n_bins, n_lags); NaN where no pairs.
         """
         S = self.sums if sums is None else sums
         L = S.shape[-1]
@@ -145,7 +215,14 @@ class MSDResult:
         return out
 
     def table(self) -> pd.DataFrame:
-        """Tidy MSD table: one row per (bin, lag); columns MSD_COLUMNS + n_pairs (+ mean_dr, mean_dt in d when computed)."""
+        """Tidy MSD table: one row per (bin, lag).
+
+        Returns
+        -------
+        pandas.DataFrame
+            MSD_COLUMNS (r_lo, r_hi in d, n, lag in frames, t in s, msd_rr, msd_tt, msd_rt in d^2, flow_removal)
+            + n_pairs (+ mean_dr, mean_dt in d when computed).
+        """
         m = self.moments()
         nb, L = m["msd_rr"].shape
         rep = lambda a: np.repeat(a, L)
@@ -167,16 +244,44 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
                 means: bool = False, pc: dict | None = None, groups: np.ndarray | None = None) -> MSDResult:
     """MSDs <dr^2>, <(R dtheta)^2>, <dr R dtheta> (d^2) per bin of initial r, over grains and time origins.
 
-    bin_width (d) or explicit edges (d); flow_removal in FLOW_REMOVAL; profile: velocity_profile table
-    (computed on the same edges if None); max_lag (frames, default all: n_frames - 1); keep_lag (frames)
-    how many lags per grain group to keep for the bootstrap (default: lags up to 30 s); bin_by
-    "origin" (r at each time origin) or "first" (r at the grain's first valid frame). n_groups random
-    grain groups carry the bootstrap; mem_bytes bounds the working memory; block (frames) is the FFT
-    origin-block length (default max(max_lag, 64)); means=True also sums the mean displacements
-    <dr>, <R dtheta> (columns mean_dr, mean_dt; ~25% more work). pc: polar_coordinates(tracks,
-    profile, flow_removal) when already computed (shared with Green-Kubo by `couette analyze`).
-    groups: (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default a random assignment
-    from seed), for results over grain chunks that add up (postproc.streaming).
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    bin_width : float
+        Width of the r bins, d (used when edges is None).
+    edges : numpy.ndarray or None
+        Explicit bin edges, d.
+    flow_removal : str
+        One of FLOW_REMOVAL.
+    profile : pandas.DataFrame or None
+        velocity_profile table (computed on the same edges if None).
+    max_lag : int or None
+        Longest lag, frames (default all: n_frames - 1).
+    keep_lag : int or None
+        Lags kept per grain group for the bootstrap, frames (default: lags up to 30 s).
+    bin_by : str
+        "origin" (r at each time origin) or "first" (r at the grain's first valid frame).
+    n_groups : int
+        Random grain groups that carry the bootstrap.
+    seed : int
+        Seed of the grain groups.
+    mem_bytes : float
+        Working memory of the correlation kernel, bytes.
+    block : int or None
+        FFT origin-block length, frames (default max(max_lag, 64)).
+    means : bool
+        Also sum the mean displacements <dr>, <R dtheta> (columns mean_dr, mean_dt; ~25% more work).
+    pc : dict or None
+        polar_coordinates(tracks, profile, flow_removal) when already computed (shared with Green-Kubo).
+    groups : numpy.ndarray or None
+        (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default a random assignment from seed), for
+        results over grain chunks that add up (postproc.streaming).
+
+    Returns
+    -------
+    MSDResult
+        The sums (pairs, d, d^2) per bin and lag, over all grains and per group.
     """
     check_flow_removal(flow_removal)
     if bin_by not in ("origin", "first"):
@@ -232,16 +337,47 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
 
 
 def msd(tracks: Tracks, bin_width: float = 1.0, flow_removal: str = "current", **kw) -> pd.DataFrame:
-    """Tidy MSD table (see MSDResult.table): r_lo, r_hi, n, lag, t (s), msd_rr, msd_tt, msd_rt (d^2), flow_removal, ..."""
+    """Tidy MSD table straight from Tracks (see MSDResult.table).
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    bin_width : float
+        Width of the r bins, d.
+    flow_removal : str
+        One of FLOW_REMOVAL.
+    **kw
+        Further arguments of compute_msd.
+
+    Returns
+    -------
+    pandas.DataFrame
+        r_lo, r_hi (d), n, lag, t (s), msd_rr, msd_tt, msd_rt (d^2), flow_removal, n_pairs.
+    """
     return compute_msd(tracks, bin_width=bin_width, flow_removal=flow_removal, **kw).table()
 
 
 def msd_cartesian(tracks: Tracks, max_lag: int | None = None, mem_bytes: float = 4e8) -> pd.DataFrame:
     """Plain Einstein MSD <|r(t + tau) - r(t)|^2> (d^2) in the x-y plane over all grains and origins.
 
-    No bins, no flow removal: the quantity MDAnalysis's EinsteinMSD(msd_type="xy") computes, from
-    the same FFT engine (float64). Columns: lag, t (s), n_pairs, msd_xy, msd_x, msd_y (d^2).
-    Cartesian axes are the wheel's frame (x along theta = 0), so msd_xy is frame independent.
+    No bins, no flow removal: the quantity MDAnalysis's EinsteinMSD(msd_type="xy") computes, from the same
+    FFT engine (float64). Cartesian axes are the wheel's frame (x along theta = 0), so msd_xy is frame
+    independent.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    max_lag : int or None
+        Longest lag, frames (default n_frames - 1).
+    mem_bytes : float
+        Working memory of the correlation kernel, bytes.
+
+    Returns
+    -------
+    pandas.DataFrame
+        lag (frames), t (s), n_pairs, msd_xy, msd_x, msd_y (d^2).
     """
     T = tracks.n_frames
     max_lag = T - 1 if max_lag is None else int(min(max(max_lag, 1), T - 1))

@@ -10,17 +10,29 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import OptimizeWarning, curve_fit
 
+from .profile_fit import fit_profile  # noqa: F401  (the fits live there; imported from here too)
 from .tracks import Tracks
 
 PROFILE_COLUMNS = ["r_lo", "r_hi", "r_mid", "n", "v_theta", "v_theta_err", "shear_rate", "resolvable"]
 
 
 def bin_edges(r: np.ndarray, width: float = 1.0, origin: float = 0.0) -> np.ndarray:
-    """Bin edges in d, `width` apart, aligned on `origin`, covering every finite value of `r` (in d).
+    """Bin edges in d, `width` apart, aligned on `origin`, covering every finite value of `r`.
 
-    width must be > 0 (the paper uses d or d/2).
+    Parameters
+    ----------
+    r : array_like
+        Radial positions r = R - R_i, d (NaN ignored).
+    width : float
+        Bin width, d, > 0 (the paper uses d or d/2).
+    origin : float
+        An edge falls on origin + k width, d.
+
+    Returns
+    -------
+    numpy.ndarray
+        Increasing edges, d (one bin [origin, origin + width] when no r is finite).
     """
     if not (np.isfinite(width) and width > 0):
         raise ValueError(f"bin_width must be > 0 d (the paper uses 1 or 0.5), got {width}")
@@ -35,10 +47,22 @@ def bin_edges(r: np.ndarray, width: float = 1.0, origin: float = 0.0) -> np.ndar
 
 
 def digitize(r: np.ndarray, edges: np.ndarray) -> np.ndarray:
-    """Bin index of every value of r (in d) for `edges`; -1 where r is NaN or outside.
+    """Bin index of every value of r for `edges`; -1 where r is NaN or outside.
 
-    Same as searchsorted(edges, r, "right") - 1; for evenly spaced edges (bin_edges) computed
-    arithmetically and corrected against the edges themselves, so equal to it exactly.
+    Same as searchsorted(edges, r, "right") - 1; for evenly spaced edges (bin_edges) computed arithmetically and
+    corrected against the edges themselves, so equal to it exactly.
+
+    Parameters
+    ----------
+    r : array_like
+        Radial positions, d.
+    edges : numpy.ndarray
+        Increasing bin edges, d.
+
+    Returns
+    -------
+    numpy.ndarray
+        int64 bin indices, the shape of r.
     """
     r = np.asarray(r, dtype=np.float64)
     edges = np.asarray(edges, dtype=np.float64)
@@ -62,10 +86,20 @@ def digitize(r: np.ndarray, edges: np.ndarray) -> np.ndarray:
 
 
 def wrap_angle(dtheta: np.ndarray) -> np.ndarray:
-    """Map angle increments (rad) into [-pi, pi), so wrapped input theta still gives true steps.
+    """Map angle increments into [-pi, pi), so wrapped input theta still gives true steps.
 
-    (dtheta + pi) mod 2 pi - pi, the modulo by fmod (exact) plus 2 pi where negative: numpy's
-    remainder to the bit, without its quotient.
+    (dtheta + pi) mod 2 pi - pi, the modulo by fmod (exact) plus 2 pi where negative: numpy's remainder to the
+    bit, without its quotient.
+
+    Parameters
+    ----------
+    dtheta : array_like
+        Angle increments, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 increments in [-pi, pi), rad.
     """
     two_pi = 2 * np.pi
     out = np.fmod(np.asarray(dtheta, dtype=np.float64) + np.pi, two_pi)
@@ -75,7 +109,20 @@ def wrap_angle(dtheta: np.ndarray) -> np.ndarray:
 
 
 def fill_gaps(a: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """Forward-fill (then back-fill leading gaps) each column of `a` (frames x grains) where not `valid`."""
+    """Forward-fill (then back-fill leading gaps) each column of `a` (frames x grains) where not `valid`.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        (n_frames, n_grains) values, any unit.
+    valid : numpy.ndarray
+        (n_frames, n_grains) bool, where a is known.
+
+    Returns
+    -------
+    numpy.ndarray
+        a with every gap filled by the grain's previous (or first) known value, same unit.
+    """
     n = a.shape[0]
     idx = np.where(valid, np.arange(n)[:, None], -1)
     np.maximum.accumulate(idx, axis=0, out=idx)
@@ -87,8 +134,16 @@ def fill_gaps(a: np.ndarray, valid: np.ndarray) -> np.ndarray:
 def steps(tracks: Tracks):
     """Per-step quantities of every grain, (frames-1) x grains.
 
-    Returns dict with r_mid (midpoint r in d), R_mid (midpoint distance from centre in d),
-    dtheta (rad, wrapped into [-pi, pi)), dr (d), valid (both ends finite).
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad).
+
+    Returns
+    -------
+    dict
+        r_mid (midpoint r, d), R_mid (midpoint distance from centre, d), dtheta (rad, wrapped into
+        [-pi, pi)), dr (d), valid (both ends finite).
     """
     r, th = tracks.r, tracks.theta
     ok = np.isfinite(r) & np.isfinite(th)
@@ -102,16 +157,31 @@ def velocity_profile(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray |
                      pixels_per_d: float = 20.0, n_blocks: int = 4) -> pd.DataFrame:
     """Mean tangential velocity per bin of r, one row per bin (tidy).
 
-    Columns: r_lo, r_hi, r_mid, r_mean (d); n (grains that contributed), n_samples (steps);
-    v_theta (d/s) = <R_mid dtheta>/dt over steps whose midpoint lies in the bin; v_theta_err (d/s),
-    the standard error over grains (each grain's time-mean in the bin); omega (rad/s) = <dtheta>/dt;
-    shear_rate (1/s) = -dv_theta/dr (finite differences over non-empty bins);
-    shear_rate_polar (1/s) = -R d(omega)/dR; v_min_resolvable, v_max_resolvable (d/s) and
-    resolvable = (1/N)(1/pixels_per_d)(d/dt) <= |v_theta| <= 0.1 d/dt (paper Eq. 9, N = frames);
-    v_theta_err_blocks (d/s), the standard error of the mean over n_blocks contiguous time blocks (it
-    includes the time correlation and any drift of the flow, which the over-grains error does not: use
-    the larger of the two to compare runs; NaN with fewer than 2 blocks holding the bin).
-    Empty bins are NaN with n = 0.
+    Every step k -> k+1 of every grain is one sample, binned by its midpoint r. Empty bins are NaN with n = 0.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    bin_width : float
+        Width of the r bins, d (used when edges is None).
+    edges : numpy.ndarray or None
+        Explicit bin edges, d.
+    pixels_per_d : float
+        Camera resolution of the paper's resolvable-velocity limit (Eq. 9), pixels per d.
+    n_blocks : int
+        Contiguous time blocks for v_theta_err_blocks.
+
+    Returns
+    -------
+    pandas.DataFrame
+        r_lo, r_hi, r_mid, r_mean (d); n (grains that contributed), n_samples (steps); v_theta (d/s) =
+        <R_mid dtheta>/dt; v_theta_err (d/s), the standard error over grains (each grain's time-mean in the
+        bin); omega (rad/s) = <dtheta>/dt; shear_rate (1/s) = -dv_theta/dr; shear_rate_polar (1/s) =
+        -R d(omega)/dR; v_min_resolvable, v_max_resolvable (d/s) and resolvable = (1/N)(1/pixels_per_d)(d/dt)
+        <= |v_theta| <= 0.1 d/dt (paper Eq. 9, N = frames); v_theta_err_blocks (d/s), the standard error of
+        the mean over n_blocks time blocks (includes the time correlation and any drift; NaN with fewer than 2
+        blocks holding the bin).
     """
     if edges is None:
         edges = bin_edges(tracks.r, bin_width)
@@ -123,8 +193,24 @@ def velocity_profile(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray |
 def profile_sums(tracks: Tracks, edges: np.ndarray, n_blocks: int = 4) -> dict:
     """Additive per-bin sums behind velocity_profile for `tracks` (all frames, any subset of grains).
 
-    Sums of two disjoint grain subsets combine with combine_profile_sums; profile_from_sums turns them
-    into the table. Velocities in d/s, r in d.
+    Sums of two disjoint grain subsets combine with combine_profile_sums; profile_from_sums turns them into the
+    table.
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    edges : numpy.ndarray
+        Bin edges, d.
+    n_blocks : int
+        Contiguous time blocks for the block error.
+
+    Returns
+    -------
+    dict
+        cnt (steps per bin), sv (sum of v_theta, d/s), so (sum of omega, rad/s), sr (sum of r_mid, d), gmean /
+        gbin (each grain's mean v_theta in each bin it visits, d/s, and that bin), blocks ((count, sum of
+        v_theta in d/s) per time block and bin, or None).
     """
     nb = len(edges) - 1
     r, th = tracks.r, tracks.theta
@@ -161,7 +247,18 @@ def profile_sums(tracks: Tracks, edges: np.ndarray, n_blocks: int = 4) -> dict:
 
 
 def combine_profile_sums(parts: list) -> dict:
-    """profile_sums of disjoint grain subsets (in grain order) -> the sums of their union."""
+    """profile_sums of disjoint grain subsets (in grain order) -> the sums of their union.
+
+    Parameters
+    ----------
+    parts : list of dict
+        profile_sums of each subset, same edges and frames.
+
+    Returns
+    -------
+    dict
+        The sums of all subsets together (units as profile_sums).
+    """
     if len(parts) == 1:
         return parts[0]
     out = {k: sum(p[k] for p in parts) for k in ("cnt", "sv", "so", "sr")}
@@ -174,7 +271,28 @@ def combine_profile_sums(parts: list) -> dict:
 
 def profile_from_sums(S: dict, edges: np.ndarray, n_frames: int, frame_dt: float, wheel_radius: float,
                       pixels_per_d: float = 20.0) -> pd.DataFrame:
-    """The velocity_profile table from profile_sums (of all grains); see velocity_profile for the columns."""
+    """The velocity_profile table from profile_sums (of all grains); see velocity_profile for the columns.
+
+    Parameters
+    ----------
+    S : dict
+        profile_sums (or combine_profile_sums) of all grains.
+    edges : numpy.ndarray
+        Bin edges, d.
+    n_frames : int
+        Frames of the trajectory (Eq. 9's N).
+    frame_dt : float
+        Time between frames, s.
+    wheel_radius : float
+        R_i, d.
+    pixels_per_d : float
+        Camera resolution of Eq. 9, pixels per d.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The velocity_profile table (velocities in d/s, omega in rad/s, shear rates in 1/s).
+    """
     edges = np.asarray(edges, dtype=np.float64)
     nb = len(edges) - 1
     cnt = S["cnt"]
@@ -251,7 +369,18 @@ def _block_error_from_sums(sums, nb: int) -> np.ndarray:
 
 
 def omega_interpolator(profile: pd.DataFrame):
-    """Angular velocity omega(r) in rad/s, linear between non-empty bins (at their mean r), constant beyond."""
+    """Angular velocity omega(r), linear between non-empty bins (at their mean r), constant beyond.
+
+    Parameters
+    ----------
+    profile : pandas.DataFrame
+        velocity_profile table (omega in rad/s, r_mean in d).
+
+    Returns
+    -------
+    callable
+        r (d, array) -> omega (rad/s); zero everywhere when no bin has data.
+    """
     ok = np.isfinite(profile["omega"].to_numpy()) & np.isfinite(profile["r_mean"].to_numpy())
     x = profile["r_mean"].to_numpy()[ok]
     y = profile["omega"].to_numpy()[ok]
@@ -260,60 +389,3 @@ def omega_interpolator(profile: pd.DataFrame):
     order = np.argsort(x)
     x, y = x[order], y[order]
     return lambda r: np.interp(r, x, y)
-
-
-def _exp(r, a, b):
-    return a * np.exp(-b * r)
-
-
-def _gauss(r, a, b, c):
-    return a * np.exp(-b * r - c * r * r)
-
-
-def fit_profile(profile: pd.DataFrame, r_max: float = 7.5, v0: float | None = None,
-                tail_r_min: float = 3.0, resolvable_only: bool = True) -> dict:
-    """The paper's fits to v_theta(r) (Fig. 2 and Fig. 3).
-
-    exp:   v = exp_a * exp(-exp_b r)                    over bins with r_mid < r_max (d)
-    gauss: v = gauss_a * exp(-gauss_b r - gauss_c r^2)  same bins
-    tail:  v = tail_a * exp(-tail_b r), a straight line in log v over resolvable bins with r_mid >= tail_r_min.
-    v is divided by v0 (d/s) when given (the paper scales by V0 = 0.28 d/s, so exp_a = 1.071, exp_b = 0.521/d);
-    otherwise a is in d/s. b in 1/d, c in 1/d^2. Parameters are NaN when too few bins (< 2 or 3) qualify.
-    Returns a dict of floats, plus n_fit / n_tail (bins used).
-    """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", OptimizeWarning)
-        return _fit_profile(profile, r_max, v0, tail_r_min, resolvable_only)
-
-
-def _fit_profile(profile, r_max, v0, tail_r_min, resolvable_only):
-    r = profile["r_mid"].to_numpy()
-    v = profile["v_theta"].to_numpy() / (v0 if v0 else 1.0)
-    ok = np.isfinite(v) & (v > 0)
-    if resolvable_only and "resolvable" in profile:
-        ok &= profile["resolvable"].to_numpy().astype(bool)
-    out = dict(exp_a=np.nan, exp_b=np.nan, gauss_a=np.nan, gauss_b=np.nan, gauss_c=np.nan,
-               tail_a=np.nan, tail_b=np.nan)
-    core = ok & (r < r_max)
-    out["n_fit"] = int(core.sum())
-    if core.sum() >= 2:
-        lb, la = np.polyfit(r[core], np.log(v[core]), 1)
-        try:
-            (a, b), _ = curve_fit(_exp, r[core], v[core], p0=(np.exp(la), -lb), maxfev=10000)
-            out.update(exp_a=a, exp_b=b)
-        except RuntimeError:
-            pass
-        if core.sum() >= 3:
-            try:
-                p, _ = curve_fit(_gauss, r[core], v[core], p0=(out["exp_a"] if np.isfinite(out["exp_a"]) else 1.0,
-                                                             out["exp_b"] if np.isfinite(out["exp_b"]) else 0.5, 0.0),
-                                 maxfev=10000)
-                out.update(gauss_a=p[0], gauss_b=p[1], gauss_c=p[2])
-            except RuntimeError:
-                pass
-    tail = ok & (r >= tail_r_min)
-    out["n_tail"] = int(tail.sum())
-    if tail.sum() >= 2:
-        sl, ic = np.polyfit(r[tail], np.log(v[tail]), 1)
-        out.update(tail_a=float(np.exp(ic)), tail_b=float(-sl))
-    return {k: (float(x) if not isinstance(x, int) else x) for k, x in out.items()}

@@ -25,7 +25,22 @@ DEFAULT_CACHE_BYTES = 1.0e9  # built chunks kept for the next pass (16 bytes per
 
 
 def chunk_grains(n_grains: int, n_frames: int, chunk_bytes: float = DEFAULT_CHUNK_BYTES) -> int:
-    """Grains per chunk so that one chunk's working set stays near chunk_bytes (all grains if it fits)."""
+    """Grains per chunk so that one chunk's working set stays near chunk_bytes (all grains if it fits).
+
+    Parameters
+    ----------
+    n_grains : int
+        Grains in the trajectory.
+    n_frames : int
+        Frames in the trajectory.
+    chunk_bytes : float
+        Working memory allowed for one chunk, bytes (BYTES_PER_PARTICLE_FRAME per particle-frame).
+
+    Returns
+    -------
+    int
+        Grains per chunk, at least 64 (or n_grains when fewer), at most n_grains.
+    """
     per_grain = BYTES_PER_PARTICLE_FRAME * max(n_frames, 1)
     return int(min(n_grains, max(64, chunk_bytes // per_grain)))
 
@@ -41,12 +56,26 @@ class _Source:
     chunk_bytes: float = DEFAULT_CHUNK_BYTES
 
     def slices(self) -> list:
-        """The grain slices of the chunks, in grain order (one slice when everything fits)."""
+        """The grain slices of the chunks, in grain order (one slice when everything fits).
+
+        Returns
+        -------
+        list of slice
+            Contiguous slices of the grain axis covering 0..n_grains.
+        """
         return _slices(self.n_grains, chunk_grains(self.n_grains, self.n_frames, self.chunk_bytes))
 
 
 class TracksSource(_Source):
-    """Grain chunks of in-memory Tracks (the Tracks itself for the whole set; column slices otherwise)."""
+    """Grain chunks of in-memory Tracks (the Tracks itself for the whole set; column slices otherwise).
+
+    Parameters
+    ----------
+    tracks : Tracks
+        Polar tracks (r in d, theta in rad, frame_dt in s).
+    chunk_bytes : float
+        Working memory per chunk, bytes (see chunk_grains).
+    """
 
     def __init__(self, tracks: Tracks, chunk_bytes: float = DEFAULT_CHUNK_BYTES):
         self.tracks, self.chunk_bytes = tracks, float(chunk_bytes)
@@ -54,11 +83,29 @@ class TracksSource(_Source):
         self.frame_dt, self.wheel_radius, self.meta = tracks.frame_dt, tracks.wheel_radius, tracks.meta
 
     def r_range(self) -> tuple:
-        """(min, max) of the finite r, d."""
+        """(min, max) of the finite r, d.
+
+        Returns
+        -------
+        tuple of float
+            Smallest and largest finite r = R - R_i, d; (nan, nan) when no r is finite.
+        """
         r = self.tracks.r[np.isfinite(self.tracks.r)]
         return (float(r.min()), float(r.max())) if r.size else (np.nan, np.nan)
 
     def chunk(self, sl: slice) -> Tracks:
+        """The Tracks of the grains in `sl` (the Tracks itself for all grains, column views otherwise).
+
+        Parameters
+        ----------
+        sl : slice
+            Grain slice, one of slices().
+
+        Returns
+        -------
+        Tracks
+            The chunk's tracks (r in d, theta in rad, frame_dt in s).
+        """
         t = self.tracks
         if sl == slice(0, self.n_grains):
             return t
@@ -67,10 +114,36 @@ class TracksSource(_Source):
 
 
 class DCDSource(_Source):
-    """Grain chunks of a DCD trajectory kept as its float32 x, y (io.dcd_positions); Tracks built per chunk by
-    the readers' own conversion, so each chunk's numbers equal those of io.read_dcd to the bit. Geometry as
-    io.read_dcd (trajectory length units; frame_dt in s). Built chunks are kept while they fit in cache_bytes
-    (bytes), so the passes over the chunks (checks, profile, correlations) convert each grain once."""
+    """Grain chunks of a DCD trajectory kept as its float32 x, y (io.dcd_positions).
+
+    Tracks are built per chunk by the readers' own conversion, so each chunk's numbers equal those of
+    io.read_dcd to the bit. Built chunks are kept while they fit in cache_bytes, so the passes over the
+    chunks (checks, profile, correlations) convert each grain once.
+
+    Parameters
+    ----------
+    trajectory : str
+        The DCD file.
+    topology : str
+        The LAMMPS data file (ids, types, diameters).
+    center : (float, float)
+        Wheel centre (x, y), trajectory length units.
+    wheel_radius : float
+        R_i, the wheel surface, trajectory length units.
+    frame_dt : float
+        Time between frames, s of the paper's clock.
+    diameter : float
+        Mean grain diameter d, trajectory length units (lengths are divided by it).
+    sense : int
+        +1 if the wheel turns counter-clockwise, -1 if clockwise.
+    types : list or None
+        Atom types of the flowing grains (default all).
+    chunk_bytes : float
+        Working memory per chunk, bytes (see chunk_grains).
+    cache_bytes : float
+        Memory for built chunks kept between passes, bytes (16 per particle-frame: float64 r, theta); 0 rebuilds
+        every chunk on every pass.
+    """
 
     def __init__(self, trajectory, topology, *, center, wheel_radius, frame_dt, diameter=1.0, sense=1, types=None,
                  chunk_bytes: float = DEFAULT_CHUNK_BYTES, cache_bytes: float = DEFAULT_CACHE_BYTES):
@@ -86,8 +159,16 @@ class DCDSource(_Source):
         self._cache = {}
 
     def r_range(self) -> tuple:
-        """(min, max) of the finite r, d (the r of the chunks, to the bit): from the chunks themselves when they
-        all fit in the cache (built once, kept for the passes that follow), else read 2e7 positions at a time."""
+        """(min, max) of the finite r, d, equal to the bit to the r of the chunks.
+
+        From the chunks themselves when they all fit in the cache (built once, kept for the passes that follow),
+        else read 2e7 positions at a time.
+
+        Returns
+        -------
+        tuple of float
+            Smallest and largest finite r = R - R_i, d; (nan, nan) when no r is finite.
+        """
         lo, hi = np.inf, -np.inf
         if 16.0 * self.n_frames * self.n_grains <= self.cache_bytes:
             for sl in self.slices():
@@ -104,6 +185,18 @@ class DCDSource(_Source):
         return (lo, hi) if np.isfinite(lo) else (np.nan, np.nan)
 
     def chunk(self, sl: slice) -> Tracks:
+        """The Tracks of the grains in `sl`, converted from the float32 positions (or taken from the cache).
+
+        Parameters
+        ----------
+        sl : slice
+            Grain slice, one of slices().
+
+        Returns
+        -------
+        Tracks
+            The chunk's tracks (r in d, theta in rad, frame_dt in s), equal to io.read_dcd's columns to the bit.
+        """
         key = (sl.start, sl.stop)
         tr = self._cache.get(key)
         if tr is not None:
@@ -116,7 +209,20 @@ class DCDSource(_Source):
 
 
 def as_source(obj, chunk_bytes: float | None = None):
-    """A grain-chunk source from Tracks or a source (returned as is; chunk_bytes, when given, is set on it)."""
+    """A grain-chunk source from Tracks or a source (returned as is; chunk_bytes, when given, is set on it).
+
+    Parameters
+    ----------
+    obj : Tracks or TracksSource or DCDSource
+        The trajectory.
+    chunk_bytes : float or None
+        Working memory per chunk, bytes; None keeps the source's.
+
+    Returns
+    -------
+    TracksSource or DCDSource
+        The source.
+    """
     src = obj if isinstance(obj, _Source) else TracksSource(obj)
     if chunk_bytes is not None:
         src.chunk_bytes = float(chunk_bytes)

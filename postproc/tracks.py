@@ -15,15 +15,22 @@ import numpy as np
 class Tracks:
     """Flowing grains' positions, frames x grains, in polar coordinates about the wheel centre.
 
-    Attributes
+    Parameters
     ----------
-    r : (n_frames, n_grains) float64, R - R_i in d
-    theta : (n_frames, n_grains) float64, unwrapped angle in rad, positive along the wheel's motion
-    wheel_radius : R_i in d (the wheel's surface, where r = 0)
-    frame_dt : time between frames in paper seconds
-    ids : (n_grains,) grain ids
-    diameter : (n_grains,) grain diameters in d (NaN where unknown)
-    meta : free-form provenance (source file, units conversion, ...)
+    r : numpy.ndarray
+        (n_frames, n_grains) float64, R - R_i in d (NaN where unknown).
+    theta : numpy.ndarray
+        (n_frames, n_grains) float64, unwrapped angle in rad, positive along the wheel's motion.
+    wheel_radius : float
+        R_i in d (the wheel's surface, where r = 0).
+    frame_dt : float
+        Time between frames, s of the paper's clock.
+    ids : numpy.ndarray
+        (n_grains,) grain ids.
+    diameter : numpy.ndarray
+        (n_grains,) grain diameters in d (NaN where unknown).
+    meta : dict
+        Free-form provenance (source file, units conversion, ...).
     """
 
     r: np.ndarray
@@ -48,27 +55,51 @@ class Tracks:
 
     @property
     def n_frames(self) -> int:
+        """Number of frames (rows of r and theta)."""
         return self.r.shape[0]
 
     @property
     def n_grains(self) -> int:
+        """Number of grains (columns of r and theta)."""
         return self.r.shape[1]
 
     @property
     def R(self) -> np.ndarray:
-        """Distance from the wheel centre, in d."""
+        """Distance from the wheel centre, (n_frames, n_grains) in d."""
         return self.r + self.wheel_radius
 
     @property
     def times(self) -> np.ndarray:
-        """Frame times in paper seconds, starting at 0."""
+        """Frame times in s of the paper's clock, starting at 0."""
         return np.arange(self.n_frames) * self.frame_dt
 
     @classmethod
     def from_cartesian(cls, x, y, center, wheel_radius, frame_dt, ids, diameter, sense=+1, meta=None):
         """Build from cartesian positions (frames x grains, in d) about `center` (in d).
 
-        sense = +1 if the wheel turns counter-clockwise (theta grows with the math angle), -1 if clockwise.
+        Parameters
+        ----------
+        x, y : array_like
+            (n_frames, n_grains) positions, d.
+        center : (float, float)
+            Wheel centre (x, y), d.
+        wheel_radius : float
+            R_i, d.
+        frame_dt : float
+            Time between frames, s.
+        ids : array_like
+            (n_grains,) grain ids.
+        diameter : array_like
+            (n_grains,) grain diameters, d.
+        sense : int
+            +1 if the wheel turns counter-clockwise (theta grows with the math angle), -1 if clockwise.
+        meta : dict or None
+            Provenance to keep.
+
+        Returns
+        -------
+        Tracks
+            The polar tracks (r in d, theta unwrapped in rad).
         """
         if sense not in (1, -1):
             raise ValueError(f"sense must be +1 (counter-clockwise) or -1 (clockwise), got {sense}")
