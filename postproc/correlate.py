@@ -43,15 +43,6 @@ def _workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def _grain_major(x: np.ndarray, rows: int = 256) -> np.ndarray:
-    """x (T, G) as a C-contiguous (G, T) copy, transposed `rows` frames at a time (cache-friendly); the same
-    values as np.ascontiguousarray(x.T)."""
-    out = np.empty((x.shape[1], x.shape[0]), dtype=x.dtype)
-    for a in range(0, x.shape[0], rows):
-        out[:, a:a + rows] = x[a:a + rows].T
-    return out
-
-
 def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators: list, n_bins: int,
                         max_lag: int, keep_lag: int, groups: np.ndarray, n_groups: int,
                         mem_bytes: float = 4e8, block: int | None = None):
@@ -186,9 +177,10 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     nfield = len(set(sl) | set(sr))
     per_grain = nblk * nf * 16 * (2 * nfield + 4) * 2 + nblk * nfft * 8 * 6
     chunk = int(max(4, mem_bytes // per_grain))
-    # grain-major copies (G, T): a group's grains are then rows, gathered contiguously
-    bins_t = _grain_major(bins)
-    fields_t = {f: _grain_major(fields[f]) for f in sorted(set(sl) | set(sr)) if not (unit[f] and f not in sr)}
+    # (G, T) views: a group's grains are rows, gathered into one contiguous (g, T) copy (a blocked transposed
+    # copy of every field first measured no faster at 3,333 x 1,500 and costs a copy of each field)
+    bins_t = bins.T
+    fields_t = {f: fields[f].T for f in sorted(set(sl) | set(sr)) if not (unit[f] and f not in sr)}
     for g_ in range(n_groups):
         members = np.nonzero(grp == g_)[0]
         for c0 in range(0, members.size, chunk):
@@ -197,7 +189,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             nr = g * nblk  # row = grain * nblk + block
 
             def blocks(xt, fill=0.0, dtype=np.float64, width=B, g=g, gsel=gsel, nr=nr, pad=None):
-                src = xt[gsel]  # (g, T), one grain per row, from the grain-major copy
+                src = xt[gsel]  # (g, T), one grain per row
                 if nblk * B != T:
                     xt = np.full((g, nblk * B), fill, dtype=dtype)
                     xt[:, :T] = src
