@@ -121,7 +121,7 @@ def as_source(obj, *, chunk_bytes: float | None = None, **geometry):
         The input (a Universe is read into Tracks by as_tracks with `geometry`).
     chunk_bytes : float or None
         Working memory per grain chunk, bytes (None keeps the source's).
-    **geometry
+    **geometry : dict
         as_tracks's center, wheel_radius, frame_dt, diameter, sense.
 
     Returns
@@ -165,8 +165,9 @@ class _Analysis:
 
 
 def run_together(*analyses) -> None:
-    """Run analyses of the same source in one pass over its grain chunks (each chunk built once, its polar
-    coordinates shared); each analysis's `seconds` gets its own wall time, s.
+    """Run analyses of the same source in one pass over its grain chunks.
+
+    Each chunk is built once and its polar coordinates shared; each analysis's `seconds` gets its own wall time, s.
 
     Parameters
     ----------
@@ -221,7 +222,7 @@ class VelocityProfile(_Analysis):
         Bin width (d), windows (s), ... (default AnalysisParameters()).
     chunk_bytes : float or None
         Working memory per grain chunk, bytes (default the source's).
-    **geometry
+    **geometry : dict
         For a Universe: center, wheel_radius, diameter (its length units), frame_dt (s), sense (see
         as_tracks).
 
@@ -275,7 +276,7 @@ class PolarMSD(_Correlations):
         The trajectory (a DCDSource streams a DCD over grain chunks).
     params : AnalysisParameters or None
         Bin width (d), windows (s), ... (default AnalysisParameters()).
-    **kw
+    **kw : dict
         chunk_bytes (bytes) and, for a Universe: center, wheel_radius, diameter (its length units), frame_dt
         (s), sense (see as_tracks).
     profile : VelocityProfile or None
@@ -321,7 +322,7 @@ class GreenKubo(_Correlations):
         The trajectory (a DCDSource streams a DCD over grain chunks).
     params : AnalysisParameters or None
         Bin width (d), windows (s), ... (default AnalysisParameters()).
-    **kw
+    **kw : dict
         chunk_bytes (bytes) and, for a Universe: center, wheel_radius, diameter (its length units), frame_dt
         (s), sense (see as_tracks).
     profile : VelocityProfile or None
@@ -351,8 +352,9 @@ class GreenKubo(_Correlations):
 
 
 class DiffusionAngles:
-    """D_phiphi(phi) along every axis (Fig. 14) and the angle of minimum diffusivity phi_min per bin (Figs. 15, 16),
-    from a PolarMSD that has run (its diffusivity and bootstrap samples).
+    """D_phiphi(phi) along every axis (Fig. 14) and the angle of minimum diffusivity phi_min per bin (Figs. 15, 16).
+
+    From a PolarMSD that has run (its diffusivity and bootstrap samples).
 
     Parameters
     ----------

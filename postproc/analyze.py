@@ -82,8 +82,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def resolve_geometry(args, cfg: dict) -> dict:
-    """Trajectory, topology and geometry from a run.yaml dict and the flags (flags win); ValueError naming a
-    missing field.
+    """Trajectory, topology and geometry from a run.yaml dict and the flags (flags win).
+
+    ValueError naming a missing field.
 
     Parameters
     ----------
@@ -213,8 +214,10 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
 
 
 def read_source(g: dict, engine: str = "fast"):
-    """The trajectory of resolved inputs: a DCD with its topology as a streaming.DCDSource (float32 x, y kept;
-    polar Tracks built per grain chunk), any other format read whole as Tracks.
+    """The trajectory of resolved inputs: a streaming.DCDSource for a DCD, Tracks for any other format.
+
+    A DCD with its topology keeps its float32 x, y (polar Tracks built per grain chunk); any other format is
+    read whole.
 
     Parameters
     ----------

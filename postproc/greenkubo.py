@@ -327,7 +327,7 @@ def green_kubo(tracks: Tracks, window=(85.0, 185.0), bin_width: float = 1.0, flo
         Bootstrap resamples.
     seed : int
         Seed of the grain groups and the bootstrap.
-    **kw
+    **kw : dict
         Further arguments of compute_vacf.
 
     Returns

@@ -32,8 +32,9 @@ FORMATS = {".dcd": "dcd", ".csv": "csv", ".dump": "dump", ".lammpstrj": "dump"}
 
 
 def read_data_atoms(path: str) -> pd.DataFrame:
-    """Atoms section of a LAMMPS data file as a table sorted by id -- the one reader of data files (postproc and
-    inputs.packing).
+    """Atoms section of a LAMMPS data file as a table sorted by id.
+
+    The one reader of data files (postproc and inputs.packing).
 
     Columns follow the ``# style`` comment of the Atoms header when present (sphere: id type diameter density
     x y z [ix iy iz]); otherwise id and type are the first two columns.
@@ -117,8 +118,9 @@ def read_dcd(trajectory: str, topology: str, *, center, wheel_radius, frame_dt, 
 
 def dcd_positions(trajectory: str, topology: str, *, types=None, atom_style="id type diameter density x y z",
                   frame_block: int = 64):
-    """The positions of the atoms of `types` in a DCD, float32 as stored, read frame_block frames at a time so that
-    no frames x atoms x 3 copy is made.
+    """The positions of the atoms of `types` in a DCD, float32 as stored.
+
+    Read frame_block frames at a time so that no frames x atoms x 3 copy is made.
 
     Parameters
     ----------

@@ -347,7 +347,7 @@ def msd(tracks: Tracks, bin_width: float = 1.0, flow_removal: str = "current", *
         Width of the r bins, d.
     flow_removal : str
         One of FLOW_REMOVAL.
-    **kw
+    **kw : dict
         Further arguments of compute_msd.
 
     Returns
