@@ -168,8 +168,12 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
         pc = polar_coordinates(tracks, profile, mode)
     ok = pc["valid"][1:] & pc["valid"][:-1]
     m = ok.astype(np.float64)
-    vr = np.diff(pc["r"], axis=0) / tracks.frame_dt * m
-    vt = np.diff(pc["s"], axis=0) / tracks.frame_dt * m
+    vr = np.diff(pc["r"], axis=0)  # in place below: (x[t+1] - x[t]) / dt * m, without two temporaries
+    vr /= tracks.frame_dt
+    vr *= m
+    vt = np.diff(pc["s"], axis=0)
+    vt /= tracks.frame_dt
+    vt *= m
     if ok.all():  # the bin of r at each step's start: the MSD origins' bins without the last frame
         bins = origin_bins(tracks, pc, edges)[:-1]
     else:

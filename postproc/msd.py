@@ -308,12 +308,14 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
         b0 = bins[first, np.arange(tracks.n_grains)]
         bins = np.where(pc["valid"], b0[None, :], -1)
     # centre coordinates per grain (MSD is translation invariant) to keep round-off small
+    every = bool(pc["valid"].all())  # then m == 1: x * m == x, the same numbers without the temporaries
     with np.errstate(invalid="ignore"):
         cnt = np.maximum(m.sum(0), 1)
-        r = pc["r"] - (pc["r"] * m).sum(0) / cnt
-        s = pc["s"] - (pc["s"] * m).sum(0) / cnt
-    r *= m
-    s *= m
+        r = pc["r"] - (pc["r"] if every else pc["r"] * m).sum(0) / cnt
+        s = pc["s"] - (pc["s"] if every else pc["s"] * m).sum(0) / cnt
+    if not every:
+        r *= m
+        s *= m
     right = [m, r, s, r * r, s * s, r * s]
     left = right[:6]
     accs = list(_MSD_ACC) if means else [a if k not in (_SR, _SS) else [] for k, a in enumerate(_MSD_ACC)]
