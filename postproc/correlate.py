@@ -16,7 +16,22 @@ import scipy.fft as sfft
 
 
 def grain_groups(n_grains: int, n_groups: int, seed: int) -> np.ndarray:
-    """Random assignment of grains to n_groups groups of near-equal size."""
+    """Random assignment of grains to n_groups groups of near-equal size (the bootstrap's resampling units).
+
+    Parameters
+    ----------
+    n_grains : int
+        Number of grains.
+    n_groups : int
+        Number of groups (at most n_grains, at least 1).
+    seed : int
+        Seed of numpy's default_rng.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_grains,) int64, the group of each grain in 0..n_groups-1.
+    """
     n_groups = max(1, min(n_groups, n_grains))
     perm = np.random.default_rng(seed).permutation(n_grains)
     g = np.empty(n_grains, dtype=np.int64)
@@ -35,11 +50,38 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
 
     Numerical kernel (one function on purpose: the FFT blocks, masks and group sums share their buffers).
 
-    bins: (T, G) int, bin of each origin, -1 to exclude. left / right: lists of (T, G) float arrays
-    (zero where invalid; pass the same array object in both lists where a left field equals a right
-    field). accumulators: list of lists of (coef, i, j). Returns (total, per_group, visits): total
-    (n_bins, n_acc, max_lag + 1); per_group (n_groups, n_bins, n_acc, keep_lag + 1); visits (n_bins,)
-    distinct grains with an origin in each bin.
+    Parameters
+    ----------
+    bins : numpy.ndarray
+        (T, G) int, bin of each grain at each origin frame, -1 to exclude the origin.
+    left, right : list of numpy.ndarray
+        (T, G) float fields, zero where invalid, in the caller's units (d, d^2, d/s, ...); pass the same
+        array object in both lists where a left field equals a right field (transformed once).
+    accumulators : list of list of (float, int, int)
+        Per accumulator, its terms (coef, i, j): coef * left[i](t) * right[j](t + tau).
+    n_bins : int
+        Number of bins (bins take values 0..n_bins-1).
+    max_lag : int
+        Longest lag summed, frames.
+    keep_lag : int
+        Longest lag kept per grain group, frames.
+    groups : numpy.ndarray
+        (G,) int, the group of each grain in 0..n_groups-1.
+    n_groups : int
+        Number of grain groups.
+    mem_bytes : float
+        Working memory per batch of grains, bytes.
+    block : int or None
+        Origin block length B, frames (default max(max_lag, 64)).
+
+    Returns
+    -------
+    total : numpy.ndarray
+        (n_bins, n_acc, max_lag + 1) sums over all grains, in the fields' product units.
+    per_group : numpy.ndarray
+        (n_groups, n_bins, n_acc, keep_lag + 1) the same sums per grain group.
+    visits : numpy.ndarray
+        (n_bins,) int64, distinct grains with an origin in each bin.
 
     Method (exact, float64): time is cut into blocks of B >= max_lag frames (default max(max_lag, 64)).
     Every field's blocks are Fourier transformed once (zero-padded to >= 2B); the right operand over
@@ -94,11 +136,15 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     per_group = np.zeros((n_groups, n_bins, n_acc, keep + 1))
     grp = np.asarray(groups, dtype=np.int64)
     ok = ~excl
-    gcol = np.broadcast_to(np.arange(G, dtype=np.int64)[None, :], bins.shape)
-    seen = np.zeros(n_bins * G, dtype=bool)
-    seen[(bins * G + gcol)[ok]] = True
-    visits = seen.reshape(n_bins, G).sum(1).astype(np.int64)
-    del seen, gcol
+    acc_ids = [a for a in range(n_acc) if spec_terms[a]]
+    if acc_ids:  # counted per block of rows below
+        visits = np.zeros(n_bins, dtype=np.int64)
+    else:
+        gcol = np.broadcast_to(np.arange(G, dtype=np.int64)[None, :], bins.shape)
+        seen = np.zeros(n_bins * G, dtype=bool)
+        seen[(bins * G + gcol)[ok]] = True
+        visits = seen.reshape(n_bins, G).sum(1).astype(np.int64)
+        del seen, gcol
     if tail:  # right field == 1: sum_{t <= T-1-tau} sum_g [bin = b] L(t, g), per group
         seg = (grp[None, :] * n_bins + bins) * T + np.arange(T, dtype=np.int64)[:, None]
         seg = seg[ok] if not full else seg.ravel()
@@ -113,7 +159,6 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             total[:, a] += coef * C.sum(0)
             per_group[:, :, a] += coef * C[..., :keep + 1]
         del seg, cache
-    acc_ids = [a for a in range(n_acc) if spec_terms[a]]
     if not acc_ids:
         return total, per_group, visits
     sl = sorted({fl for a in acc_ids for _, fl, _ in spec_terms[a]})
@@ -127,11 +172,15 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
         U = sfft.rfft(ones, axis=-1)
     # spectra are accumulated conjugated: L * conj(R) (conj(L) R is the correlation's), so that no left
     # transform needs a conjugated copy; undone before the inverse transform
-    spec = np.zeros((n_groups, n_acc, n_bins, nf), dtype=np.complex128)
+    spec = np.zeros((n_groups, len(acc_ids), n_bins, nf), dtype=np.complex128)  # accumulators with FFT terms
     phase_c = np.conj(phase)
     nfield = len(set(sl) | set(sr))
     per_grain = nblk * nf * 16 * (2 * nfield + 4) * 2 + nblk * nfft * 8 * 6
     chunk = int(max(4, mem_bytes // per_grain))
+    # (G, T) views: a group's grains are rows, gathered into one contiguous (g, T) copy (a blocked transposed
+    # copy of every field first measured no faster at 3,333 x 1,500 and costs a copy of each field)
+    bins_t = bins.T
+    fields_t = {f: fields[f].T for f in sorted(set(sl) | set(sr)) if not (unit[f] and f not in sr)}
     for g_ in range(n_groups):
         members = np.nonzero(grp == g_)[0]
         for c0 in range(0, members.size, chunk):
@@ -139,20 +188,24 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             g = gsel.size
             nr = g * nblk  # row = grain * nblk + block
 
-            def blocks(x, fill=0.0, dtype=np.float64, width=B, g=g, gsel=gsel, nr=nr):
-                xp = np.full((g, nblk, width), fill, dtype=dtype)
-                xt = np.full((g, nblk * B), fill, dtype=dtype) if nblk * B != T else None
-                src = x[:, gsel].T
-                if xt is not None:
+            def blocks(xt, fill=0.0, dtype=np.float64, width=B, g=g, gsel=gsel, nr=nr, pad=None):
+                src = xt[gsel]  # (g, T), one grain per row
+                if nblk * B != T:
+                    xt = np.full((g, nblk * B), fill, dtype=dtype)
                     xt[:, :T] = src
                     src = xt
-                xp[:, :, :B] = src.reshape(g, nblk, B)
-                return xp.reshape(nr, width)
+                rows = src.reshape(nr, B)
+                if width == B:
+                    return rows
+                pad[:, :B] = rows  # zero-padded to width (the tail of pad stays 0)
+                return pad
 
-            bb = blocks(bins, -1, np.int64)
+            bb = blocks(bins_t, -1, np.int64)
+            pad = np.zeros((nr, nfft))  # one zero-padded operand, reused by every field's transform
             cnt = np.bincount((np.arange(nr)[:, None] * (n_bins + 1) + (bb + 1)).ravel(),
                               minlength=nr * (n_bins + 1)).reshape(nr, n_bins + 1)[:, 1:]
             has = cnt > 0
+            visits += has.reshape(g, nblk, n_bins).any(1).sum(0)
             rowok = has.any(1)
             if not rowok.any():
                 continue
@@ -174,7 +227,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
                     if nm:
                         LM[f] = sfft.rfft(mmask, axis=-1, workers=W)
                     continue
-                tb = blocks(fields[f], width=nfft)
+                tb = blocks(fields_t[f], width=nfft, pad=pad)
                 A = sfft.rfft(tb, axis=-1, workers=W)  # (nr, nf)
                 if f in sl:
                     LD[f] = A
@@ -195,7 +248,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             buf_d = np.empty((nr, nf), dtype=np.complex128)
             acc_m = np.empty((nm, nf), dtype=np.complex128) if nm else None
             buf_m = np.empty((nm, nf), dtype=np.complex128) if nm else None
-            for a in acc_ids:
+            for ai, a in enumerate(acc_ids):
                 for is_dom, LL, RR, S, acc, buf in ((True, LD, RT, SD, acc_d, buf_d), (False, LM, RM, SM if nm else None, acc_m, buf_m)):
                     if acc is None:
                         continue
@@ -215,9 +268,10 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
                         else:
                             buf *= coef
                             acc += buf
-                    spec[g_, a] += S @ acc
+                    spec[g_, ai] += S @ acc
             del LD, LM, RT, RM, acc_d, buf_d, acc_m, buf_m
+    del bins_t, fields_t
     np.conjugate(spec, out=spec)
-    per_group += sfft.irfft(spec, n=nfft, axis=-1, workers=W)[..., :keep + 1].transpose(0, 2, 1, 3)
-    total += sfft.irfft(spec.sum(0), n=nfft, axis=-1, workers=W)[..., :L + 1].transpose(1, 0, 2)
+    per_group[:, :, acc_ids] += sfft.irfft(spec, n=nfft, axis=-1, workers=W)[..., :keep + 1].transpose(0, 2, 1, 3)
+    total[:, acc_ids] += sfft.irfft(spec.sum(0), n=nfft, axis=-1, workers=W)[..., :L + 1].transpose(1, 0, 2)
     return total, per_group, visits
