@@ -155,7 +155,8 @@ def tangential_displacement(tracks: Tracks) -> np.ndarray:
     Parameters
     ----------
     tracks : Tracks
-        Grain trajectories (r in d, theta in rad).
+        Grain trajectories (r in d, theta in rad), the mean flow still in them;
+        a step with an end missing adds nothing.
 
     Returns
     -------

@@ -123,11 +123,9 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
     Parameters
     ----------
     tracks : Tracks
-        Polar tracks (r in d, theta in rad, frame_dt in s).
-    bin_width : float
-        Width of the r bins, d (used when edges is None).
-    edges : numpy.ndarray or None
-        Explicit bin edges, d.
+        Polar tracks whose step velocities are correlated (r in d, theta in rad, frame_dt in s).
+    bin_width, edges : float, numpy.ndarray or None
+        Width of the initial-r bins (d), or the explicit bin edges (d) that override it.
     profile : pandas.DataFrame or None
         velocity_profile table (computed on the same edges if None and the flow is removed).
     flow_removal : str

@@ -124,10 +124,8 @@ def dcd_positions(trajectory: str, topology: str, *, types=None, atom_style="id 
 
     Parameters
     ----------
-    trajectory : str
-        The DCD file.
-    topology : str
-        The LAMMPS data file.
+    trajectory, topology : str
+        The DCD file, and the LAMMPS data file that gives its atoms' ids, types and diameters.
     types : list or None
         Atom types kept (default all).
     atom_style : str
@@ -187,18 +185,9 @@ def read_csv_tracks(path: str, *, center, wheel_radius, frame_dt, diameter=1.0, 
     ----------
     path : str
         The CSV file.
-    center : (float, float)
-        Wheel centre (x, y), trajectory length units.
-    wheel_radius : float
-        R_i, the wheel surface, trajectory length units.
-    frame_dt : float
-        Time between frames, s of the paper's clock.
-    diameter : float
-        Mean grain diameter d, trajectory length units (lengths are divided by it).
-    sense : int
-        +1 if the wheel turns counter-clockwise, -1 if clockwise.
-    types : list or None
-        Atom types of the flowing grains (default all).
+    center, wheel_radius, frame_dt, diameter, sense, types : as in read_dcd
+        The cell: wheel centre (x, y) and R_i in the CSV's length units, frame_dt (s), the mean diameter d that
+        divides the lengths, sense (+1 counter-clockwise, -1 clockwise); the grain types kept (default all).
 
     Returns
     -------
@@ -258,12 +247,13 @@ def trajectory_format(path: str) -> str:
     Parameters
     ----------
     path : str
-        Trajectory file name.
+        Trajectory file name. Only its extension is read, in upper or lower case;
+        the file itself is not opened.
 
     Returns
     -------
     str
-        The format.
+        The format, a value of FORMATS.
     """
     ext = os.path.splitext(path)[1].lower()
     if ext not in FORMATS:
@@ -282,18 +272,8 @@ def read_tracks(trajectory: str, topology: str | None = None, *, center, wheel_r
         The trajectory (.dcd, .dump / .lammpstrj, .csv).
     topology : str or None
         LAMMPS data file (needed for .dcd).
-    center : (float, float)
-        Wheel centre (x, y), trajectory length units.
-    wheel_radius : float
-        R_i, the wheel surface, trajectory length units.
-    frame_dt : float
-        Time between frames, s of the paper's clock.
-    diameter : float
-        Mean grain diameter d, trajectory length units (lengths are divided by it).
-    sense : int
-        +1 if the wheel turns counter-clockwise, -1 if clockwise.
-    types : list or None
-        Atom types of the flowing grains (default all).
+    center, wheel_radius, frame_dt, diameter, sense, types : as in read_dcd
+        Geometry handed to the format's reader unchanged (lengths in the trajectory's units, frame_dt in s).
     engine : str
         Dump text parser: "fast" or "mdanalysis".
 

@@ -99,12 +99,12 @@ class TracksSource(_Source):
         Parameters
         ----------
         sl : slice
-            Grain slice, one of slices().
+            Which grains (one of slices()); all of them returns the Tracks unchanged.
 
         Returns
         -------
         Tracks
-            The chunk's tracks (r in d, theta in rad, frame_dt in s).
+            Column views of the grains in `sl` (r in d, theta in rad, frame_dt in s).
         """
         t = self.tracks
         if sl == slice(0, self.n_grains):
@@ -126,18 +126,9 @@ class DCDSource(_Source):
         The DCD file.
     topology : str
         The LAMMPS data file (ids, types, diameters).
-    center : (float, float)
-        Wheel centre (x, y), trajectory length units.
-    wheel_radius : float
-        R_i, the wheel surface, trajectory length units.
-    frame_dt : float
-        Time between frames, s of the paper's clock.
-    diameter : float
-        Mean grain diameter d, trajectory length units (lengths are divided by it).
-    sense : int
-        +1 if the wheel turns counter-clockwise, -1 if clockwise.
-    types : list or None
-        Atom types of the flowing grains (default all).
+    center, wheel_radius, frame_dt, diameter, sense, types : as in io.read_dcd
+        The cell's geometry (lengths in the trajectory's units, frame_dt in s) and the flowing grains' types,
+        checked here and applied to every chunk.
     chunk_bytes : float
         Working memory per chunk, bytes (see chunk_grains).
     cache_bytes : float
