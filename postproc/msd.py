@@ -237,6 +237,41 @@ class MSDResult:
         return df
 
 
+def _msd_bins(tracks: Tracks, pc: dict, edges: np.ndarray, bin_by: str) -> np.ndarray:
+    """(T, G) bin of each (origin, grain): r at the origin, or at the grain's first valid frame ("first")."""
+    bins = origin_bins(tracks, pc, edges)
+    if bin_by == "first":
+        first = np.argmax(pc["valid"], axis=0)
+        b0 = bins[first, np.arange(tracks.n_grains)]
+        bins = np.where(pc["valid"], b0[None, :], -1)
+    return bins
+
+
+def _msd_fields(pc: dict, profile, edges: np.ndarray, flow_removal: str, means: bool):
+    """The correlation kernel's left and right fields, accumulators and omega_bin for compute_msd."""
+    m = pc["valid"].astype(np.float64)
+    # centre coordinates per grain (MSD is translation invariant) to keep round-off small
+    every = bool(pc["valid"].all())  # then m == 1: x * m == x, the same numbers without the temporaries
+    with np.errstate(invalid="ignore"):
+        cnt = np.maximum(m.sum(0), 1)
+        r = pc["r"] - (pc["r"] if every else pc["r"] * m).sum(0) / cnt
+        s = pc["s"] - (pc["s"] if every else pc["s"] * m).sum(0) / cnt
+    if not every:
+        r *= m
+        s *= m
+    right = [m, r, s, r * r, s * s, r * s]
+    left = right[:6]
+    accs = list(_MSD_ACC) if means else [a if k not in (_SR, _SS) else [] for k, a in enumerate(_MSD_ACC)]
+    omega_bin = np.zeros(len(edges) - 1)
+    if flow_removal == "initial":
+        R = pc["R"] * m
+        left = left + [R, R * R, R * s, R * r]
+        accs = accs + _MSD_ACC_INITIAL
+        node = np.where(np.isfinite(profile["r_mean"]), profile["r_mean"], 0.5 * (edges[1:] + edges[:-1]))
+        omega_bin = omega_interpolator(profile)(node.to_numpy() if hasattr(node, "to_numpy") else node)
+    return left, right, accs, omega_bin
+
+
 def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
                 flow_removal: str = "current", profile: pd.DataFrame | None = None,
                 max_lag: int | None = None, keep_lag: int | None = None, bin_by: str = "origin",
@@ -247,29 +282,20 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     Parameters
     ----------
     tracks : Tracks
-        Polar tracks (r in d, theta in rad, frame_dt in s).
-    bin_width : float
-        Width of the r bins, d (used when edges is None).
-    edges : numpy.ndarray or None
-        Explicit bin edges, d.
-    flow_removal : str
-        One of FLOW_REMOVAL.
+        Polar tracks whose displacements are summed (r in d, theta in rad, frame_dt in s).
+    bin_width, edges : float, numpy.ndarray or None
+        Width of the initial-r bins, d, used when no explicit bin edges (d) are given.
+    flow_removal, bin_by : str
+        One of FLOW_REMOVAL; "origin" (bin by r at each time origin) or "first" (at the first valid frame).
     profile : pandas.DataFrame or None
         velocity_profile table (computed on the same edges if None).
-    max_lag : int or None
-        Longest lag, frames (default all: n_frames - 1).
-    keep_lag : int or None
-        Lags kept per grain group for the bootstrap, frames (default: lags up to 30 s).
-    bin_by : str
-        "origin" (r at each time origin) or "first" (r at the grain's first valid frame).
-    n_groups : int
-        Random grain groups that carry the bootstrap.
-    seed : int
-        Seed of the grain groups.
-    mem_bytes : float
-        Working memory of the correlation kernel, bytes.
-    block : int or None
-        FFT origin-block length, frames (default max(max_lag, 64)).
+    max_lag, keep_lag : int or None
+        Longest lag (default n_frames - 1) and lags kept per grain group for the bootstrap (default 30 s), frames.
+    n_groups, seed : int
+        Number of random grain groups that carry the bootstrap, and the seed that draws them.
+    mem_bytes, block : float, int or None
+        Working memory of the correlation kernel (bytes) and its FFT origin-block length (frames, default
+        max(max_lag, 64)).
     means : bool
         Also sum the mean displacements <dr>, <R dtheta> (columns mean_dr, mean_dt; ~25% more work).
     pc : dict or None
@@ -292,7 +318,6 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     if edges is None:
         edges = bin_edges(tracks.r, bin_width)
     edges = np.asarray(edges, dtype=np.float64)
-    nb = len(edges) - 1
     max_lag = T - 1 if max_lag is None else int(min(max(max_lag, 1), T - 1))
     if keep_lag is None:
         keep_lag = int(np.ceil(30.0 / tracks.frame_dt)) + 1
@@ -301,37 +326,14 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
         profile = velocity_profile(tracks, edges=edges)
     if pc is None:
         pc = polar_coordinates(tracks, profile, flow_removal)
-    m = pc["valid"].astype(np.float64)
-    bins = origin_bins(tracks, pc, edges)
-    if bin_by == "first":
-        first = np.argmax(pc["valid"], axis=0)
-        b0 = bins[first, np.arange(tracks.n_grains)]
-        bins = np.where(pc["valid"], b0[None, :], -1)
-    # centre coordinates per grain (MSD is translation invariant) to keep round-off small
-    every = bool(pc["valid"].all())  # then m == 1: x * m == x, the same numbers without the temporaries
-    with np.errstate(invalid="ignore"):
-        cnt = np.maximum(m.sum(0), 1)
-        r = pc["r"] - (pc["r"] if every else pc["r"] * m).sum(0) / cnt
-        s = pc["s"] - (pc["s"] if every else pc["s"] * m).sum(0) / cnt
-    if not every:
-        r *= m
-        s *= m
-    right = [m, r, s, r * r, s * s, r * s]
-    left = right[:6]
-    accs = list(_MSD_ACC) if means else [a if k not in (_SR, _SS) else [] for k, a in enumerate(_MSD_ACC)]
-    omega_bin = np.zeros(nb)
-    if flow_removal == "initial":
-        R = pc["R"] * m
-        left = left + [R, R * R, R * s, R * r]
-        accs = accs + _MSD_ACC_INITIAL
-        node = np.where(np.isfinite(profile["r_mean"]), profile["r_mean"], 0.5 * (edges[1:] + edges[:-1]))
-        omega_bin = omega_interpolator(profile)(node.to_numpy() if hasattr(node, "to_numpy") else node)
+    bins = _msd_bins(tracks, pc, edges, bin_by)
+    left, right, accs, omega_bin = _msd_fields(pc, profile, edges, flow_removal, means)
     if groups is None:
         groups = grain_groups(tracks.n_grains, n_groups, seed)
         ng = int(groups.max()) + 1 if groups.size else 1
     else:
         ng = int(n_groups)
-    total, per_group, visits = binned_correlations(bins, left, right, accs, nb, max_lag, keep_lag,
+    total, per_group, visits = binned_correlations(bins, left, right, accs, len(edges) - 1, max_lag, keep_lag,
                                                    groups, ng, mem_bytes, block)
     return MSDResult(edges=edges, lags=np.arange(max_lag + 1), frame_dt=tracks.frame_dt, sums=total,
                      group_sums=per_group, n=visits, flow_removal=flow_removal, omega_bin=omega_bin,
@@ -343,14 +345,8 @@ def msd(tracks: Tracks, bin_width: float = 1.0, flow_removal: str = "current", *
 
     Parameters
     ----------
-    tracks : Tracks
-        Polar tracks (r in d, theta in rad, frame_dt in s).
-    bin_width : float
-        Width of the r bins, d.
-    flow_removal : str
-        One of FLOW_REMOVAL.
-    **kw : dict
-        Further arguments of compute_msd.
+    tracks, bin_width, flow_removal, **kw : as in compute_msd
+        Polar tracks, the r-bin width (d), one of FLOW_REMOVAL, and any further argument of compute_msd.
 
     Returns
     -------
@@ -363,9 +359,8 @@ def msd(tracks: Tracks, bin_width: float = 1.0, flow_removal: str = "current", *
 def msd_cartesian(tracks: Tracks, max_lag: int | None = None, mem_bytes: float = 4e8) -> pd.DataFrame:
     """Plain Einstein MSD <|r(t + tau) - r(t)|^2> (d^2) in the x-y plane over all grains and origins.
 
-    No bins, no flow removal: the quantity MDAnalysis's EinsteinMSD(msd_type="xy") computes, from the same
-    FFT engine (float64). Cartesian axes are the wheel's frame (x along theta = 0), so msd_xy is frame
-    independent.
+    No bins, no flow removal: what MDAnalysis's EinsteinMSD(msd_type="xy") computes, by the same FFT engine
+    (float64). The axes are the wheel's frame (x along theta = 0); msd_xy does not depend on the frame.
 
     Parameters
     ----------
