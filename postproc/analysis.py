@@ -272,13 +272,11 @@ class PolarMSD(_Correlations):
 
     Parameters
     ----------
-    tracks : Tracks or MDAnalysis Universe / AtomGroup or streaming source
-        The trajectory (a DCDSource streams a DCD over grain chunks).
-    params : AnalysisParameters or None
-        Bin width (d), windows (s), ... (default AnalysisParameters()).
+    tracks, params : as for VelocityProfile
+        The trajectory (Tracks, a Universe / AtomGroup, or a streaming source such as a DCDSource) and its
+        AnalysisParameters or None (default AnalysisParameters()): bin width (d), MSD fit_window (s), max_lag, ...
     **kw : dict
-        chunk_bytes (bytes) and, for a Universe: center, wheel_radius, diameter (its length units), frame_dt
-        (s), sense (see as_tracks).
+        chunk_bytes (bytes) and, for a Universe, its geometry (see as_tracks).
     profile : VelocityProfile or None
         A VelocityProfile already run on the same source (made here when None).
 
@@ -318,15 +316,9 @@ class GreenKubo(_Correlations):
 
     Parameters
     ----------
-    tracks : Tracks or MDAnalysis Universe / AtomGroup or streaming source
-        The trajectory (a DCDSource streams a DCD over grain chunks).
-    params : AnalysisParameters or None
-        Bin width (d), windows (s), ... (default AnalysisParameters()).
-    **kw : dict
-        chunk_bytes (bytes) and, for a Universe: center, wheel_radius, diameter (its length units), frame_dt
-        (s), sense (see as_tracks).
-    profile : VelocityProfile or None
-        A VelocityProfile already run on the same source (made here when None).
+    tracks, params, **kw, profile : as for PolarMSD
+        The trajectory or streaming source; AnalysisParameters (gk_window in s, n_boot, seed, ...); chunk_bytes
+        and a Universe's geometry (see as_tracks); a VelocityProfile already run on it (made here when None).
 
     results.vacf : vacf.csv (t in s, c_rr, c_tt, c_rt in d^2/s^2, running integrals D_*_run in d^2/s)
     results.diffusivity : diffusivity_gk.csv (D_rr, D_tt, D_rt in d^2/s with 95% CIs, gk_t0, gk_t1 in s)
