@@ -75,3 +75,13 @@ def test_checker_flags_a_long_function():
 def test_checker_flags_a_long_module():
     assert check_source("x = 1\n" * 401, "m.py") == ["m.py: 401 lines (module; at most 400)"]
     assert check_source("x = 1\n" * 400, "m.py") == []
+
+
+def test_readme_layout_names_every_module():
+    """The README's layout section has a line for every module of inputs/ and postproc/ (packages' __init__ aside)."""
+    text = (REPO / "README.md").read_text()
+    layout = text.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    named = {line.split()[0] for line in layout.splitlines() if line.strip()}
+    missing = sorted(str(p.relative_to(REPO)) for pkg in ("inputs", "postproc") for p in (REPO / pkg).rglob("*.py")
+                     if p.name != "__init__.py" and p.name not in named)
+    assert not missing, f"README.md's layout section lacks {missing}"
