@@ -22,11 +22,11 @@ import time
 from importlib import metadata
 from pathlib import Path
 
+from ..rundir import ENGINES
 from .errors import CheckFailed, LammpsError
 from .logs import error_hint, error_line, mpi_startup_failed, parse_log, startup_line
 
 LAUNCHERS = ("mpirun", "srun")
-ENGINES = ("lammps", "liggghts")
 
 
 def mpi_library_dir() -> Path:
