@@ -10,6 +10,8 @@ Runs live in --runs (default benchmarks/out/fidelity/<setting>-s<seed>/, never c
 state diagnostics), fidelity.csv (per setting: mean over seeds, error of the mean, verdict against the paper),
 fidelity_convergence.csv (per leg: change from the base setting and whether it is within noise) and
 fidelity_<quantity>.png. Each CSV's first line is a comment with the commit and the command that made it.
+Runs of the committed fidelity_runs.csv that have no directory in --runs are carried over (--carry, column
+table_commit), so tabulating on a machine that lacks earlier run directories keeps their rows.
 """
 from __future__ import annotations
 
@@ -223,10 +225,50 @@ def collect(runs: Path, todo: list[tuple[str, int]]) -> tuple[pd.DataFrame, pd.D
             pd.DataFrame(diags))
 
 
+def _commit() -> str:
+    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                          text=True).stdout.strip()
+
+
 def _header(argv: list[str]) -> str:
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                            text=True).stdout.strip()
-    return f"# commit {commit}; python benchmarks/fidelity.py {shlex.join(argv)}\n"
+    return f"# commit {_commit()}; python benchmarks/fidelity.py {shlex.join(argv)}\n"
+
+
+HEAD_COLUMNS = ("setting", "seed", "quantity", "value", "se")
+
+
+def carry_over(heads: pd.DataFrame, diags: pd.DataFrame, table: Path | None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Add to the runs collected on this machine (heads, diags as collect returns them) every run of an earlier
+    per-run table (fidelity_runs.csv) that is not among them, so that tabulating on a machine that lacks some run
+    directories keeps their measured rows instead of dropping them. A run found on disk replaces its rows in the
+    table. Carried runs keep the commit of the table they came from (column table_commit; the table's header
+    commit when it has no such column)."""
+    if table is None or not Path(table).is_file():
+        return heads, diags
+    old = pd.read_csv(table, comment="#")
+    if old.empty:
+        return heads, diags
+    if "table_commit" not in old.columns:
+        first = Path(table).read_text().split("\n", 1)[0]
+        old["table_commit"] = first.split(";")[0].removeprefix("# commit").strip() if first.startswith("#") else ""
+    here = set(zip(heads.get("setting", []), heads.get("seed", [])))
+    old = old[[(s, int(n)) not in here for s, n in zip(old["setting"], old["seed"])]]
+    if old.empty:
+        return heads, diags
+    old_heads = old[list(HEAD_COLUMNS)]
+    old_diags = old.drop(columns=["quantity", "value", "se"]).drop_duplicates(["setting", "seed"])
+    print(f"fidelity: {len(old_diags)} runs carried over from {table} (no run directory here)")
+    return _in_order(pd.concat([heads, old_heads], ignore_index=True)), _in_order(pd.concat([diags, old_diags],
+                                                                                           ignore_index=True))
+
+
+def _in_order(df: pd.DataFrame) -> pd.DataFrame:
+    """Rows in SETTINGS order, then seed order as SEEDS lists them (the order collect gives)."""
+    rank = {s: k for k, s in enumerate(SETTINGS)}
+    seed_rank = [SEEDS.get(s, SEEDS["default"]).index(n) if n in SEEDS.get(s, SEEDS["default"]) else 99
+                 for s, n in zip(df["setting"], df["seed"])]
+    key = pd.DataFrame({"s": df["setting"].map(rank).fillna(len(rank)), "n": seed_rank}, index=df.index)
+    return df.loc[key.sort_values(["s", "n"], kind="stable").index].reset_index(drop=True)
 
 
 def write_csv(df: pd.DataFrame, path: Path, header: str) -> None:
@@ -287,6 +329,11 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=None, help="at most this many seeds per setting")
     p.add_argument("--runs", type=Path, default=ROOT / "benchmarks" / "out" / "fidelity")
     p.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results")
+    p.add_argument("--carry", type=Path, default=ROOT / "benchmarks" / "results" / "fidelity_runs.csv",
+                   help="an earlier per-run table whose runs without a directory in --runs are kept "
+                        "(default: the committed one)")
+    p.add_argument("--no-carry", dest="carry", action="store_const", const=None,
+                   help="tabulate the run directories only")
     args = p.parse_args(argv)
     settings = args.only or list(SETTINGS)
     todo = [(s, seed) for s in settings for seed in SEEDS.get(s, SEEDS["default"])[: args.seeds]]
@@ -304,6 +351,10 @@ def main(argv=None) -> int:
     # partial --make never replaces the committed tables with a subset
     every = [(s, seed) for s in SETTINGS for seed in SEEDS.get(s, SEEDS["default"])]
     heads, diags = collect(args.runs, every)
+    commit = _commit()
+    if not heads.empty:
+        diags["table_commit"] = commit
+    heads, diags = carry_over(heads, diags, args.carry)
     if heads.empty:
         print("fidelity: no finished run yet")
         return 1

@@ -193,3 +193,29 @@ def test_every_leg_compares_two_known_settings():
     F = _fidelity_script()
     assert F.LEGS and all(len(pair) == 2 and set(pair) <= set(F.SETTINGS) for pair in F.LEGS.values()), F.LEGS
     assert len({F.run_dir(F.ROOT, s, 1) for s in F.SETTINGS}) == len(F.SETTINGS)  # one run dir per setting
+
+
+def test_runs_without_a_directory_are_carried_over_from_the_earlier_table(tmp_path):
+    F = _fidelity_script()
+    heads = pd.DataFrame(dict(setting="band", seed=777, quantity=["vtheta_decay", "D_ratio"], value=[0.6, 3.0],
+                              se=0.01))
+    diags = pd.DataFrame([dict(setting="band", seed=777, I_wheel=0.02, pressure=60.0, table_commit="new")])
+    old = pd.DataFrame(dict(setting=["band"] * 4 + ["band wheel /2"] * 2, seed=[2004, 2004, 777, 777, 2004, 2004],
+                            quantity=["vtheta_decay", "D_ratio"] * 3, value=[0.5, 4.0, 0.1, 0.1, 0.55, 3.5],
+                            se=0.02, I_wheel=[0.019] * 4 + [0.01] * 2, pressure=50.0))
+    table = tmp_path / "fidelity_runs.csv"
+    table.write_text("# commit abc1234; python benchmarks/fidelity.py\n" + old.to_csv(index=False))
+    h, g = F.carry_over(heads, diags, table)
+    # band seed 777 is on disk: its rows replace the table's (0.1); seed 2004 and the wheel /2 run are carried
+    assert sorted(zip(h["setting"], h["seed"], h["value"])) == sorted(
+        [("band", 777, 0.6), ("band", 777, 3.0), ("band", 2004, 0.5), ("band", 2004, 4.0),
+         ("band wheel /2", 2004, 0.55), ("band wheel /2", 2004, 3.5)])
+    assert list(zip(g["setting"], g["seed"], g["table_commit"])) == [
+        ("band", 2004, "abc1234"), ("band", 777, "new"), ("band wheel /2", 2004, "abc1234")]  # SETTINGS, SEEDS order
+    assert list(h["seed"][:4]) == [2004, 2004, 777, 777]
+    s = summarise(h, g).set_index(["setting", "quantity"])
+    assert s.loc[("band", "vtheta_decay"), "mean"] == pytest.approx(0.55) and s.loc[("band", "D_ratio"), "n_seeds"] == 2
+    h0, g0 = F.carry_over(heads, diags, None)  # --no-carry: the directories only
+    assert h0.equals(heads) and g0.equals(diags)
+    h1, _ = F.carry_over(pd.DataFrame(), pd.DataFrame(), table)  # nothing on disk: the table as it was
+    assert len(h1) == len(old)
