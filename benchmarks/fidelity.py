@@ -170,7 +170,7 @@ def _same_state_decks(scene: Scene, src: Path) -> bool:
                for st in ("prepare", "shear"))
 
 
-def plan(runs: Path, todo: list[tuple[str, int]]) -> pd.DataFrame:
+def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None) -> pd.DataFrame:
     """Each run's predicted cost from `couette plan`'s model (inputs.plan; shear at its maximum length),
     recalibrated on the timing files of every finished run in `runs` (not only those in todo, so that
     `--only X` with nothing of X finished still predicts from the band runs; runs whose prepare and shear were
@@ -178,7 +178,9 @@ def plan(runs: Path, todo: list[tuple[str, int]]) -> pd.DataFrame:
     other setting's run of the same seed has finished or comes before it in todo (make_run is then expected to
     copy its prepare and shear: the finished run's prepare and shear decks are the ones the setting renders), in
     full otherwise;
-    `state` says which, and for a finished run what happened (its STATE_MARK)."""
+    `state` says which, and for a finished run what happened (its STATE_MARK). With `table` (an earlier
+    fidelity_runs.csv), column measured_min is the mean LAMMPS wall minutes its runs of the setting took (NaN when
+    it has none), to check the model against when no run directory is here to recalibrate it."""
     from inputs.plan import make_plan
     from inputs.throughput import calibrate, default_throughput
 
@@ -206,6 +208,9 @@ def plan(runs: Path, todo: list[tuple[str, int]]) -> pd.DataFrame:
                          cpu_h=sum(p["cpu_s"][st] for st in stages) / 3600,
                          wall_min=sum(p["wall_s"][st] for st in stages) / 60))
     tab = pd.DataFrame(rows)
+    old = pd.read_csv(table, comment="#") if table is not None and Path(table).is_file() else pd.DataFrame()
+    walls = old.groupby("setting")["wall_min"].mean() if "wall_min" in old.columns else pd.Series(dtype=float)
+    tab["measured_min"] = tab["setting"].map(walls).astype(float)
     rest = tab[~tab["done"]]
     print(f"fidelity: {len(tab)} runs, {int(tab['done'].sum())} finished; the rest (couette plan's model, "
           f"{tp.source}): {rest['wall_min'].sum():.0f} wall minutes on 2 ranks, {rest['cpu_h'].sum():.1f} CPU hours")
@@ -337,7 +342,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     settings = args.only or list(SETTINGS)
     todo = [(s, seed) for s in settings for seed in SEEDS.get(s, SEEDS["default"])[: args.seeds]]
-    plan(args.runs, todo)
+    plan(args.runs, todo, table=args.carry)
     if args.plan:
         return 0
     if args.make:

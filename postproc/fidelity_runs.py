@@ -10,7 +10,9 @@ Diagnostics describe the state the numbers were measured in (sim units unless na
   time through the run's clock);
 - ``kappa``: stiffness number k_n / P;
 - ``overlap``: mean normal overlap of touching pairs in the last contact snapshot, |F_n| / k_n, in d;
-- ``pressure``, ``revolutions`` (sheared before production), ``steady`` and ``trend_flat``.
+- ``pressure``, ``revolutions`` (sheared before production), ``steady`` and ``trend_flat``;
+- ``wall_min``: the run's LAMMPS wall minutes (prepare + shear + production, from its timing files; NaN when one
+  is missing), so that a later plan can be checked against what a run cost.
 """
 from __future__ import annotations
 
@@ -92,7 +94,8 @@ def run_diagnostics(run_dir: str | Path) -> dict:
     -------
     dict
         pressure (sim units), I_wheel, I_band, kappa (dimensionless), revolutions, steady (bool), trend_flat (bool or
-        None), overlap (the dump's length unit, d for LAMMPS; NaN without contacts.dump).
+        None), overlap (the dump's length unit, d for LAMMPS; NaN without contacts.dump), wall_min (LAMMPS wall
+        minutes of the three stages).
     """
     run_dir = Path(run_dir)
     scene = json.loads((run_dir / "scene.json").read_text())
@@ -112,6 +115,9 @@ def run_diagnostics(run_dir: str | Path) -> dict:
             rate_paper = float(np.interp(2.0, prof.loc[ok, "r_mid"], prof.loc[ok, "shear_rate"]))
             rate_sim = rate_paper * derived["paper_seconds_per_sim_time"]
             out["I_band"] = abs(rate_sim) * math.sqrt(rho / P)
+    walls = [run_dir / f"timing.{st}.json" for st in ("prepare", "shear", "produce")]
+    out["wall_min"] = (sum(json.loads(w.read_text())["wall_s"] for w in walls) / 60
+                       if all(w.is_file() for w in walls) else np.nan)
     contacts = run_dir / "contacts.dump"
     out["overlap"] = _mean_overlap(contacts, cfg["contact"]["kn"]) if contacts.is_file() else np.nan
     return out

@@ -219,3 +219,31 @@ def test_runs_without_a_directory_are_carried_over_from_the_earlier_table(tmp_pa
     assert h0.equals(heads) and g0.equals(diags)
     h1, _ = F.carry_over(pd.DataFrame(), pd.DataFrame(), table)  # nothing on disk: the table as it was
     assert len(h1) == len(old)
+
+
+def test_run_diagnostics_reads_the_state_and_the_lammps_wall_time(tmp_path):
+    import json
+
+    from postproc.fidelity_runs import run_diagnostics
+
+    scene = dict(config=dict(contact=dict(kn=5000.0), grains=dict(density=1.0)),
+                 derived=dict(paper_seconds_per_sim_time=1.0))
+    (tmp_path / "scene.json").write_text(json.dumps(scene))
+    shear = dict(wall_s=600.0, pressure=50.0, inertial_number_wheel=0.02, revolutions=1.25,
+                 steady_state=dict(steady=True, trend=dict(flat=True)))
+    (tmp_path / "timing.shear.json").write_text(json.dumps(shear))
+    g = run_diagnostics(tmp_path)
+    assert g["kappa"] == pytest.approx(100.0) and g["revolutions"] == 1.25 and g["trend_flat"] is True
+    assert np.isnan(g["wall_min"])  # the prepare and production timings are missing
+    for st, wall in (("prepare", 60.0), ("produce", 540.0)):
+        (tmp_path / f"timing.{st}.json").write_text(json.dumps(dict(wall_s=wall)))
+    assert run_diagnostics(tmp_path)["wall_min"] == pytest.approx(20.0)
+
+
+def test_plan_shows_what_the_earlier_tables_runs_of_a_setting_took(tmp_path):
+    F = _fidelity_script()
+    table = tmp_path / "fidelity_runs.csv"
+    table.write_text("# commit abc\nsetting,seed,quantity,value,se,wall_min\nband,1,D_ratio,3,0.1,40\n"
+                     "band,2,D_ratio,3,0.1,50\n")
+    tab = F.plan(tmp_path, [("band", 3), ("band wheel /2", 3)], table=table).set_index("setting")
+    assert tab.loc["band", "measured_min"] == pytest.approx(45.0) and np.isnan(tab.loc["band wheel /2", "measured_min"])
