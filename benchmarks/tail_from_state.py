@@ -50,6 +50,8 @@ VARIANTS = {
     # D/rate at a lower inertial number is compared without the seed-to-seed scatter of whole runs
     "wheel /2": ["drive.wheel_speed=0.075"],
     "wheel /4": ["drive.wheel_speed=0.0375"],
+    # stiffer grains (kappa = kn / P x4; dt follows kn, so 2x the steps): whether the far field's creep is elastic
+    "stiffness x4": ["contact.kn=20000.0"],
 }
 
 
