@@ -15,7 +15,7 @@ import math
 from .render import layout
 from .runner.dcd import dcd_size
 from .scene import Scene
-from .throughput import Throughput, default_throughput
+from .throughput import Throughput, base_friction_factor, default_throughput
 
 # contact dumps: LAMMPS's `dump local` text, one line per touching pair (index, 2 ids, 5 floats at %.10g) and a
 # 9-line header per dump; 1.8 contacts per flowing grain, walls included, ~78 bytes a line: tiny preset, both styles.
@@ -91,6 +91,7 @@ def make_plan(scene: Scene, ranks: int | None = None, throughput: Throughput | N
         scene, engine, ranks, pair_style, atoms, grains; steps (stage_steps) and atom_steps per stage;
         cpu_s and wall_s per stage and total (seconds; shear at its maximum); disk_bytes (bytes);
         analysis_memory_bytes; throughput (atom-steps per CPU second per stage, where measured, ghost factor,
+        base_friction_factor,
         imbalance, layout); which entries are exact and which estimates; cpu_s_per_revolution (CPU seconds of
         production per wheel revolution).
     """
@@ -101,7 +102,8 @@ def make_plan(scene: Scene, ranks: int | None = None, throughput: Throughput | N
     n = scene.n_atoms
     per_stage = {"prepare": steps["prepare"], "shear": steps["shear_max"], "produce": steps["produce"]}
     atom_steps = {st: n * s for st, s in per_stage.items()}
-    cpu = {st: tp.cpu_seconds(style, st, a, n, ranks) for st, a in atom_steps.items()}
+    bf = base_friction_factor(scene.config)
+    cpu = {st: tp.cpu_seconds(style, st, a, n, ranks, bf) for st, a in atom_steps.items()}
     imbalance = tp.imbalance(scene, ranks)
     wall = {st: c / ranks * imbalance for st, c in cpu.items()}
     for d in (atom_steps, cpu, wall):
@@ -115,10 +117,12 @@ def make_plan(scene: Scene, ranks: int | None = None, throughput: Throughput | N
         "analysis_memory_bytes": int(ANALYSIS_BYTES_PER_GRAIN_FRAME * grain_frames),
         "throughput": {"atom_steps_per_cpu_s": tp.rates[style], "measured": tp.source,
                        "ghost_factor": round(tp.ghost_factor(n, ranks), 4), "imbalance": round(imbalance, 4),
+                       "base_friction_factor": round(bf, 4),
                        "layout": layout(scene.config, ranks)},
         "exact": ["atoms", "steps", "atom_steps", "disk_bytes.trajectory"],
         "estimates": ["cpu_s", "wall_s", "disk_bytes.contacts", "disk_bytes.restarts", "analysis_memory_bytes"],
-        "cpu_s_per_revolution": round(tp.cpu_seconds(style, "produce", n * scene.wheel_period / scene.dt, n, ranks), 3),
+        "cpu_s_per_revolution": round(tp.cpu_seconds(style, "produce", n * scene.wheel_period / scene.dt, n, ranks,
+                                                     bf), 3),
     }
 
 

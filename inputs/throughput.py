@@ -1,6 +1,6 @@
 """The DEM's throughput model: CPU seconds of a stage from its atom-steps, per pair style; wall seconds on N ranks.
 
-cpu_s = atom_steps x ghost_factor / (rate[pair_style][stage] x size_factor), rate in atom-steps per CPU second of
+cpu_s = atom_steps x ghost_factor x base_friction_factor / (rate[pair_style][stage] x size_factor), rate in atom-steps per CPU second of
 one rank with REF_ATOMS atoms (CPU seconds: LAMMPS's own 'Loop time' x procs x '% CPU use', so a loaded machine
 does not change them much). More atoms per rank run slower per atom (caches, neighbour lists): size_factor =
 (1 + REF_ATOMS/CACHE_ATOMS) / (1 + atoms per rank/CACHE_ATOMS), CACHE_ATOMS from two measured runs (small and the
@@ -40,6 +40,31 @@ MEASURED = {"granular": {"prepare": 9.8e6, "shear": 7.4e6, "produce": 6.8e6},
             "classic": {"prepare": 18.5e6, "shear": 13.8e6, "produce": 14.9e6}}
 MEASURED_WHERE = ("measured 2026-12-15 on the project's 2-core machine: tiny preset, 1 rank, CPU seconds from the "
                   "LAMMPS logs (inputs/throughput.py MEASURED)")
+
+
+# base friction (two atom-style variables in fix addforce, evaluated for every grain when applied): loop time 4.48 s
+# against 1.90 s without it in band on 2 ranks, 3.20 s when applied every 2 steps, 2.88 s every 3
+# (benchmarks/results/base_friction_cost.md), i.e. CPU x (1 + BASE_FRICTION_COST / base_every)
+BASE_FRICTION_COST = 1.36
+
+
+def base_friction_factor(config: dict) -> float:
+    """CPU per atom-step with the config's base friction relative to none (1 without base friction).
+
+    Parameters
+    ----------
+    config : dict
+        A scene config (its contact.base_friction and contact.base_every; base_every 1 when absent).
+
+    Returns
+    -------
+    float
+        1 + BASE_FRICTION_COST / base_every when contact.base_friction > 0, else 1 (dimensionless).
+    """
+    c = config.get("contact", {})
+    if not c.get("base_friction", 0.0) > 0:
+        return 1.0
+    return 1.0 + BASE_FRICTION_COST / int(c.get("base_every", 1))
 
 
 def ghost_factor(atoms: int, ranks: int) -> float:
@@ -146,7 +171,8 @@ class Throughput:
     rates: dict = field(default_factory=lambda: {s: dict(r) for s, r in MEASURED.items()})
     source: str = MEASURED_WHERE
 
-    def cpu_seconds(self, style: str, stage: str, atom_steps: float, atoms: int, ranks: int) -> float:
+    def cpu_seconds(self, style: str, stage: str, atom_steps: float, atoms: int, ranks: int,
+                    base_friction: float = 1.0) -> float:
         """CPU seconds (summed over ranks) for `atom_steps` of `stage` with `atoms` atoms on `ranks`.
 
         Parameters
@@ -159,13 +185,16 @@ class Throughput:
             Atoms x steps of the stage.
         atoms, ranks : int
             Atoms of the run and the MPI ranks it runs on (for ghost_factor and size_factor).
+        base_friction : float
+            The run's base_friction_factor (1: none; the rates are without base friction).
 
         Returns
         -------
         float
             CPU seconds.
         """
-        return atom_steps * ghost_factor(atoms, ranks) / (self.rates[style][stage] * size_factor(atoms, ranks))
+        return (atom_steps * ghost_factor(atoms, ranks) * base_friction
+                / (self.rates[style][stage] * size_factor(atoms, ranks)))
 
     def ghost_factor(self, atoms: int, ranks: int) -> float:
         """The module's ghost_factor: CPU per atom-step on `ranks` relative to one rank.
@@ -231,12 +260,14 @@ def measured_rates(run_dirs) -> list[dict]:
     -------
     list of dict
         run, pair_style, stage, ranks, atoms, atom_steps, cpu_s (CPU seconds), wall_s (wall seconds) and rate
-        (atom-steps per CPU second of one rank with REF_ATOMS atoms: ghosts and size taken out).
+        (atom-steps per CPU second of one rank with REF_ATOMS atoms and no base friction: ghosts, size and
+        base_friction_factor taken out).
     """
     rows = []
     for path in run_dirs:
         rd = RunDir(path)
         style = rd.config()["contact"]["pair_style"]
+        bf = base_friction_factor(rd.config())
         for stage, record in rd.timings().items():
             if stage not in STAGE_NAMES:
                 continue
@@ -251,7 +282,7 @@ def measured_rates(run_dirs) -> list[dict]:
             rows.append({"run": str(Path(path)), "pair_style": style, "stage": stage, "ranks": ranks,
                          "atoms": tot["n_atoms"], "atom_steps": tot["atom_steps"], "cpu_s": tot["cpu_s"],
                          "wall_s": record["wall_s"],
-                         "rate": tot["atom_steps"] * ghost_factor(tot["n_atoms"], ranks)
+                         "rate": tot["atom_steps"] * ghost_factor(tot["n_atoms"], ranks) * bf
                          / (tot["cpu_s"] * size_factor(tot["n_atoms"], ranks))})
     return rows
 

@@ -52,6 +52,39 @@ def test_calibration_from_timing_records_alone_uses_wall_seconds(tiny_run, tmp_p
     assert rate == pytest.approx(record["atoms"] * record["steps"] / record["wall_s"], rel=1e-9)
 
 
+def test_base_friction_costs_what_base_friction_cost_md_measured():
+    from inputs.scene import parse_set
+
+    def plan(*sets):
+        return make_plan(Scene(load_config("band", overrides=parse_set(list(sets)))))
+
+    off, on = plan("contact.base_friction=0.0"), plan()
+    every2 = plan("contact.base_every=2")
+    for st in ("prepare", "shear", "produce"):  # loop time 4.48 s with, 1.90 s without, 3.20 s every 2 steps
+        assert on["cpu_s"][st] / off["cpu_s"][st] == pytest.approx(4.48 / 1.90, rel=0.01)
+        assert every2["cpu_s"][st] / off["cpu_s"][st] == pytest.approx(3.20 / 1.90, rel=0.01)
+    assert on["throughput"]["base_friction_factor"] == pytest.approx(2.36)
+    assert on["cpu_s_per_revolution"] / off["cpu_s_per_revolution"] == pytest.approx(2.36, rel=1e-3)
+
+
+def test_calibration_from_a_base_friction_run_predicts_it_and_takes_the_factor_out(tiny_run, tmp_path):
+    import shutil
+
+    from inputs.scene import parse_set
+
+    run = tmp_path / "bf"
+    shutil.copytree(tiny_run, run)
+    scene = json.loads((run / "scene.json").read_text())
+    scene["config"]["contact"]["base_friction"] = 0.3  # the same timings, as if base friction had cost them
+    (run / "scene.json").write_text(json.dumps(scene))
+    tp_bf, tp = calibrate([run]), calibrate([tiny_run])
+    assert tp_bf.rates["granular"]["produce"] == pytest.approx(2.36 * tp.rates["granular"]["produce"], rel=1e-3)
+    with_bf = make_plan(Scene(load_config("tiny", overrides=parse_set(["contact.base_friction=0.3"]))),
+                        throughput=tp_bf)
+    measured = loop_totals(RunDir(run).log("produce").read_text())["cpu_s"]
+    assert with_bf["cpu_s"]["produce"] == pytest.approx(measured, rel=1e-3, abs=2e-3)
+
+
 def test_calibration_refuses_a_directory_without_timing(tmp_path):
     (tmp_path / "scene.json").write_text(json.dumps({"config": load_config("tiny")}))
     with pytest.raises(ValueError, match="no timing"):
