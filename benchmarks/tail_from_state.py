@@ -57,7 +57,8 @@ VARIANTS = {
 
 def protocol(revolutions: float, production_s: float) -> list[str]:
     """The re-shear and production lengths as overrides: the shear runs `revolutions` in whole chunks, then one or
-    two more chunks (it ends at the first whose chunk test passes, at the second at most), steady or not."""
+    two more chunks (it ends at the first whose chunk test passes and whose trend is flat, at the second at most),
+    steady or not."""
     return [f"protocol.shear_revolutions={revolutions}", f"protocol.max_shear_revolutions={revolutions}",
             f"protocol.production_s={production_s}", "protocol.require_steady=false"]
 

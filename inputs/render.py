@@ -132,6 +132,29 @@ def render_resume_deck(scene: Scene, restart: str) -> str:
     return _env().get_template("produce.in").render(**values)
 
 
+def render_shear_more_deck(scene: Scene, torque_previous: float, pressure_previous: float) -> str:
+    """The deck that shears one chunk more from steady.restart and repeats the chunk test against the last chunk.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene of the shear stage, validated.
+    torque_previous, pressure_previous : float
+        The last chunk's mean wheel torque (force d) and 2D pressure (force per d), sim units, from
+        torque_shear.dat.
+
+    Returns
+    -------
+    str
+        The deck text (written as in.shear_more.lmp; it writes torque_shear.more.dat, shear_trace.more.dat and
+        steady.more.restart).
+    """
+    values = checked({**deck_values(scene), "torque_previous": float(torque_previous),
+                      "pressure_previous": float(pressure_previous)})
+    values["name"] = scene.config["name"]
+    return _env().get_template("shear_more.in").render(**values)
+
+
 def render_decks(scene: Scene) -> dict[str, str]:
     """LAMMPS deck text per stage.
 

@@ -132,7 +132,7 @@ _NOT_STEADY = re.compile(r"^COUETTE NOT STEADY after (\d+) steps", re.M)
 
 
 def steady_state(log_text: str) -> dict:
-    """The shear stage's verdict, from the deck's COUETTE STEADY / NOT STEADY line.
+    """The shear stage's verdict, from the deck's last COUETTE STEADY / NOT STEADY line.
 
     Parameters
     ----------
@@ -151,14 +151,14 @@ def steady_state(log_text: str) -> dict:
     LammpsError
         The log holds no verdict.
     """
-    m = _STEADY.search(log_text)
-    if m:
+    found = [(m.start(), m) for pattern in (_STEADY, _NOT_STEADY) for m in pattern.finditer(log_text)]
+    if not found:
+        raise LammpsError("the shear log holds no steady-state verdict (COUETTE STEADY / NOT STEADY line)")
+    m = max(found, key=lambda f: f[0])[1]  # the last: a shear sheared on (runner.extend) appends its chunks' logs
+    if m.re is _STEADY:
         return {"steady": True, "step": int(m.group(1)), "torque": float(m.group(2)),
                 "torque_previous_chunk": float(m.group(3)), "pressure": float(m.group(4))}
-    m = _NOT_STEADY.search(log_text)
-    if m:
-        return {"steady": False, "step": int(m.group(1))}
-    raise LammpsError("the shear log holds no steady-state verdict (COUETTE STEADY / NOT STEADY line)")
+    return {"steady": False, "step": int(m.group(1))}
 
 
 # MPI start-up failures seen with the mpich wheel (UCX/OFI under srun, ~3 in 8 job starts on one

@@ -1,7 +1,8 @@
 """One stage with the scene's physics checks.
 
 `run_checked_stage` runs a stage (launch.run_stage) and applies the checks that belong to the scene: the
-prepared packing (packing.check_packing), the shear stage's steady-state verdict, contact pressure and the
+prepared packing (packing.check_packing), the shear stage's steady-state verdict (sheared on, a chunk at a time,
+while the trend test finds a drift: extend.extend_while_drifting), contact pressure and the
 inertial number at the wheel, I = V_w sqrt(rho / P) (V_w in d per sim time, P the 2D contact pressure);
 production's trajectory gets its final name only when complete. It returns a plain JSON-serialisable stage
 record (sequence.run_stages writes it as timing.<stage>.json).
@@ -16,6 +17,7 @@ from ..rundir import PARTIAL_TRAJECTORY, TRAJECTORY, RunDir
 from ..scene import Scene
 from ..steadiness import shear_trend, trend_words
 from .errors import CheckFailed, LammpsError
+from .extend import extend_while_drifting
 from .launch import run_stage
 from .logs import parse_log, steady_state
 
@@ -44,7 +46,8 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
         The JSON-serialisable stage record: stage, ranks, wall_s (wall seconds), steps, atoms, atom_steps_per_s;
         for prepare also packing (packing.packing_report: area fraction, overlaps in d on LAMMPS, contacts per
         grain); for shear steady_state, pressure (2D contact pressure, force per d, sim units),
-        inertial_number_wheel (dimensionless), revolutions (of the wheel).
+        inertial_number_wheel (dimensionless), revolutions (of the wheel), extra_chunks (chunks sheared after
+        the deck stopped, extend.extend_while_drifting; wall_s and steps include them).
 
     Raises
     ------
@@ -71,6 +74,8 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
         os.replace(rd.path / PARTIAL_TRAJECTORY[engine], rd.path / TRAJECTORY[engine])
     if stage == "shear":
         try:
+            result = extend_while_drifting(scene, rd.path, result, ranks=ranks, launcher=launcher, echo=echo)
+            record.update({k: result[k] for k in ("wall_s", "steps", "atom_steps_per_s", "extra_chunks")})
             record.update(_check_shear(scene, rd))
         except LammpsError:
             _reject_state(rd.path)

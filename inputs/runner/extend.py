@@ -1,0 +1,114 @@
+"""The shear goes on, one chunk at a time, while the trend test finds torque or pressure drifting.
+
+The shear deck (shear.in) stops at the first chunk whose mean torque and pressure agree with the previous chunk's.
+Those two means lie a quarter revolution apart, so the test passes during a slow transient. In band, at 1.25
+revolutions, it passed while the pressure still fell by 6% per half revolution. The trend test
+(inputs.steadiness) fits a line to the last half revolution instead. While it finds a drift, or the chunk test
+fails, and one more chunk fits under protocol.max_shear_revolutions, `extend_while_drifting` shears one chunk
+more.
+
+Each extra chunk runs in.shear_more.lmp (render.render_shear_more_deck) from steady.restart, on the shear's own
+clock, and repeats the chunk test against the last chunk. Its records are then appended to the shear's:
+log.shear.lammps, torque_shear.dat and shear_trace.dat. Its restart replaces steady.restart. The stage's outputs
+then read as if the deck had run those chunks itself. LAMMPS only: a LIGGGHTS shear is judged as it ended.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..render import render_shear_more_deck
+from ..scene import Scene
+from ..steadiness import shear_trend, trend_words
+from .launch import run_stage
+from .logs import steady_state
+
+MORE = "shear_more"  # the stage name: in.shear_more.lmp, log.shear_more.lammps
+APPENDED = {"torque_shear.more.dat": "torque_shear.dat", "shear_trace.more.dat": "shear_trace.dat",
+            f"log.{MORE}.lammps": "log.shear.lammps"}
+MORE_RESTART = "steady.more.restart"
+
+
+def extend_while_drifting(scene: Scene, run_dir, result: dict, ranks: int = 1, launcher: str = "mpirun",
+                          echo: bool = True) -> dict:
+    """Shear one chunk more as often as the chunk test fails or the trend test finds a drift, up to the maximum.
+
+    The maximum is scene.shear_max_steps: a chunk runs only if it ends there or before.
+
+    Parameters
+    ----------
+    scene : Scene
+        The run's validated scene (chunk length, maximum, tolerance, engine).
+    run_dir : str or Path
+        The run directory after its shear deck ran (log.shear.lammps, torque_shear.dat, shear_trace.dat,
+        steady.restart).
+    result : dict
+        launch.run_stage's record of the shear deck (wall_s, steps, atoms, atom_steps_per_s).
+    ranks, launcher, echo : int, str, bool
+        As for launch.run_stage.
+
+    Returns
+    -------
+    dict
+        `result` with the extra chunks' wall seconds and steps added, atom_steps_per_s over all of them, and
+        extra_chunks (how many ran; 0 when none was needed).
+
+    Raises
+    ------
+    LammpsError
+        An extra chunk failed (its own error line), or its log shows another final step.
+    """
+    path = Path(run_dir)
+    tol = scene.config["protocol"]["steady_tolerance"]
+    chunk = scene.steady_chunk_steps
+    result = {**result, "extra_chunks": 0}
+    while True:
+        verdict = steady_state((path / "log.shear.lammps").read_text(errors="replace"))
+        trend = shear_trend(path, scene.wheel_period / scene.dt, tol)
+        if verdict["steady"] and trend["flat"] is not False:
+            return result
+        step = verdict["step"]
+        if step + chunk > scene.shear_max_steps:
+            return result
+        why = (f"torque or pressure still drifts ({trend_words(trend)})" if verdict["steady"]
+               else "chunk means still differ")
+        if scene.config["run"]["engine"] != "lammps":
+            print(f"couette run: {why}; a LIGGGHTS shear is not extended")
+            return result
+        print(f"couette run: {why}; shearing one chunk more, to "
+              f"{(step + chunk) * scene.dt / scene.wheel_period:.2f} revolutions", flush=True)
+        _, torque, pressure = _last_row(path / "torque_shear.dat")
+        (path / f"in.{MORE}.lmp").write_text(render_shear_more_deck(scene, torque, pressure))
+        more = run_stage(path, MORE, ranks=ranks, launcher=launcher, expect_steps=step + chunk,
+                         expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"])
+        _append_records(path)
+        result = _combined(result, more)
+
+
+def _last_row(path: Path) -> tuple[float, ...]:
+    """The last data row of a fix ave/time file (step, torque, pressure)."""
+    rows = [line.split() for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    return tuple(float(v) for v in rows[-1])
+
+
+def _append_records(path: Path) -> None:
+    """The extra chunk's records behind the shear's own, its restart in place of steady.restart."""
+    for src, dst in APPENDED.items():
+        text = (path / src).read_text(errors="replace")
+        if src.endswith(".dat"):  # the data rows only: the shear's file has the header already
+            text = "".join(line for line in text.splitlines(keepends=True) if not line.startswith("#"))
+        with (path / dst).open("a") as fh:
+            fh.write(text)
+        (path / src).unlink()
+    os.replace(path / MORE_RESTART, path / "steady.restart")
+
+
+def _combined(result: dict, more: dict) -> dict:
+    """The shear's record with one extra chunk's wall seconds and steps; atom_steps_per_s over both loops."""
+    steps = result["steps"] + more["steps"]
+    rates = (result.get("atom_steps_per_s"), more.get("atom_steps_per_s"))
+    loop_s = (sum(s * result["atoms"] / r for s, r in zip((result["steps"], more["steps"]), rates))
+              if all(rates) else None)
+    return {**result, "wall_s": result["wall_s"] + more["wall_s"], "steps": steps,
+            "atom_steps_per_s": steps * result["atoms"] / loop_s if loop_s else None,
+            "extra_chunks": result["extra_chunks"] + 1}
