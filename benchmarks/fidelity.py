@@ -11,7 +11,8 @@ state diagnostics), fidelity.csv (per setting: mean over seeds, error of the mea
 fidelity_convergence.csv (per leg: change from the base setting and whether it is within noise) and
 fidelity_<quantity>.png. Each CSV's first line is a comment with the commit and the command that made it.
 Runs of the committed fidelity_runs.csv that have no directory in --runs are carried over (--carry, column
-table_commit), so tabulating on a machine that lacks earlier run directories keeps their rows.
+table_commit), so tabulating on a machine that lacks earlier run directories keeps their rows, and --make does not
+make them again (--remake does).
 """
 from __future__ import annotations
 
@@ -204,6 +205,7 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None) -> 
             copied = (src, seed) in todo[:k]
         stages = ("produce",) if copied else ("total",)
         rows.append(dict(setting=setting, seed=seed, atoms=sc.n_atoms, done=finished(d),
+                         tabled=(setting, seed) in tabled(table),
                          state=f"copied from {src}" if copied else "own",
                          cpu_h=sum(p["cpu_s"][st] for st in stages) / 3600,
                          wall_min=sum(p["wall_s"][st] for st in stages) / 60))
@@ -211,11 +213,20 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None) -> 
     old = pd.read_csv(table, comment="#") if table is not None and Path(table).is_file() else pd.DataFrame()
     walls = old.groupby("setting")["wall_min"].mean() if "wall_min" in old.columns else pd.Series(dtype=float)
     tab["measured_min"] = tab["setting"].map(walls).astype(float)
-    rest = tab[~tab["done"]]
-    print(f"fidelity: {len(tab)} runs, {int(tab['done'].sum())} finished; the rest (couette plan's model, "
+    rest = tab[~tab["done"] & ~tab["tabled"]]
+    print(f"fidelity: {len(tab)} runs, {int(tab['done'].sum())} finished here, {int((tab['tabled'] & ~tab['done']).sum())} "
+          f"more in the earlier table; the rest (couette plan's model, "
           f"{tp.source}): {rest['wall_min'].sum():.0f} wall minutes on 2 ranks, {rest['cpu_h'].sum():.1f} CPU hours")
     print(tab.to_string(index=False, float_format=lambda v: f"{v:.1f}"))
     return tab
+
+
+def tabled(table: Path | None) -> set[tuple[str, int]]:
+    """The (setting, seed) runs an earlier per-run table (fidelity_runs.csv) holds; empty without one."""
+    if table is None or not Path(table).is_file():
+        return set()
+    old = pd.read_csv(table, comment="#")
+    return set(zip(old["setting"], old["seed"].astype(int))) if len(old) else set()
 
 
 def collect(runs: Path, todo: list[tuple[str, int]]) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -337,6 +348,8 @@ def main(argv=None) -> int:
     p.add_argument("--carry", type=Path, default=ROOT / "benchmarks" / "results" / "fidelity_runs.csv",
                    help="an earlier per-run table whose runs without a directory in --runs are kept "
                         "(default: the committed one)")
+    p.add_argument("--remake", action="store_true",
+                   help="with --make, also make the runs the earlier table holds (their rows are then replaced)")
     p.add_argument("--no-carry", dest="carry", action="store_const", const=None,
                    help="tabulate the run directories only")
     args = p.parse_args(argv)
@@ -348,6 +361,8 @@ def main(argv=None) -> int:
     if args.make:
         for setting, seed in todo:
             d = run_dir(args.runs, setting, seed)
+            if (setting, seed) in tabled(args.carry) and not args.remake:
+                continue  # measured already: its rows are carried over (--remake makes it again)
             if not finished(d):
                 print(f"fidelity: making {d.name}", flush=True)
                 d.parent.mkdir(parents=True, exist_ok=True)

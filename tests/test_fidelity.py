@@ -247,3 +247,20 @@ def test_plan_shows_what_the_earlier_tables_runs_of_a_setting_took(tmp_path):
                      "band,2,D_ratio,3,0.1,50\n")
     tab = F.plan(tmp_path, [("band", 3), ("band wheel /2", 3)], table=table).set_index("setting")
     assert tab.loc["band", "measured_min"] == pytest.approx(45.0) and np.isnan(tab.loc["band wheel /2", "measured_min"])
+
+
+def test_make_skips_the_runs_the_earlier_table_holds(tmp_path, monkeypatch):
+    F = _fidelity_script()
+    table = tmp_path / "fidelity_runs.csv"
+    table.write_text("# commit abc\nsetting,seed,quantity,value,se,I_wheel\nband,2004,vtheta_decay,0.52,0.01,0.02\n")
+    made = []
+    monkeypatch.setattr(F, "make_run", lambda d, setting, seed, runs=None: made.append((setting, seed)))
+    args = ["--only", "band", "--runs", str(tmp_path / "runs"), "--results", str(tmp_path / "res"), "--carry", str(table)]
+    assert F.main(["--make", *args]) == 0  # nothing finished here: the tables are the carried run's
+    assert made == [("band", 777), ("band", 31), ("band", 4242)]
+    assert (tmp_path / "res" / "fidelity.csv").is_file()
+    made.clear()
+    F.main(["--make", "--remake", *args])
+    assert made == [("band", 2004), ("band", 777), ("band", 31), ("band", 4242)]
+    tab = F.plan(tmp_path / "runs", [("band", 2004), ("band", 777)], table=table).set_index("seed")
+    assert tab.loc[2004, "tabled"] and not tab.loc[777, "tabled"]
