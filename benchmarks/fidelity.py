@@ -171,7 +171,7 @@ def _same_state_decks(scene: Scene, src: Path) -> bool:
                for st in ("prepare", "shear"))
 
 
-def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None) -> pd.DataFrame:
+def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None, remake: bool = False) -> pd.DataFrame:
     """Each run's predicted cost from `couette plan`'s model (inputs.plan; shear at its maximum length),
     recalibrated on the timing files of every finished run in `runs` (not only those in todo, so that
     `--only X` with nothing of X finished still predicts from the band runs; runs whose prepare and shear were
@@ -181,7 +181,8 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None) -> 
     full otherwise;
     `state` says which, and for a finished run what happened (its STATE_MARK). With `table` (an earlier
     fidelity_runs.csv), column measured_min is the mean LAMMPS wall minutes its runs of the setting took (NaN when
-    it has none), to check the model against when no run directory is here to recalibrate it."""
+    it has none), to check the model against when no run directory is here to recalibrate it, and `tabled` marks
+    the runs it holds (main skips them unless `remake`)."""
     from inputs.plan import make_plan
     from inputs.throughput import calibrate, default_throughput
 
@@ -201,11 +202,11 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None) -> 
             copied = False
         elif finished(run_dir(runs, src, seed)):
             copied = _same_state_decks(sc, run_dir(runs, src, seed))
-        else:
-            copied = (src, seed) in todo[:k]
+        else:  # made before it in this --make (a run the table holds is skipped unless --remake)
+            copied = (src, seed) in todo[:k] and (remake or (src, seed) not in tabled(table))
         stages = ("produce",) if copied else ("total",)
         rows.append(dict(setting=setting, seed=seed, atoms=sc.n_atoms, done=finished(d),
-                         tabled=(setting, seed) in tabled(table),
+                         tabled=(setting, seed) in tabled(table) and not remake,
                          state=f"copied from {src}" if copied else "own",
                          cpu_h=sum(p["cpu_s"][st] for st in stages) / 3600,
                          wall_min=sum(p["wall_s"][st] for st in stages) / 60))
@@ -355,7 +356,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     settings = args.only or list(SETTINGS)
     todo = [(s, seed) for s in settings for seed in SEEDS.get(s, SEEDS["default"])[: args.seeds]]
-    plan(args.runs, todo, table=args.carry)
+    plan(args.runs, todo, table=args.carry, remake=args.remake)
     if args.plan:
         return 0
     if args.make:

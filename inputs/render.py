@@ -133,7 +133,7 @@ def render_resume_deck(scene: Scene, restart: str) -> str:
 
 
 def render_shear_more_deck(scene: Scene, torque_previous: float, pressure_previous: float) -> str:
-    """The deck that shears one chunk more from steady.restart and repeats the chunk test against the last chunk.
+    """The deck that shears one chunk more from steady.shear.restart and repeats the chunk test against the last one.
 
     Parameters
     ----------

@@ -44,7 +44,9 @@ MEASURED_WHERE = ("measured 2026-12-15 on the project's 2-core machine: tiny pre
 
 # base friction (two atom-style variables in fix addforce, evaluated for every grain when applied): loop time 4.48 s
 # against 1.90 s without it in band on 2 ranks, 3.20 s when applied every 2 steps, 2.88 s every 3
-# (benchmarks/results/base_friction_cost.md), i.e. CPU x (1 + BASE_FRICTION_COST / base_every)
+# (benchmarks/results/base_friction_cost.md), i.e. CPU x (1 + BASE_FRICTION_COST / base_every). Measured with the
+# classic pair style (band's); base friction's cost per atom-step is the same with pair granular, whose contacts
+# cost ~2x, so there the factor overstates it (untested: no preset combines them)
 BASE_FRICTION_COST = 1.36
 
 

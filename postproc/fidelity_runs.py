@@ -11,8 +11,9 @@ Diagnostics describe the state the numbers were measured in (sim units unless na
 - ``kappa``: stiffness number k_n / P;
 - ``overlap``: mean normal overlap of touching pairs in the last contact snapshot, |F_n| / k_n, in d;
 - ``pressure``, ``revolutions`` (sheared before production), ``steady`` and ``trend_flat``;
-- ``wall_min``: the run's LAMMPS wall minutes (prepare + shear + production, from its timing files; NaN when one
-  is missing), so that a later plan can be checked against what a run cost.
+- ``wall_min``: the LAMMPS wall minutes the run spent (prepare + shear + production with its resumed part, from
+  its timing files; the production only when its state was copied from another run; NaN when one is missing), so
+  that a later plan can be checked against what a run cost.
 """
 from __future__ import annotations
 
@@ -115,12 +116,24 @@ def run_diagnostics(run_dir: str | Path) -> dict:
             rate_paper = float(np.interp(2.0, prof.loc[ok, "r_mid"], prof.loc[ok, "shear_rate"]))
             rate_sim = rate_paper * derived["paper_seconds_per_sim_time"]
             out["I_band"] = abs(rate_sim) * math.sqrt(rho / P)
-    walls = [run_dir / f"timing.{st}.json" for st in ("prepare", "shear", "produce")]
-    out["wall_min"] = (sum(json.loads(w.read_text())["wall_s"] for w in walls) / 60
-                       if all(w.is_file() for w in walls) else np.nan)
+    out["wall_min"] = _wall_minutes(run_dir)
     contacts = run_dir / "contacts.dump"
     out["overlap"] = _mean_overlap(contacts, cfg["contact"]["kn"]) if contacts.is_file() else np.nan
     return out
+
+
+def _wall_minutes(run_dir: Path) -> float:
+    """LAMMPS wall minutes the run itself spent: prepare and shear unless they were copied from another run
+    (state_from.txt), and the production with its resumed part; NaN when a stage's record is missing."""
+    own = ("produce",) if (run_dir / "state_from.txt").exists() else ("prepare", "shear", "produce")
+    total = 0.0
+    for st in own:
+        walls = [run_dir / f"timing.{name}.json" for name in ((st, "resume") if st == "produce" else (st,))]
+        found = [json.loads(w.read_text())["wall_s"] for w in walls if w.is_file()]
+        if not found:
+            return np.nan
+        total += sum(found)
+    return total / 60
 
 
 def run_rows(run_dir: str | Path, setting: str, seed: int) -> tuple[pd.DataFrame, dict]:

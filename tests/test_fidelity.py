@@ -238,6 +238,10 @@ def test_run_diagnostics_reads_the_state_and_the_lammps_wall_time(tmp_path):
     for st, wall in (("prepare", 60.0), ("produce", 540.0)):
         (tmp_path / f"timing.{st}.json").write_text(json.dumps(dict(wall_s=wall)))
     assert run_diagnostics(tmp_path)["wall_min"] == pytest.approx(20.0)
+    (tmp_path / "timing.resume.json").write_text(json.dumps(dict(wall_s=120.0)))  # a resumed production's rest
+    assert run_diagnostics(tmp_path)["wall_min"] == pytest.approx(22.0)
+    (tmp_path / "state_from.txt").write_text("band-s1\n")  # prepare and shear copied: its own production only
+    assert run_diagnostics(tmp_path)["wall_min"] == pytest.approx(11.0)
 
 
 def test_plan_shows_what_the_earlier_tables_runs_of_a_setting_took(tmp_path):
@@ -264,3 +268,8 @@ def test_make_skips_the_runs_the_earlier_table_holds(tmp_path, monkeypatch):
     assert made == [("band", 2004), ("band", 777), ("band", 31), ("band", 4242)]
     tab = F.plan(tmp_path / "runs", [("band", 2004), ("band", 777)], table=table).set_index("seed")
     assert tab.loc[2004, "tabled"] and not tab.loc[777, "tabled"]
+    # band seed 2004 is skipped, so production x2 seed 2004 has no state to copy: priced in full
+    x2 = F.plan(tmp_path / "runs", [("band", 2004), ("band production x2", 2004)], table=table).set_index("setting")
+    assert x2.loc["band production x2", "state"] == "own"
+    again = F.plan(tmp_path / "runs", [("band", 2004), ("band production x2", 2004)], table=table, remake=True)
+    assert list(again["state"]) == ["own", "copied from band"] and not again["tabled"].any()

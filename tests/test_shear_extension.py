@@ -85,3 +85,71 @@ def test_the_last_verdict_in_a_log_counts():
     assert steady_state(text) == {"steady": True, "step": 300, "torque": -4.0, "torque_previous_chunk": -4.1,
                                   "pressure": 2.5}
     assert steady_state(text.rsplit("COUETTE STEADY", 1)[0]) == {"steady": False, "step": 200}
+
+
+def _sheared_dir(tmp_path, scene):
+    """A fake shear directory: its deck's verdict, chunk means, a trace and a state."""
+    step = scene.shear_min_steps
+    (tmp_path / "log.shear.lammps").write_text(
+        f"COUETTE STEADY at step {step}: chunk-mean torque -5 vs -5.1, pressure 3 vs 3.05\nTotal wall time: 0:00:01\n")
+    (tmp_path / "torque_shear.dat").write_text(f"# header\n# TimeStep c_torque v_press\n{step} -5 3\n")
+    (tmp_path / "shear_trace.dat").write_text(f"# header\n# TimeStep c_torque v_press\n{step} -5 3\n")
+    (tmp_path / "steady.restart").write_text("the deck's state\n")
+    return {"wall_s": 10.0, "steps": step, "atoms": 5, "atom_steps_per_s": 1.0e6}
+
+
+def test_a_failed_extra_chunk_leaves_the_last_good_state_and_a_stopped_one_none(tmp_path, monkeypatch):
+    from inputs.runner.errors import CheckFailed, LammpsError
+
+    scene = Scene(load_config("tiny", overrides=parse_set(["protocol.max_shear_revolutions=5.0"])))
+    monkeypatch.setattr(extend, "shear_trend", lambda *a: {"flat": False, "reason": "drift"})
+    for exc, raised in ((LammpsError("rank 1 crashed"), None), (CheckFailed("grains lost"), CheckFailed),
+                        (KeyboardInterrupt(), KeyboardInterrupt)):
+        d = tmp_path / type(exc).__name__
+        d.mkdir()
+        result = _sheared_dir(d, scene)
+
+        def fail(path, stage, exc=exc, **kw):
+            assert (path / extend.HELD_RESTART).exists() and not (path / "steady.restart").exists()
+            (path / extend.MORE_RESTART).write_text("half a chunk\n")
+            raise exc
+
+        monkeypatch.setattr(extend, "run_stage", fail)
+        if raised is None:  # LAMMPS failed: the shear ends where it was, judged as it is
+            assert extend.extend_while_drifting(scene, d, result)["extra_chunks"] == 0
+        else:
+            with pytest.raises(raised):
+                extend.extend_while_drifting(scene, d, result)
+        assert not (d / extend.MORE_RESTART).exists() or raised is KeyboardInterrupt
+        if raised is KeyboardInterrupt:  # stopped: no stage output, so --resume-if-stopped shears again
+            assert not (d / "steady.restart").exists() and (d / extend.HELD_RESTART).exists()
+        else:  # the deck's state is back (a CheckFailed's is then rejected by the stage)
+            assert (d / "steady.restart").read_text() == "the deck's state\n"
+            assert not (d / extend.HELD_RESTART).exists()
+        assert _rows(d / "torque_shear.dat") == [[str(scene.shear_min_steps), "-5", "3"]]  # nothing appended
+
+
+def test_extra_chunks_add_their_wall_time_and_steps_to_the_shears_record():
+    a = {"wall_s": 10.0, "steps": 300, "atoms": 5, "atom_steps_per_s": 100.0, "extra_chunks": 0}
+    b = {"wall_s": 4.0, "steps": 100, "atoms": 5, "atom_steps_per_s": 50.0}
+    c = extend._combined(a, b)
+    assert c["wall_s"] == 14.0 and c["steps"] == 400 and c["extra_chunks"] == 1
+    assert c["atom_steps_per_s"] == pytest.approx(400 * 5 / (300 * 5 / 100.0 + 100 * 5 / 50.0))  # 80, not 75
+    assert extend._combined(a, {**b, "atom_steps_per_s": None})["atom_steps_per_s"] is None
+
+
+def test_the_extra_chunk_deck_reads_the_held_state_and_tests_against_the_last_chunk():
+    from inputs.render import render_decks, render_shear_more_deck
+
+    scene = Scene(load_config("band"))
+    deck = render_shear_more_deck(scene, -285368.5, 78.9)
+    assert "read_restart    steady.shear.restart" in deck and "reset_timestep" not in deck
+    assert f"run             {scene.steady_chunk_steps}\n" in deck and "write_restart   steady.more.restart" in deck
+    assert "abs(v_tnow-(-285368.5))" in deck and "abs(v_pnow-(78.9))" in deck
+    assert "file torque_shear.more.dat" in deck and "file shear_trace.more.dat" in deck
+    shear = render_decks(scene)["shear"]  # the same drive and records as the shear deck's
+    drive = shear[shear.index("# ---- shear: the wheel"):shear.index("run             ")]
+    assert drive.replace("torque_shear.dat", "torque_shear.more.dat").replace(
+        "shear_trace.dat", "shear_trace.more.dat") in deck
+    with pytest.raises(ValueError):
+        render_shear_more_deck(scene, float("nan"), 78.9)

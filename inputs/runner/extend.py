@@ -7,10 +7,16 @@ revolutions, it passed while the pressure still fell by 6% per half revolution. 
 fails, and one more chunk fits under protocol.max_shear_revolutions, `extend_while_drifting` shears one chunk
 more.
 
-Each extra chunk runs in.shear_more.lmp (render.render_shear_more_deck) from steady.restart, on the shear's own
-clock, and repeats the chunk test against the last chunk. Its records are then appended to the shear's:
-log.shear.lammps, torque_shear.dat and shear_trace.dat. Its restart replaces steady.restart. The stage's outputs
-then read as if the deck had run those chunks itself. LAMMPS only: a LIGGGHTS shear is judged as it ended.
+Each extra chunk runs in.shear_more.lmp (render.render_shear_more_deck) on the shear's own clock, and repeats the
+chunk test against the last chunk. Its records are then appended to the shear's: log.shear.lammps,
+torque_shear.dat and shear_trace.dat. The stage's outputs then read as if the deck had run those chunks itself.
+LAMMPS only: a LIGGGHTS shear is judged as it ended.
+
+While chunks run, the last good state is held as steady.shear.restart, which is not a stage output. A run stopped
+then (killed, Ctrl-C) has no steady.restart, so `couette run --resume-if-stopped` shears again from the prepared
+packing instead of refusing. An extra chunk that LAMMPS fails (its error line is printed) ends the extension: the
+last good state becomes steady.restart again and is judged as it is. A failed physics check (CheckFailed: a
+blow-up, lost grains) is raised, with steady.restart back in place for the stage to reject.
 """
 from __future__ import annotations
 
@@ -20,13 +26,15 @@ from pathlib import Path
 from ..render import render_shear_more_deck
 from ..scene import Scene
 from ..steadiness import shear_trend, trend_words
+from .errors import CheckFailed, LammpsError
 from .launch import run_stage
 from .logs import steady_state
 
 MORE = "shear_more"  # the stage name: in.shear_more.lmp, log.shear_more.lammps
 APPENDED = {"torque_shear.more.dat": "torque_shear.dat", "shear_trace.more.dat": "shear_trace.dat",
             f"log.{MORE}.lammps": "log.shear.lammps"}
-MORE_RESTART = "steady.more.restart"
+MORE_RESTART = "steady.more.restart"  # an extra chunk's state, written by in.shear_more.lmp
+HELD_RESTART = "steady.shear.restart"  # the last good state while chunks run; the deck reads it
 
 
 def extend_while_drifting(scene: Scene, run_dir, result: dict, ranks: int = 1, launcher: str = "mpirun",
@@ -55,10 +63,29 @@ def extend_while_drifting(scene: Scene, run_dir, result: dict, ranks: int = 1, l
 
     Raises
     ------
-    LammpsError
-        An extra chunk failed (its own error line), or its log shows another final step.
+    CheckFailed
+        An extra chunk failed a physics check (blow-up, lost grains); steady.restart is then the last good state.
     """
     path = Path(run_dir)
+    try:
+        result = _extend(scene, path, result, ranks, launcher, echo)
+    except CheckFailed:
+        _release(path)
+        raise
+    _release(path)  # not on KeyboardInterrupt or SystemExit: a stopped run must not look sheared
+    return result
+
+
+def _release(path: Path) -> None:
+    """The held state back as steady.restart (when chunks ran), leftovers of a failed chunk removed."""
+    if (path / HELD_RESTART).exists():
+        os.replace(path / HELD_RESTART, path / "steady.restart")
+    for f in (*APPENDED, MORE_RESTART):
+        (path / f).unlink(missing_ok=True)
+
+
+def _extend(scene: Scene, path: Path, result: dict, ranks: int, launcher: str, echo: bool) -> dict:
+    """extend_while_drifting's loop; an extra chunk that LAMMPS fails ends it (the last good state stands)."""
     tol = scene.config["protocol"]["steady_tolerance"]
     chunk = scene.steady_chunk_steps
     result = {**result, "extra_chunks": 0}
@@ -79,8 +106,17 @@ def extend_while_drifting(scene: Scene, run_dir, result: dict, ranks: int = 1, l
               f"{(step + chunk) * scene.dt / scene.wheel_period:.2f} revolutions", flush=True)
         _, torque, pressure = _last_row(path / "torque_shear.dat")
         (path / f"in.{MORE}.lmp").write_text(render_shear_more_deck(scene, torque, pressure))
-        more = run_stage(path, MORE, ranks=ranks, launcher=launcher, expect_steps=step + chunk,
-                         expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"])
+        if not (path / HELD_RESTART).exists():
+            os.replace(path / "steady.restart", path / HELD_RESTART)
+        try:
+            more = run_stage(path, MORE, ranks=ranks, launcher=launcher, expect_steps=step + chunk,
+                             expect_atoms=scene.n_atoms, echo=echo, engine=scene.config["run"]["engine"])
+        except CheckFailed:
+            raise
+        except LammpsError as exc:
+            print(f"couette run: warning: the extra shear chunk failed ({exc}); the shear ends at step {step} "
+                  f"and is judged as it is (log.{MORE}.lammps)")
+            return result
         _append_records(path)
         result = _combined(result, more)
 
@@ -92,7 +128,7 @@ def _last_row(path: Path) -> tuple[float, ...]:
 
 
 def _append_records(path: Path) -> None:
-    """The extra chunk's records behind the shear's own, its restart in place of steady.restart."""
+    """The extra chunk's records behind the shear's own, its restart as the held state."""
     for src, dst in APPENDED.items():
         text = (path / src).read_text(errors="replace")
         if src.endswith(".dat"):  # the data rows only: the shear's file has the header already
@@ -100,7 +136,7 @@ def _append_records(path: Path) -> None:
         with (path / dst).open("a") as fh:
             fh.write(text)
         (path / src).unlink()
-    os.replace(path / MORE_RESTART, path / "steady.restart")
+    os.replace(path / MORE_RESTART, path / HELD_RESTART)
 
 
 def _combined(result: dict, more: dict) -> dict:
