@@ -147,6 +147,21 @@ def _stage_done(rd: RunDir, stage: str) -> bool:
     return rd.timing(stage) is not None and all((rd.path / f).exists() for f in rd.stage_outputs()[stage])
 
 
+SHEAR_DRIVE = "fix             drive_shear wheel move rotate"
+
+
+def reshear_drive(deck: Path) -> None:
+    """Give a re-shear deck's wheel drive its own fix ID (drive_reshear). The state's restart holds the shear's
+    drive_shear, and LAMMPS restores a fix move of the same ID with its original positions and time origin, so
+    after `reset_timestep 0` the wheel would jump back to where the state's shear started: the teeth nearly
+    line up again, the backing row does not. A new ID starts the rotation from the state's wheel, as
+    production's drive_produce does."""
+    text = deck.read_text()
+    if text.count(SHEAR_DRIVE) != 1:
+        raise ValueError(f"{deck}: expected one '{SHEAR_DRIVE}' line")
+    deck.write_text(text.replace(SHEAR_DRIVE, SHEAR_DRIVE.replace("drive_shear", "drive_reshear")))
+
+
 def run_variant(scene: Scene, run: Path, stages=STAGES, state: Path | None = None, analysis: bool = True,
                 n_boot: int | None = None, reuse: bool = True, **info) -> dict:
     """Render `scene` into `run`, run `stages` (each checked, its record written as timing.<stage>.json), analyse;
@@ -172,6 +187,8 @@ def run_variant(scene: Scene, run: Path, stages=STAGES, state: Path | None = Non
         if state is not None:
             shutil.copy2(Path(state) / "system.data", rd.data_file)
             shutil.copy2(Path(state) / "steady.restart", run / ("prepared.restart" if "shear" in stages else "steady.restart"))
+            if "shear" in stages:
+                reshear_drive(run / "in.shear.lmp")
     try:
         for stage in stages:
             if not fresh and _stage_done(rd, stage):

@@ -1,0 +1,66 @@
+"""A re-shear from a sheared state (benchmarks/_harness.py) drives the wheel from where the state left it: LAMMPS
+restores a `fix move` of the shear's own ID with its original positions, so reusing the ID would snap the wheel
+back to where the state's shear began."""
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from inputs.build import write_run_dir
+from inputs.runner.launch import lammps_library
+from inputs.scene import Scene, load_config
+
+
+def _harness():
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "_harness.py"
+    spec = importlib.util.spec_from_file_location("harness_for_test", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _largest_step(run: Path, fix_id: str, period: float) -> float:
+    """Largest displacement (d) of any atom over the first step after reset_timestep 0, wheel driven by fix_id."""
+    here = os.getcwd()
+    lmp = lammps_library("-log", "none", "-screen", "none")
+    try:
+        os.chdir(run)
+        lmp.command("read_restart steady.restart")
+        lmp.command("reset_timestep 0")
+        before = dict(zip(lmp.numpy.extract_atom("id"), np.array(lmp.numpy.extract_atom("x")[:, :2])))
+        lmp.command(f"fix {fix_id} wheel move rotate 0 0 0 0 0 1 {period} units box")
+        lmp.command("run 1 post no")
+        after = dict(zip(lmp.numpy.extract_atom("id"), np.array(lmp.numpy.extract_atom("x")[:, :2])))
+        return max(float(np.hypot(*(after[i] - before[i]))) for i in before)
+    finally:
+        os.chdir(here)
+        lmp.close()
+
+
+@pytest.mark.lammps
+def test_a_reshear_drive_starts_from_the_states_wheel(tiny_run, tmp_path):
+    scene = Scene(load_config("tiny"))
+    run = tmp_path / "state"
+    run.mkdir()
+    shutil.copy2(tiny_run / "steady.restart", run / "steady.restart")
+    one_step = scene.config["drive"]["wheel_speed"] * scene.dt  # the wheel surface's travel per step (d)
+    assert _largest_step(run, "drive_shear", scene.wheel_period) > 100 * one_step  # the snap back
+    assert _largest_step(run, "drive_reshear", scene.wheel_period) < 1.5 * one_step
+
+
+def test_reshear_drive_renames_the_one_drive_line(tmp_path):
+    H = _harness()
+    write_run_dir(Scene(load_config("tiny")), tmp_path / "r")
+    deck = tmp_path / "r" / "in.shear.lmp"
+    text = deck.read_text()
+    H.reshear_drive(deck)
+    new = deck.read_text()
+    assert "fix             drive_reshear wheel move rotate" in new and "drive_shear" not in new
+    assert new.replace("drive_reshear", "drive_shear") == text
+    with pytest.raises(ValueError, match="expected one"):
+        H.reshear_drive(deck)  # already renamed: refused, not silently left
