@@ -106,12 +106,12 @@ def main(argv=None) -> int:
     load = os.getloadavg()[0]
     rows = []
     for name in args.only or list(VARIANTS):
-        run = args.out / run_dir_name(name)
+        run = (args.out / run_dir_name(name)).resolve()  # absolute: couette report runs from the repository root
         scene = scene_of_run(args.state, VARIANTS[name] + protocol(args.revolutions, args.production_s))
         print(f"tail_from_state: {name} -> {run}", flush=True)
         res = run_variant(scene, run, stages=("shear", "produce"), state=args.state, variant=name)
         rows.append(row(name, run, res))
-    for k, d in enumerate([args.state, *args.compare]):
+    for k, d in enumerate([Path(p).resolve() for p in (args.state, *args.compare)]):
         h, g = run_headlines(d), run_diagnostics(d)
         rows.insert(k, {"variant": f"whole run {d.name}" + (" (the state)" if k == 0 else ""),
                         "decay /d": f"{h['vtheta_decay'][0]:.3f} ± {h['vtheta_decay'][1]:.3f}",
