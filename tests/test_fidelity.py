@@ -98,14 +98,9 @@ def test_the_report_reads_the_fidelity_table_and_its_convergence_legs(tmp_path):
 
 
 def _fidelity_script():
-    import importlib.util
-    from pathlib import Path
+    from benchmark_scripts import load
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "fidelity.py"
-    spec = importlib.util.spec_from_file_location("fidelity_script", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load("fidelity")
 
 
 def _rendered(d, production_s=1000.0, friction=0.5, ranks=2):

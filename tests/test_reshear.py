@@ -3,7 +3,6 @@ restores a `fix move` of the shear's own ID with its original positions, so reus
 back to where the state's shear began."""
 from __future__ import annotations
 
-import importlib.util
 import os
 import shutil
 from pathlib import Path
@@ -17,11 +16,9 @@ from inputs.scene import Scene, load_config
 
 
 def _harness():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "_harness.py"
-    spec = importlib.util.spec_from_file_location("harness_for_test", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from benchmark_scripts import load
+
+    return load("_harness")
 
 
 def _largest_step(run: Path, fix_id: str, period: float) -> float:
