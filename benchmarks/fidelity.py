@@ -191,6 +191,7 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None, rem
         tp = calibrate(done) if done else default_throughput()
     except (ValueError, FileNotFoundError, KeyError):
         tp = default_throughput()
+    held = tabled(table)  # read once
     rows = []
     for k, (setting, seed) in enumerate(todo):
         sc = scene_for(setting, seed)
@@ -203,10 +204,10 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None, rem
         elif finished(run_dir(runs, src, seed)):
             copied = _same_state_decks(sc, run_dir(runs, src, seed))
         else:  # made before it in this --make (a run the table holds is skipped unless --remake)
-            copied = (src, seed) in todo[:k] and (remake or (src, seed) not in tabled(table))
+            copied = (src, seed) in todo[:k] and (remake or (src, seed) not in held)
         stages = ("produce",) if copied else ("total",)
         rows.append(dict(setting=setting, seed=seed, atoms=sc.n_atoms, done=finished(d),
-                         tabled=(setting, seed) in tabled(table) and not remake,
+                         tabled=(setting, seed) in held and not remake,
                          state=f"copied from {src}" if copied else "own",
                          cpu_h=sum(p["cpu_s"][st] for st in stages) / 3600,
                          wall_min=sum(p["wall_s"][st] for st in stages) / 60))
@@ -360,9 +361,10 @@ def main(argv=None) -> int:
     if args.plan:
         return 0
     if args.make:
+        held = tabled(args.carry)
         for setting, seed in todo:
             d = run_dir(args.runs, setting, seed)
-            if (setting, seed) in tabled(args.carry) and not args.remake:
+            if (setting, seed) in held and not args.remake:
                 continue  # measured already: its rows are carried over (--remake makes it again)
             if not finished(d):
                 print(f"fidelity: making {d.name}", flush=True)
