@@ -29,6 +29,9 @@ def _largest_step(run: Path, fix_id: str, period: float) -> float:
         os.chdir(run)
         lmp.command("read_restart steady.restart")
         lmp.command("reset_timestep 0")
+        # a restart keeps no neighbor settings: without them the cutoff is 0 and binning depends on the box's
+        # degenerate case (CI once stopped on "box size << cutoff"); all-pairs lists have no bins at all
+        lmp.command("neighbor 0.3 nsq")
         before = dict(zip(lmp.numpy.extract_atom("id"), np.array(lmp.numpy.extract_atom("x")[:, :2])))
         lmp.command(f"fix {fix_id} wheel move rotate 0 0 0 0 0 1 {period} units box")
         lmp.command("run 1 post no")
