@@ -67,7 +67,8 @@ grain friction 0.5 -> 0.6 at base friction 0.6 (calibration): band base friction
 """
 LEGS = {leg.strip(): tuple(s.strip() for s in pair.split("|")) for leg, pair in
         (line.split(": ", 1) for line in _LEGS_TABLE.strip().splitlines())}
-SEEDS = {"band": [2004, 777, 31, 4242], "default": [2004, 777]}
+SEEDS = {"band": [2004, 777, 31, 4242], "default": [2004, 777],
+         "band production x2": [2004, 31]}  # 31: a band seed whose run directory (its state) is at hand
 # settings that differ from another only after the shear (same prepare and shear decks): a finished run of the
 # other setting with the same seed gives them its prepare and shear stages, copied when the decks are
 # byte-identical (LAMMPS on the same ranks repeats a run to the bit), so only the production runs
