@@ -52,3 +52,24 @@ def test_reads_a_lammps_ave_time_file(tmp_path):
     p = tmp_path / "shear_trace.dat"
     p.write_text("# Time-averaged data for fix torque_trace\n# TimeStep c_torque v_press\n10 1.5 2.5\n20 1.7 2.4\n")
     np.testing.assert_allclose(read_trace(p), [[10, 1.5, 2.5], [20, 1.7, 2.4]])
+
+
+def test_the_tolerance_table_separates_the_noise_only_test_from_the_5pc_clause(tmp_path, monkeypatch):
+    """benchmarks/steady_tolerance.py on a tiny run dir with a synthetic trace: a 3% fall per half revolution
+    far outside its noise fails the noise-only test and passes the 5% clause."""
+    from benchmark_scripts import BENCHMARKS, load
+
+    from inputs.build import write_run_dir
+    from inputs.scene import Scene, load_config
+
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    scene = Scene(load_config("tiny"))
+    write_run_dir(scene, tmp_path / "r")
+    per_rev = scene.wheel_period / scene.dt
+    tr = _trace(0.0, -0.06, noise=0.001)
+    tr[:, 0] *= per_rev / REV
+    np.savetxt(tmp_path / "r" / "shear_trace.dat", tr, header="TimeStep torque pressure")
+    row = load("steady_tolerance").verdicts(tmp_path / "r", [0.0, 0.05])
+    assert row["flat at 0"] is False and row["flat at 0.05"] is True
+    # -0.06 per revolution x 0.5 revolution x 50, over the window's mean pressure 50 x (1 - 0.06 x 1.75)
+    assert float(row["pressure"].split("%")[0]) == pytest.approx(-100 * 1.5 / 47.4, abs=0.15), row["pressure"]
