@@ -30,7 +30,7 @@ import pandas as pd
 from inputs.rundir import RunDir
 from inputs.scene import Scene, load_config, parse_set
 from postproc.fidelity import HEADLINES, convergence, summarise
-from postproc.fidelity_runs import run_rows
+from postproc.fidelity_runs import deck_digest, run_deck_digest, run_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "band"  # every setting is the band preset with these overrides (section.key=value, comma-separated)
@@ -183,7 +183,9 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None, rem
     `state` says which, and for a finished run what happened (its STATE_MARK). With `table` (an earlier
     fidelity_runs.csv), column measured_min is the mean LAMMPS wall minutes its runs of the setting took (NaN when
     it has none), to check the model against when no run directory is here to recalibrate it, and `tabled` marks
-    the runs it holds (main skips them unless `remake`)."""
+    the runs it holds (main skips them unless `remake`); `current` is "yes" when a run's decks (its directory's, or
+    the earlier table's digest, column decks) are the ones its setting renders now, "no" when it predates a deck
+    change, "" when there is nothing to compare."""
     from inputs.plan import make_plan
     from inputs.throughput import calibrate, default_throughput
 
@@ -193,6 +195,9 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None, rem
     except (ValueError, FileNotFoundError, KeyError):
         tp = default_throughput()
     held = tabled(table)  # read once
+    old = pd.read_csv(table, comment="#") if table is not None and Path(table).is_file() else pd.DataFrame()
+    digests = (dict(zip(zip(old["setting"], old["seed"].astype(int)), old["decks"].fillna("")))
+               if "decks" in old.columns else {})
     rows = []
     for k, (setting, seed) in enumerate(todo):
         sc = scene_for(setting, seed)
@@ -209,11 +214,11 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None, rem
         stages = ("produce",) if copied else ("total",)
         rows.append(dict(setting=setting, seed=seed, atoms=sc.n_atoms, done=finished(d),
                          tabled=(setting, seed) in held and not remake,
+                         current=_current(sc, d, digests.get((setting, seed), "")),
                          state=f"copied from {src}" if copied else "own",
                          cpu_h=sum(p["cpu_s"][st] for st in stages) / 3600,
                          wall_min=sum(p["wall_s"][st] for st in stages) / 60))
     tab = pd.DataFrame(rows)
-    old = pd.read_csv(table, comment="#") if table is not None and Path(table).is_file() else pd.DataFrame()
     walls = old.groupby("setting")["wall_min"].mean() if "wall_min" in old.columns else pd.Series(dtype=float)
     tab["measured_min"] = tab["setting"].map(walls).astype(float)
     rest = tab[~tab["done"] & ~tab["tabled"]]
@@ -222,6 +227,15 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None, rem
           f"{tp.source}): {rest['wall_min'].sum():.0f} wall minutes on 2 ranks, {rest['cpu_h'].sum():.1f} CPU hours")
     print(tab.to_string(index=False, float_format=lambda v: f"{v:.1f}"))
     return tab
+
+
+def _current(scene: Scene, d: Path, tabled_digest: str) -> str:
+    """'yes' when the run's decks (its directory's, else the earlier table's digest) are the ones `scene` renders
+    now, 'no' when they differ (the run predates a deck change), '' when neither is at hand."""
+    from inputs.render import render_decks
+
+    have = run_deck_digest(d) if finished(d) else tabled_digest
+    return "" if not have else ("yes" if have == deck_digest(render_decks(scene)) else "no")
 
 
 def tabled(table: Path | None) -> set[tuple[str, int]]:

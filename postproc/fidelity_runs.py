@@ -13,10 +13,13 @@ Diagnostics describe the state the numbers were measured in (sim units unless na
 - ``pressure``, ``revolutions`` (sheared before production), ``steady`` and ``trend_flat``;
 - ``wall_min``: the LAMMPS wall minutes the run spent (prepare + shear + production with its resumed part, from
   its timing files; the production only when its state was copied from another run; NaN when one is missing), so
-  that a later plan can be checked against what a run cost.
+  that a later plan can be checked against what a run cost;
+- ``decks``: deck_digest of the run's three LAMMPS decks, so that a row carried into a later table can be checked
+  against the decks the setting renders then (a row made before a change to a deck is not current).
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from pathlib import Path
@@ -96,7 +99,7 @@ def run_diagnostics(run_dir: str | Path) -> dict:
     dict
         pressure (sim units), I_wheel, I_band, kappa (dimensionless), revolutions, steady (bool), trend_flat (bool or
         None), overlap (the dump's length unit, d for LAMMPS; NaN without contacts.dump), wall_min (LAMMPS wall
-        minutes of the three stages).
+        minutes of the three stages), decks (deck_digest of the run's decks; "" when one is missing).
     """
     run_dir = Path(run_dir)
     scene = json.loads((run_dir / "scene.json").read_text())
@@ -117,9 +120,52 @@ def run_diagnostics(run_dir: str | Path) -> dict:
             rate_sim = rate_paper * derived["paper_seconds_per_sim_time"]
             out["I_band"] = abs(rate_sim) * math.sqrt(rho / P)
     out["wall_min"] = _wall_minutes(run_dir)
+    out["decks"] = run_deck_digest(run_dir)
     contacts = run_dir / "contacts.dump"
     out["overlap"] = _mean_overlap(contacts, cfg["contact"]["kn"]) if contacts.is_file() else np.nan
     return out
+
+
+DECK_STAGES = ("prepare", "shear", "produce")
+
+
+def deck_digest(decks: dict[str, str]) -> str:
+    """A short fingerprint of a run's decks: the first 12 hex digits of SHA-256 over the DECK_STAGES texts.
+
+    Parameters
+    ----------
+    decks : dict of str to str
+        Deck text per stage (inputs.render.render_decks, or the run's in.<stage>.lmp files).
+
+    Returns
+    -------
+    str
+        12 hex digits; equal digests mean byte-identical decks (seed included, since the decks hold it).
+    """
+    h = hashlib.sha256()
+    for st in DECK_STAGES:
+        h.update(decks[st].encode())
+        h.update(b"\0")
+    return h.hexdigest()[:12]
+
+
+def run_deck_digest(run_dir: str | Path) -> str:
+    """deck_digest of a run directory's in.<stage>.lmp files.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A rendered run directory.
+
+    Returns
+    -------
+    str
+        The digest; "" when a deck is missing.
+    """
+    files = [Path(run_dir) / f"in.{st}.lmp" for st in DECK_STAGES]
+    if not all(f.is_file() for f in files):
+        return ""
+    return deck_digest({st: f.read_text() for st, f in zip(DECK_STAGES, files)})
 
 
 def _wall_minutes(run_dir: Path) -> float:

@@ -268,3 +268,34 @@ def test_make_skips_the_runs_the_earlier_table_holds(tmp_path, monkeypatch):
     assert x2.loc["band production x2", "state"] == "own"
     again = F.plan(tmp_path / "runs", [("band", 2004), ("band production x2", 2004)], table=table, remake=True)
     assert list(again["state"]) == ["own", "copied from band"] and not again["tabled"].any()
+
+
+def test_plan_says_whether_a_runs_decks_are_the_ones_its_setting_renders_now(tmp_path):
+    from inputs.render import render_decks
+    from postproc.fidelity_runs import deck_digest, run_diagnostics
+
+    F = _fidelity_script()
+    runs = tmp_path / "runs"
+    d = F.run_dir(runs, "band", 5)
+    (d / "report").mkdir(parents=True)
+    (d / "report" / "numbers.csv").write_text("quantity\n")
+    decks = render_decks(F.scene_for("band", 5))
+    for st, text in decks.items():
+        (d / f"in.{st}.lmp").write_text(text)
+    assert F.plan(runs, [("band", 5)])["current"].iloc[0] == "yes"
+    (d / "in.produce.lmp").write_text(decks["produce"] + "# an older production deck\n")
+    assert F.plan(runs, [("band", 5)])["current"].iloc[0] == "no"
+    assert deck_digest(decks) != deck_digest(render_decks(F.scene_for("band", 6)))  # the seed is in the decks
+    # a run known only from the earlier table: its tabled digest, or nothing to say without one
+    digest = deck_digest(render_decks(F.scene_for("band", 7)))
+    table = tmp_path / "fidelity_runs.csv"
+    table.write_text(f"# commit abc\nsetting,seed,quantity,value,se,decks\nband,7,D_ratio,3,0.1,{digest}\n"
+                     "band,8,D_ratio,3,0.1,0123456789ab\nband,9,D_ratio,3,0.1,\n")
+    tab = F.plan(runs, [("band", 7), ("band", 8), ("band", 9)], table=table).set_index("seed")
+    assert list(tab["current"]) == ["yes", "no", ""]
+    import json  # run_diagnostics carries the digest into the per-run table
+    (d / "scene.json").write_text(json.dumps(dict(config=dict(contact=dict(kn=5000.0), grains=dict(density=1.0)),
+                                                  derived=dict(paper_seconds_per_sim_time=1.0))))
+    (d / "timing.shear.json").write_text(json.dumps(dict(pressure=50.0, inertial_number_wheel=0.02, revolutions=1.0,
+                                                         steady_state=dict(steady=True))))
+    assert run_diagnostics(d)["decks"] == deck_digest({**decks, "produce": decks["produce"] + "# an older production deck\n"})
