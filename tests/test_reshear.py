@@ -12,7 +12,7 @@ import pytest
 
 from inputs.build import write_run_dir
 from inputs.runner.launch import lammps_library
-from inputs.scene import Scene, load_config
+from inputs.scene import WHEEL_TYPE, Scene, load_config
 
 
 def _harness():
@@ -21,22 +21,31 @@ def _harness():
     return load("_harness")
 
 
-def _largest_step(run: Path, fix_id: str, period: float) -> float:
-    """Largest displacement (d) of any atom over the first step after reset_timestep 0, wheel driven by fix_id."""
+def _wheel_positions(lmp) -> np.ndarray:
+    """(n_wheel, 2) positions of the wheel's atoms (d), in atom-id order."""
+    ids, types = np.array(lmp.numpy.extract_atom("id")), np.array(lmp.numpy.extract_atom("type"))
+    x = np.array(lmp.numpy.extract_atom("x")[:, :2])
+    order = np.argsort(ids)
+    return x[order][types[order] == WHEEL_TYPE]
+
+
+def _largest_step(run: Path, fix_id: str, period: float, deck: str) -> float:
+    """Largest displacement (d) of any atom over the first step after reset_timestep 0, wheel driven by fix_id,
+    with the contacts, neighbor lists and groups the shear deck `deck` sets up after its read_restart (a restart
+    keeps no neighbor settings: without them LAMMPS bins with a zero cutoff, which once stopped CI on "box size <<
+    cutoff")."""
+    setup = deck[deck.index("read_restart"):deck.index("# ---- shear")].split("\n", 1)[1]
     here = os.getcwd()
     lmp = lammps_library("-log", "none", "-screen", "none")
     try:
         os.chdir(run)
         lmp.command("read_restart steady.restart")
         lmp.command("reset_timestep 0")
-        # a restart keeps no neighbor settings: without them the cutoff is 0 and binning depends on the box's
-        # degenerate case (CI once stopped on "box size << cutoff"); all-pairs lists have no bins at all
-        lmp.command("neighbor 0.3 nsq")
-        before = dict(zip(lmp.numpy.extract_atom("id"), np.array(lmp.numpy.extract_atom("x")[:, :2])))
+        lmp.commands_string(setup)
+        before = _wheel_positions(lmp)
         lmp.command(f"fix {fix_id} wheel move rotate 0 0 0 0 0 1 {period} units box")
         lmp.command("run 1 post no")
-        after = dict(zip(lmp.numpy.extract_atom("id"), np.array(lmp.numpy.extract_atom("x")[:, :2])))
-        return max(float(np.hypot(*(after[i] - before[i]))) for i in before)
+        return float(np.hypot(*(_wheel_positions(lmp) - before).T).max())
     finally:
         os.chdir(here)
         lmp.close()
@@ -49,8 +58,9 @@ def test_a_reshear_drive_starts_from_the_states_wheel(tiny_run, tmp_path):
     run.mkdir()
     shutil.copy2(tiny_run / "steady.restart", run / "steady.restart")
     one_step = scene.config["drive"]["wheel_speed"] * scene.dt  # the wheel surface's travel per step (d)
-    assert _largest_step(run, "drive_shear", scene.wheel_period) > 100 * one_step  # the snap back
-    assert _largest_step(run, "drive_reshear", scene.wheel_period) < 1.5 * one_step
+    deck = (tiny_run / "in.shear.lmp").read_text()
+    assert _largest_step(run, "drive_shear", scene.wheel_period, deck) > 100 * one_step  # the snap back
+    assert _largest_step(run, "drive_reshear", scene.wheel_period, deck) < 1.5 * one_step
 
 
 def test_reshear_drive_renames_the_one_drive_line(tmp_path):
