@@ -13,7 +13,8 @@ paper seconds, then `couette analyze` and `couette report --figures VvsR`; the d
 the report (postproc.fidelity_runs.run_headlines: the exponential fit over 0 <= r < 7.5 d, the tail over
 resolvable bins r >= 3 d). The reference variant repeats the state's own settings from the same state, so its
 difference from the state's own run is the noise of one such re-shear. Besides the base friction's law, variants
-change the base friction itself, the grain friction and the wheel speed (the rate leg from one state).
+change the base friction itself, the grain friction, the wheel speed (the rate leg from one state), the stiffness
+and the restitution.
 
 Each row also gives the per-bin means of D_rr/rate and D_tt/rate over 2 <= r < 7.5 d (reported beside the
 profile, never tuned on); a variant's come from its own --production-s, the whole runs' from their full
@@ -50,8 +51,13 @@ VARIANTS = {
     # D/rate at a lower inertial number is compared without the seed-to-seed scatter of whole runs
     "wheel /2": ["drive.wheel_speed=0.075"],
     "wheel /4": ["drive.wheel_speed=0.0375"],
-    # stiffer grains (kappa = kn / P x4; dt follows kn, so 2x the steps): whether the far field's creep is elastic
+    # stiffer grains (kn x4; dt follows kn, so 2x the steps). At fixed area the overlaps, so kappa = kn / P, are set
+    # by the packing, so P rises ~4x: in dimensionless terms this is I / 2 (as wheel /2) with base friction / 4
     "stiffness x4": ["contact.kn=20000.0"],
+    # more dissipative contacts (band: 0.5): whether the far field's creep is carried by contact fluctuations that
+    # inelasticity damps (the paper gives no restitution; it is one of issue 16's calibration parameters)
+    "restitution 0.1": ["contact.restitution=0.1"],
+    "restitution 0.9": ["contact.restitution=0.9"],
 }
 
 
