@@ -195,7 +195,7 @@ def plan(runs: Path, todo: list[tuple[str, int]], table: Path | None = None, rem
     except (ValueError, FileNotFoundError, KeyError):
         tp = default_throughput()
     held = tabled(table)  # read once
-    old = pd.read_csv(table, comment="#") if table is not None and Path(table).is_file() else pd.DataFrame()
+    old = read_runs_table(table) if table is not None and Path(table).is_file() else pd.DataFrame()
     digests = (dict(zip(zip(old["setting"], old["seed"].astype(int)), old["decks"].fillna("")))
                if "decks" in old.columns else {})
     rows = []
@@ -238,6 +238,12 @@ def _current(scene: Scene, d: Path, tabled_digest: str) -> str:
     return "" if not have else ("yes" if have == deck_digest(render_decks(scene)) else "no")
 
 
+def read_runs_table(table: Path) -> pd.DataFrame:
+    """An earlier per-run table (fidelity_runs.csv), its decks digests kept as text (an all-digit digest, or one
+    like '12e4…', would otherwise be read as a number)."""
+    return pd.read_csv(table, comment="#", dtype={"decks": str, "table_commit": str})
+
+
 def tabled(table: Path | None) -> set[tuple[str, int]]:
     """The (setting, seed) runs an earlier per-run table (fidelity_runs.csv) holds; empty without one."""
     if table is None or not Path(table).is_file():
@@ -278,7 +284,7 @@ def carry_over(heads: pd.DataFrame, diags: pd.DataFrame, table: Path | None) -> 
     commit when it has no such column)."""
     if table is None or not Path(table).is_file():
         return heads, diags
-    old = pd.read_csv(table, comment="#")
+    old = read_runs_table(table)
     if old.empty:
         return heads, diags
     if "table_commit" not in old.columns:

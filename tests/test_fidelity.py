@@ -299,3 +299,17 @@ def test_plan_says_whether_a_runs_decks_are_the_ones_its_setting_renders_now(tmp
     (d / "timing.shear.json").write_text(json.dumps(dict(pressure=50.0, inertial_number_wheel=0.02, revolutions=1.0,
                                                          steady_state=dict(steady=True))))
     assert run_diagnostics(d)["decks"] == deck_digest({**decks, "produce": decks["produce"] + "# an older production deck\n"})
+
+
+def test_digests_and_commits_that_look_like_numbers_survive_the_table_round_trip(tmp_path):
+    F = _fidelity_script()
+    old = pd.DataFrame(dict(setting="band", seed=[1, 2, 3], quantity="D_ratio", value=3.0, se=0.1,
+                            decks=["123456789012", "12e456789012", ""], table_commit=["1234567", "1e23456", "abc1234"]))
+    table = tmp_path / "fidelity_runs.csv"
+    table.write_text("# commit abc1234\n" + old.to_csv(index=False))
+    _, g = F.carry_over(pd.DataFrame(), pd.DataFrame(), table)
+    out = tmp_path / "again.csv"
+    F.write_csv(g, out, "# commit abc1234\n")  # as main writes fidelity_runs.csv (float_format %.6g)
+    back = F.read_runs_table(out)
+    assert list(back["decks"].fillna("")) == ["123456789012", "12e456789012", ""]
+    assert list(back["table_commit"]) == ["1234567", "1e23456", "abc1234"]
