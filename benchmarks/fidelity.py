@@ -234,7 +234,7 @@ def _current(scene: Scene, d: Path, tabled_digest: str) -> str:
     now, 'no' when they differ (the run predates a deck change), '' when neither is at hand."""
     from inputs.render import render_decks
 
-    have = run_deck_digest(d) if finished(d) else tabled_digest
+    have = (run_deck_digest(d) if finished(d) else "") or tabled_digest
     return "" if not have else ("yes" if have == deck_digest(render_decks(scene)) else "no")
 
 

@@ -6,7 +6,8 @@ Why: the trend test (inputs.steadiness.trend) calls torque or pressure flat when
 half revolution is within 2 standard errors of zero *or* below protocol.steady_tolerance of its mean (band:
 0.05). The second clause accepts a slow, significant drift. This table shows, per run, the fitted change of each
 quantity over the window (relative to its mean, with its 1-sigma error and the change in sigmas), and the verdict
-at each tolerance (0 is the noise-only test). It reads only shear_trace.dat and scene.json: no LAMMPS.
+at each tolerance (0 is the noise-only test). It reads only shear_trace.dat and scene.json (the clock the run
+recorded, derived wheel_period and dt, so older runs read as they ran): no LAMMPS.
 
 Prints a Markdown table and writes it to --results when given. A benchmark, not a test.
 """
@@ -16,29 +17,46 @@ import argparse
 import json
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 from _harness import publish
 
-from inputs.scene import Scene, validate
 from inputs.steadiness import shear_trend
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _change(q: dict) -> str:
+    """'+1.2% ± 0.4% (+3.0σ)' for one quantity's trend entry (relative to its mean); '' when undefined."""
+    mean, err = abs(q["mean"]), q["change_err"]
+    if mean == 0:
+        return ""
+    rel, rel_err = q["change"] / mean, err / mean
+    sig = f" ({q['change'] / err:+.1f}σ)" if err > 0 else ""
+    return f"{100 * rel:+.1f}% ± {100 * rel_err:.1f}%{sig}"
 
 
 def verdicts(run: Path, tolerances: list[float]) -> dict:
     """One table row: the run's trend at each tolerance (relative changes dimensionless, windows in revolutions)."""
-    scene = Scene(validate(json.loads((run / "scene.json").read_text())["config"]))
-    per_rev = scene.wheel_period / scene.dt
+    derived = json.loads((Path(run) / "scene.json").read_text())["derived"]
+    per_rev = derived["wheel_period"] / derived["dt"]
     base = shear_trend(run, per_rev, 0.0)
-    row = {"run": str(run),
-           "window_rev": round(base.get("window_revolutions", float("nan")), 3), "points": base["n_points"]}
+    row = {"run": _shown(Path(run)), "window_rev": round(base.get("window_revolutions", float("nan")), 3),
+           "points": base["n_points"]}
     for q in ("pressure", "torque"):
-        if q in base:
-            rel, err = base[q]["relative_change"], base[q]["change_err"] / abs(base[q]["mean"])
-            row[q] = f"{100 * rel:+.1f}% ± {100 * err:.1f}% ({rel / err:+.1f}σ)"
+        row[q] = _change(base[q]) if q in base else ""
     for tol in tolerances:
         row[f"flat at {tol:g}"] = shear_trend(run, per_rev, tol)["flat"]
+    row["reason"] = base.get("reason", "")
     return row
+
+
+def _shown(path: Path) -> str:
+    """The run's path relative to the repository when it lies inside it (as the recorded command gives it)."""
+    try:
+        return str(path.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
 
 
 def main(argv=None) -> int:
@@ -48,12 +66,16 @@ def main(argv=None) -> int:
     p.add_argument("--results", type=Path, default=None)
     args = p.parse_args(argv)
     rows = [verdicts(r, args.tolerances) for r in args.runs]
-    cols = list(rows[0])
+    cols = list(dict.fromkeys(k for r in rows for k in r))
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=Path(__file__).parent).stdout.strip()
-    cmd = "python benchmarks/steady_tolerance.py " + " ".join(sys.argv[1:] if argv is None else argv)
+                            cwd=ROOT).stdout.strip()
+    # the command as run from the repository's root, whatever the working directory was
+    shown = [_shown(r) for r in args.runs] + ["--tolerances", *map(str, args.tolerances)]
+    if args.results:
+        shown += ["--results", _shown(args.results)]
+    cmd = "python benchmarks/steady_tolerance.py " + " ".join(shown)
     publish(f"The shear's trend test at other tolerances (commit {commit})", cmd, "\n".join(lines),
             os.getloadavg()[0], args.results)
     return 0

@@ -54,8 +54,9 @@ VARIANTS = {
     # stiffer grains (kn x4; dt follows kn, so 2x the steps). At fixed area the overlaps, so kappa = kn / P, are set
     # by the packing, so P rises ~4x: in dimensionless terms this is I / 2 (as wheel /2) with base friction / 4
     "stiffness x4": ["contact.kn=20000.0"],
-    # more dissipative contacts (band: 0.5): whether the far field's creep is carried by contact fluctuations that
-    # inelasticity damps (the paper gives no restitution; it is one of issue 16's calibration parameters)
+    # restitution (band: 0.5) either way: whether the far field's creep is carried by contact fluctuations that
+    # inelasticity damps (the paper gives no restitution; it is one of issue 16's calibration parameters). dt
+    # follows the contact time, which the damping lengthens: 0.00315 at 0.1, 0.00254 at 0.9 against band's 0.00260
     "restitution 0.1": ["contact.restitution=0.1"],
     "restitution 0.9": ["contact.restitution=0.9"],
 }

@@ -30,7 +30,7 @@ def _wheel_positions(lmp) -> np.ndarray:
 
 
 def _largest_step(run: Path, fix_id: str, period: float, deck: str) -> float:
-    """Largest displacement (d) of any atom over the first step after reset_timestep 0, wheel driven by fix_id,
+    """Largest displacement (d) of a wheel atom over the first step after reset_timestep 0, wheel driven by fix_id,
     with the contacts, neighbor lists and groups the shear deck `deck` sets up after its read_restart (a restart
     keeps no neighbor settings: without them LAMMPS bins with a zero cutoff, which once stopped CI on "box size <<
     cutoff")."""

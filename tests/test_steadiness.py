@@ -71,5 +71,10 @@ def test_the_tolerance_table_separates_the_noise_only_test_from_the_5pc_clause(t
     np.savetxt(tmp_path / "r" / "shear_trace.dat", tr, header="TimeStep torque pressure")
     row = load("steady_tolerance").verdicts(tmp_path / "r", [0.0, 0.05])
     assert row["flat at 0"] is False and row["flat at 0.05"] is True
-    # -0.06 per revolution x 0.5 revolution x 50, over the window's mean pressure 50 x (1 - 0.06 x 1.75)
-    assert float(row["pressure"].split("%")[0]) == pytest.approx(-100 * 1.5 / 47.4, abs=0.15), row["pressure"]
+    # -0.06 per revolution x 0.5 revolution x 50, over the window's mean pressure 50 x (1 - 0.06 x 1.75); the fit's
+    # error is ~0.1% of the mean at this noise
+    assert float(row["pressure"].split("%")[0]) == pytest.approx(-100 * 1.5 / 44.75, abs=0.4), row["pressure"]
+    assert row["reason"] == ""
+    (tmp_path / "r" / "shear_trace.dat").write_text("# TimeStep torque pressure\n")  # no rows yet: said why
+    empty = load("steady_tolerance").verdicts(tmp_path / "r", [0.05])
+    assert empty["flat at 0.05"] is False and empty["pressure"] == "" and "empty" in empty["reason"]
