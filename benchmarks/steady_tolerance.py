@@ -27,12 +27,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _change(q: dict) -> str:
-    """'+1.2% ± 0.4% (+3.0σ)' for one quantity's trend entry (relative to its mean); '' when undefined."""
-    mean, err = abs(q["mean"]), q["change_err"]
+    """'-1.2% ± 0.4% (-3.0σ)' for one quantity's trend entry: its change relative to its mean (negative when its
+    magnitude falls, as trend's relative_change); '' when the mean is 0."""
+    mean, err = q["mean"], q["change_err"]
     if mean == 0:
         return ""
-    rel, rel_err = q["change"] / mean, err / mean
-    sig = f" ({q['change'] / err:+.1f}σ)" if err > 0 else ""
+    rel, rel_err = q["change"] / mean, err / abs(mean)
+    sig = f" ({rel / rel_err:+.1f}σ)" if err > 0 else ""
     return f"{100 * rel:+.1f}% ± {100 * rel_err:.1f}%{sig}"
 
 
