@@ -74,3 +74,21 @@ def test_reshear_drive_renames_the_one_drive_line(tmp_path):
     assert new.replace("drive_reshear", "drive_shear") == text
     with pytest.raises(ValueError, match="expected one"):
         H.reshear_drive(deck)  # already renamed: refused, not silently left
+
+
+def test_every_tail_from_state_variant_is_a_valid_band_scene(monkeypatch):
+    """A variant's overrides are checked by the schema before any re-shear starts (a typo would otherwise surface
+    only after the campaign reached it)."""
+    from benchmark_scripts import BENCHMARKS, load
+
+    from inputs.scene import parse_set
+
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    variants = load("tail_from_state").VARIANTS
+    base = Scene(load_config("band"))
+    for name, sets in variants.items():
+        scene = Scene(load_config("band", overrides=parse_set(sets)))
+        for key in {s.split("=")[0] for s in sets} - {"contact.base_v_reg_over_wheel"}:  # band's own v_reg: the reference
+            section, field = key.split(".")
+            assert scene.config[section].get(field) != base.config[section].get(field), name  # it changes something
+    assert Scene(load_config("band", overrides=parse_set(variants["restitution 0.1"]))).dt > base.dt
