@@ -72,6 +72,28 @@ def _ci95(m, s):
     return [m - Z95 * s, m + Z95 * s] if np.isfinite(s) else [np.nan, np.nan]
 
 
+def annulus_gap(meta: dict) -> float | None:
+    """The flowing annulus's width R_o - R_i in d, from a run.yaml's wheel_radius, ring_radius and diameter.
+
+    The largest r a pooled bin may reach: bins past it hold grains sitting in the ring's notches, whose contacts
+    are oriented by the teeth (not by the shear) and whose angles have the tightest CIs, so inverse-variance
+    pooling would let them dominate.
+
+    Parameters
+    ----------
+    meta : dict
+        A run.yaml's contents (lengths in the trajectory's unit).
+
+    Returns
+    -------
+    float or None
+        The width in d; None when the radii are not given.
+    """
+    if "ring_radius" not in meta or "wheel_radius" not in meta:
+        return None
+    return (float(meta["ring_radius"]) - float(meta["wheel_radius"])) / float(meta.get("diameter", 1.0))
+
+
 def _r_window(tab: pd.DataFrame, r_min: float, r_max: float | None) -> pd.DataFrame:
     """The rows of a binned table with r_lo >= r_min and (when r_max is given) r_hi <= r_max, d (1e-9 slack)."""
     sel = tab["r_lo"] >= r_min - 1e-9
@@ -99,7 +121,8 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
                             flow_removal: str = "current") -> dict:
     """Is diffusion suppressed along the strong chains (paper Figs. 14-16, 18)?
 
-    Bins with r_lo >= r_min (and r_hi <= r_max) are pooled by inverse-variance weighting (SE from the 95% CIs).
+    Bins with r_lo >= r_min (and r_hi <= r_max; the report and `couette forces` pass annulus_gap) are pooled by
+    inverse-variance weighting (SE from the 95% CIs).
 
     Parameters
     ----------

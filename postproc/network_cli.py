@@ -183,7 +183,8 @@ def run_forces(args) -> int:
             prof = os.path.join(args.analysis, "profile.csv")
             walk = chain_diffusion.walk_reference(prof if os.path.exists(prof) else None, seed=args.seed)
             walk.to_csv(os.path.join(args.out, "walk_diffusivity.csv"), index=False)
-        info["verdict"] = chain_diffusion.chain_diffusion_verdict(pm, tr, diff, walk, r_min=args.r_min)
+        info["verdict"] = chain_diffusion.chain_diffusion_verdict(pm, tr, diff, walk, r_min=args.r_min,
+                                                                  r_max=chain_diffusion.annulus_gap(rc.meta["config"]))
     _json(info, os.path.join(args.out, "forces.json"))
     ca = info["chain_angle"]
     print(f"couette forces: {len(rc.times)} snapshots, {len(rc.table)} contacts; strong-chain angle "

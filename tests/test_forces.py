@@ -193,3 +193,17 @@ def test_real_run_sign_convention_and_cli(tiny_run, tmp_path):
     assert len(im) == dump.n_blocks and im["phi_image_deg"].notna().all()
     tr = pd.read_csv(out / "chains_r.csv")
     assert list(tr.columns) == F.R_TABLE_COLUMNS
+
+
+def test_the_pooled_chain_angle_leaves_out_the_ring_notch_bin():
+    """A bin past the ring's tooth surface (grains in the notches, contacts set by the teeth: angle ~0 with the
+    tightest CI) dominated the inverse-variance pool; annulus_gap keeps the pool inside the flowing annulus."""
+    pm, ch, df = _verdict_tables(22.0, -1e-3, chain=40.0)
+    ch.loc[ch.index[-1], ["phi_deg", "phi_lo", "phi_hi"]] = [0.0, -0.2, 0.2]  # the bin 7 < r < 8 d: the notches
+    gap = chain_diffusion.annulus_gap(dict(wheel_radius=8.0, ring_radius=15.0, diameter=1.0))
+    assert gap == 7.0 and chain_diffusion.annulus_gap(dict(wheel_radius=8.0)) is None
+    pooled_all = chain_diffusion.chain_diffusion_verdict(pm, ch, df)["chain_deg"]
+    inside = chain_diffusion.chain_diffusion_verdict(pm, ch, df, r_max=gap)
+    assert pooled_all < 5.0  # the notch bin's weight is 625x any other's
+    assert abs(inside["chain_deg"] - 40.0) < 1e-9 and inside["n_bins"] == 5
+    assert chain_diffusion.annulus_gap(dict(wheel_radius=20.0, ring_radius=44.0, diameter=2.0)) == 12.0

@@ -107,7 +107,8 @@ def chain_analysis(run: RunData) -> dict:
         chains_t = F.orientation_vs_time(rc.table)
         summ = F.summary(chains_t)
         walk_tab = run.walk.get("table") if run.walk else None
-        verdict = chain_diffusion.chain_diffusion_verdict(run.phi_min, chains_r, run.diff, walk_tab, r_min=2.0)
+        verdict = chain_diffusion.chain_diffusion_verdict(run.phi_min, chains_r, run.diff, walk_tab, r_min=2.0,
+                                                          r_max=chain_diffusion.annulus_gap(run.meta))
         return dict(chains_r=chains_r, chains_t=chains_t, summary=summ, verdict=verdict, contacts=rc)
     except Exception as exc:  # noqa: BLE001
         return dict(error=f"postproc.forces failed: {type(exc).__name__}: {exc}")
