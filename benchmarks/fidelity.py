@@ -294,11 +294,34 @@ def carry_over(heads: pd.DataFrame, diags: pd.DataFrame, table: Path | None) -> 
     old = old[[(s, int(n)) not in here for s, n in zip(old["setting"], old["seed"])]]
     if old.empty:
         return heads, diags
-    old_heads = old[list(HEAD_COLUMNS)]
+    stale = _stale_estimates(old)
+    if stale.any():
+        print(f"fidelity: {int(stale.sum())} carried rows dropped: "
+              f"{sorted(set(old.loc[stale, 'quantity']))} changed estimator since their table (ESTIMATOR_CHANGED)")
+    old_heads = old.loc[~stale, list(HEAD_COLUMNS)]
     old_diags = old.drop(columns=["quantity", "value", "se"]).drop_duplicates(["setting", "seed"])
     print(f"fidelity: {len(old_diags)} runs carried over from {table} (no run directory here)")
     return _in_order(pd.concat([heads, old_heads], ignore_index=True)), _in_order(pd.concat([diags, old_diags],
                                                                                            ignore_index=True))
+
+
+# headline -> the commit that changed how it is measured; a carried row of it tabulated before that commit is
+# dropped (its run directory is not here to measure it again)
+ESTIMATOR_CHANGED = {"chain_angle": "cac6552"}  # pooled inside the annulus (the ring-notch bin left out)
+
+
+def _stale_estimates(old: pd.DataFrame) -> pd.Series:
+    """Per row of an earlier per-run table: whether its quantity's estimator changed after its table_commit
+    (git merge-base --is-ancestor table_commit <the change's parent>; an unknown commit counts as stale)."""
+    stale = pd.Series(False, index=old.index)
+    for quantity, change in ESTIMATOR_CHANGED.items():
+        rows = old["quantity"] == quantity
+        for commit in set(old.loc[rows, "table_commit"].fillna("")):
+            before = not commit or subprocess.run(
+                ["git", "merge-base", "--is-ancestor", commit, f"{change}^"], cwd=ROOT,
+                capture_output=True).returncode != 1  # 0: an ancestor (stale); 128: unknown commit (stale)
+            stale |= rows & (old["table_commit"].fillna("") == commit) & before
+    return stale
 
 
 def _in_order(df: pd.DataFrame) -> pd.DataFrame:

@@ -313,3 +313,25 @@ def test_digests_and_commits_that_look_like_numbers_survive_the_table_round_trip
     back = F.read_runs_table(out)
     assert list(back["decks"].fillna("")) == ["123456789012", "12e456789012", ""]
     assert list(back["table_commit"]) == ["1234567", "1e23456", "abc1234"]
+
+
+def test_carried_rows_of_a_changed_estimator_are_dropped(tmp_path):
+    import subprocess
+
+    F = _fidelity_script()
+    change = F.ESTIMATOR_CHANGED["chain_angle"]
+    if subprocess.run(["git", "rev-parse", "--verify", "--quiet", f"{change}^"], cwd=F.ROOT,
+                      capture_output=True).returncode:
+        pytest.skip("the clone lacks the estimator change's history")
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=F.ROOT, capture_output=True,
+                          text=True).stdout.strip()
+    before = subprocess.run(["git", "rev-parse", "--short", f"{change}^"], cwd=F.ROOT, capture_output=True,
+                            text=True).stdout.strip()
+    old = pd.DataFrame(dict(setting="band", seed=[1, 1, 2, 3], quantity=["chain_angle", "D_ratio", "chain_angle",
+                                                                         "chain_angle"],
+                            value=[27.0, 4.0, 43.0, 30.0], se=0.1, table_commit=[before, before, head, "0000000"]))
+    table = tmp_path / "fidelity_runs.csv"
+    table.write_text("# commit abc\n" + old.to_csv(index=False))
+    h, _ = F.carry_over(pd.DataFrame(), pd.DataFrame(), table)
+    # seed 1's chain angle predates the change, seed 3's commit is unknown: both dropped; its D_ratio stays
+    assert sorted(zip(h["seed"], h["quantity"])) == [(1, "D_ratio"), (2, "chain_angle")]
