@@ -193,3 +193,26 @@ def test_bin_mean_of_d_over_rate_weights_every_band_bin_alike():
     assert rows.loc["D_θθ/γ̇, mean over bins 2 ≤ r < 7.5 d", "simulated_value"] == pytest.approx(0.25)
     slope = float(rows.loc["D_rr/γ̇ (one run, f = 1 mHz)", "simulated_value"])
     assert slope < k_rr[band].mean() - 0.005  # the through-0 slope leans on the large rates near the wheel
+
+
+def test_far_field_means_leave_out_the_grains_in_the_notches():
+    """The bins below r = 0 (grains in the wheel's notches) and past R_o - R_i (in the ring's) move with the teeth:
+    'φ_min next to the wheel' is the first bin in the flow, and the r >= 3 d means stop at the ring."""
+    from types import SimpleNamespace
+
+    import numpy as np
+    import pandas as pd
+
+    from postproc.report import numbers as N
+
+    r = np.arange(-1.0, 8.0)  # bins -1..0 (wheel notches) to 7..8; the ring's teeth at r = 7 d
+    phi = np.where(r < 0, 0.0, np.where(r >= 7, -80.0, -30.0))
+    pm = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, phi_min_deg=phi, phi_min_lo=phi - 1, phi_min_hi=phi + 1))
+    drt = np.where(r >= 7, 1e-3, -1e-6)
+    diff = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, D_rt=drt, D_rt_lo=drt - 1e-7, D_rt_hi=drt + 1e-7, D_rr=1e-4))
+    run = SimpleNamespace(phi_min=pm, diff=diff, gk=None, chains=None,
+                          meta=dict(wheel_radius=8.0, ring_radius=15.0, diameter=1.0))
+    rows = {row["quantity"]: row["simulated_value"] for row in N._angle_rows([run]) + N._drt_rows([run])}
+    assert rows["φ_min next to the wheel (0<r<1 d)"] == -30.0
+    assert rows["φ_min away from the wheel (mean over r ≥ 3 d)"] == -30.0
+    assert rows["D_rθ away from the wheel (r ≥ 3 d, MSD)"] == -1e-6
