@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .tables import Z95, se_from_ci
+from .tables import Z95, annulus_gap, se_from_ci  # noqa: F401 (annulus_gap: callers use chain_diffusion.annulus_gap)
 
 
 def walk_reference(profile_csv: str | None = None, r0_range=(0.0, 10.0), n_walkers: int = 20000, n_steps: int = 60,
@@ -70,28 +70,6 @@ def _wmean(x, se):
 def _ci95(m, s):
     """[m - 1.96 s, m + 1.96 s], or NaNs when the standard error s is not finite."""
     return [m - Z95 * s, m + Z95 * s] if np.isfinite(s) else [np.nan, np.nan]
-
-
-def annulus_gap(meta: dict) -> float | None:
-    """The flowing annulus's width R_o - R_i in d, from a run.yaml's wheel_radius, ring_radius and diameter.
-
-    The largest r a pooled bin may reach: bins past it hold grains sitting in the ring's notches, whose contacts
-    are oriented by the teeth (not by the shear) and whose angles have the tightest CIs, so inverse-variance
-    pooling would let them dominate.
-
-    Parameters
-    ----------
-    meta : dict
-        A run.yaml's contents (lengths in the trajectory's unit).
-
-    Returns
-    -------
-    float or None
-        The width in d; None when the radii are not given.
-    """
-    if "ring_radius" not in meta or "wheel_radius" not in meta:
-        return None
-    return (float(meta["ring_radius"]) - float(meta["wheel_radius"])) / float(meta.get("diameter", 1.0))
 
 
 def _r_window(tab: pd.DataFrame, r_min: float, r_max: float | None) -> pd.DataFrame:

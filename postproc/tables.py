@@ -126,3 +126,50 @@ def mid(df):
         (r_lo + r_hi) / 2 per row, in d.
     """
     return 0.5 * (df["r_lo"].to_numpy(float) + df["r_hi"].to_numpy(float))
+
+
+def annulus_gap(meta: dict) -> float | None:
+    """The flowing annulus's width R_o - R_i in d, from a run.yaml's wheel_radius, ring_radius and diameter.
+
+    The largest r a pooled bin may reach: bins past it hold grains sitting in the ring's notches, whose contacts
+    are oriented by the teeth (not by the shear) and whose angles have the tightest CIs, so inverse-variance
+    pooling would let them dominate.
+
+    Parameters
+    ----------
+    meta : dict
+        A run.yaml's contents (lengths in the trajectory's unit).
+
+    Returns
+    -------
+    float or None
+        The width in d; None when the radii are not given.
+    """
+    if "ring_radius" not in meta or "wheel_radius" not in meta:
+        return None
+    return (float(meta["ring_radius"]) - float(meta["wheel_radius"])) / float(meta.get("diameter", 1.0))
+
+
+def in_flow(df, meta: dict, r_min: float = 0.0):
+    """Boolean mask of a binned table's rows inside the flowing annulus with r_lo >= r_min (d).
+
+    Left out: the wheel's notches (r < 0) and the ring's (r_hi > annulus_gap(meta)), whose grains sit between the
+    teeth and move with them.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A binned table with r_lo, r_hi (d).
+    meta : dict
+        The run's run.yaml contents (annulus_gap).
+    r_min : float
+        Smallest r_lo kept, d (at least 0).
+
+    Returns
+    -------
+    pandas.Series
+        True for the bins kept.
+    """
+    sel = df["r_lo"] >= max(r_min, 0.0) - 1e-9
+    gap = annulus_gap(meta)
+    return sel & (df["r_hi"] <= gap + 1e-9) if gap is not None else sel

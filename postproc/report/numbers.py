@@ -9,7 +9,7 @@ import pandas as pd
 from .. import diffusion as pdiff
 from .. import paper as P
 from ..profile import fit_profile
-from ..tables import Z95, band_rows, resolvable, se_from_ci
+from ..tables import Z95, band_rows, in_flow, resolvable, se_from_ci
 
 NUMBERS_COLUMNS = ["quantity", "paper_value", "simulated_value", "ci_lo", "ci_hi", "units", "where", "note"]
 
@@ -54,16 +54,6 @@ def _mean_with_ci(df, col, sel):
     m = float(x[ok].mean())
     s = float(np.sqrt(np.nansum(se[ok] ** 2)) / ok.sum())
     return m, m - Z95 * s, m + Z95 * s
-
-
-def _in_flow(df, run, r_min: float = 0.0):
-    """Bins of df inside the flowing annulus with r_lo >= r_min (d): neither the wheel's notches (r < 0) nor the
-    ring's (r > R_o - R_i, chain_diffusion.annulus_gap), whose grains sit between the teeth and move with them."""
-    from ..chain_diffusion import annulus_gap
-
-    sel = df["r_lo"] >= max(r_min, 0.0) - 1e-9
-    gap = annulus_gap(run.meta)
-    return sel & (df["r_hi"] <= gap + 1e-9) if gap is not None else sel
 
 
 def _k(fits, comp, method="msd"):
@@ -234,16 +224,16 @@ def _drt_rows(runs: list) -> list:
     R = []
     main = runs[0]
     d = main.diff
-    far = _in_flow(d, main, 2.0)
+    far = in_flow(d, main.meta, 2.0)
     ratio = (d.loc[far, "D_rt"].abs() / d.loc[far, "D_rr"]).median() if far.any() else np.nan
     R.append(_row("|D_rθ| / D_rr", P.text("D_rt_over_D_rr"), float(ratio), units="", where="Fig. 10; diffusivity.csv",
                   note="median over r ≥ 2 d"))
-    m_, lo_, hi_ = _mean_with_ci(d, "D_rt", _in_flow(d, main, 3.0))
+    m_, lo_, hi_ = _mean_with_ci(d, "D_rt", in_flow(d, main.meta, 3.0))
     R.append(_row("D_rθ away from the wheel (r ≥ 3 d, MSD)", P.text("D_rt_sign"), m_, lo_, hi_, "d²/s",
                   "Fig. 10; diffusivity.csv", "mean over bins; CI from the per-bin bootstrap CIs"))
     gk = main.gk
     if gk is not None:
-        m_, lo_, hi_ = _mean_with_ci(gk, "D_rt", _in_flow(gk, main, 3.0))
+        m_, lo_, hi_ = _mean_with_ci(gk, "D_rt", in_flow(gk, main.meta, 3.0))
         R.append(_row("D_rθ away from the wheel (r ≥ 3 d, cross-correlation)", P.text("D_rt_sign"), m_, lo_, hi_, "d²/s",
                       "Fig. 18; diffusivity_gk.csv", "mean over bins; CI from the per-bin bootstrap CIs"))
     return R
@@ -289,14 +279,14 @@ def _angle_rows(runs: list) -> list:
     main = runs[0]
     pm = main.phi_min
     if pm is not None and len(pm):
-        pm = pm[_in_flow(pm, main)]  # the grains in the flow (not those sitting in the notches)
+        pm = pm[in_flow(pm, main.meta)]  # the grains in the flow (not those sitting in the notches)
     if pm is not None and len(pm):
         first = pm.iloc[0]
         R.append(_row(f"φ_min next to the wheel ({first['r_lo']:g}<r<{first['r_hi']:g} d)", P.text("phi_min_near"),
                       first["phi_min_deg"], first["phi_min_lo"], first["phi_min_hi"], "deg", "Fig. 15; phi_min.csv",
                       "parabola fit ±30°; CI bootstrap over grains"))
         m_, lo_, hi_ = _mean_with_ci(pm.rename(columns={"phi_min_deg": "phi"}).assign(
-            phi_lo=pm["phi_min_lo"], phi_hi=pm["phi_min_hi"]), "phi", _in_flow(pm, main, 3.0))
+            phi_lo=pm["phi_min_lo"], phi_hi=pm["phi_min_hi"]), "phi", in_flow(pm, main.meta, 3.0))
         R.append(_row("φ_min away from the wheel (mean over r ≥ 3 d)", P.text("phi_min_far"),
                       m_, lo_, hi_, "deg", "Fig. 15, 16; phi_min.csv", "CI from the per-bin CIs"))
     ch = main.chains or {}
