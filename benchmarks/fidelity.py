@@ -22,6 +22,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -347,7 +348,7 @@ def write_csv(df: pd.DataFrame, path: Path, header: str) -> None:
 
 
 def figures(summary: pd.DataFrame, out: Path) -> list[Path]:
-    """One figure per headline: the paper's value (band = its tolerance), each setting's mean +- 2 sigma."""
+    """One figure per headline (headline_figure), written to out/fidelity_<key>.png."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -358,36 +359,47 @@ def figures(summary: pd.DataFrame, out: Path) -> list[Path]:
         tab = summary[summary["quantity"] == h.key]
         if tab.empty:
             continue
-        fig, ax = plt.subplots(figsize=(8.0, 1.6 + 0.45 * len(tab)))
-        if h.kind == "relative":
-            ax.axvspan(h.paper * (1 - h.tolerance), h.paper * (1 + h.tolerance), color="0.85", label="paper ± tolerance")
-            ax.axvline(h.paper, color="k", lw=1)
-        elif h.kind == "angle":
-            lo, hi = h.paper_range
-            ax.axvspan(lo - h.tolerance, hi + h.tolerance, color="0.92", label=f"paper range ± {h.tolerance:g}°")
-            ax.axvspan(lo, hi, color="0.8", label="paper range")
-        else:
-            ax.axvspan(-1e9, 0, color="0.88", label="paper: negative")
-        y = np.arange(len(tab))
-        colors = {"agrees": "tab:green", "outside": "tab:red", "undecided": "tab:orange"}
-        for yi, (_, r) in zip(y, tab.iterrows()):
-            ax.errorbar(r["mean"], yi, xerr=2 * r["error"] if np.isfinite(r["error"]) else 0, fmt="o",
-                        color=colors.get(r["verdict"], "0.5"), capsize=3)
-        ax.set_yticks(y, [f"{s} (n={n})" for s, n in zip(tab["setting"], tab["n_seeds"])])
-        finite = np.concatenate([tab["mean"].to_numpy(float), [h.paper]])
-        span = np.nanmax(np.abs(finite)) if np.isfinite(finite).any() else 1.0
-        if h.kind == "sign":
-            ax.set_xlim(-1.5 * span, 1.5 * span)
-        ax.set_ylim(-0.7, len(tab) - 0.3)
-        ax.set_title(f"{h.label}\npaper: {h.paper_text}; {h.role}", fontsize=9)
-        ax.set_xlabel("simulated mean over seeds ± 2σ\n(green: agrees, red: outside, orange: undecided)", fontsize=8)
-        ax.legend(fontsize=7, loc="best")
-        fig.tight_layout()
+        fig = headline_figure(h, tab)
         path = out / f"fidelity_{h.key}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def headline_figure(h, tab: pd.DataFrame):
+    """The paper's value (band = its tolerance) and each setting's mean +- 2 sigma of one headline (tab: its
+    summary rows), coloured by verdict."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8.0, 1.6 + 0.45 * len(tab)))
+    if h.kind == "relative":
+        ax.axvspan(h.paper * (1 - h.tolerance), h.paper * (1 + h.tolerance), color="0.85", label="paper ± tolerance")
+        ax.axvline(h.paper, color="k", lw=1)
+    elif h.kind == "angle":
+        lo, hi = h.paper_range
+        ax.axvspan(lo - h.tolerance, hi + h.tolerance, color="0.92", label=f"paper range ± {h.tolerance:g}°")
+        ax.axvspan(lo, hi, color="0.8", label="paper range")
+    else:
+        ax.axvspan(-1e9, 0, color="0.88", label="paper: negative")
+    y = np.arange(len(tab))
+    colors = {"agrees": "tab:green", "outside": "tab:red", "undecided": "tab:orange"}
+    for yi, (_, r) in zip(y, tab.iterrows()):
+        ax.errorbar(r["mean"], yi, xerr=2 * r["error"] if np.isfinite(r["error"]) else 0, fmt="o",
+                    color=colors.get(r["verdict"], "0.5"), capsize=3)
+    ax.set_yticks(y, [f"{s} (n={n})" for s, n in zip(tab["setting"], tab["n_seeds"])])
+    finite = np.concatenate([tab["mean"].to_numpy(float), [h.paper]])
+    span = np.nanmax(np.abs(finite)) if np.isfinite(finite).any() else 1.0
+    if h.kind == "sign":
+        ax.set_xlim(-1.5 * span, 1.5 * span)
+    ax.set_ylim(-0.7, len(tab) - 0.3)
+    # wrapped to the axes' width (the y labels take the left half of the figure)
+    ax.set_title("\n".join(textwrap.wrap(h.label, 60) + textwrap.wrap(f"paper: {h.paper_text}; {h.role}", 60)),
+                 fontsize=9)
+    ax.set_xlabel("simulated mean over seeds ± 2σ\n(green: agrees, red: outside, orange: undecided)", fontsize=8)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    return fig
 
 
 def main(argv=None) -> int:

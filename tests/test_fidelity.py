@@ -359,3 +359,28 @@ def test_every_headline_label_is_a_row_the_report_writes():
     golden = pd.read_csv(Path(__file__).resolve().parent / "golden" / "report" / "numbers.csv")
     missing = {h.key for h in HEADLINES if h.label not in set(golden["quantity"])}
     assert missing == {"chain_angle"}
+
+
+def test_every_headline_figures_title_and_labels_stay_inside_the_figure():
+    """The titles are the longest text (label, paper value, role); a line past the right edge is lost in the PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from postproc.fidelity import HEADLINES
+
+    F = _fidelity_script()
+    tab = pd.DataFrame(dict(setting=["band grain friction 0.6, base friction 0.6", "band"], n_seeds=[1, 4],
+                            mean=[0.1, 0.2], error=[0.01, np.nan], verdict=["agrees", "outside"]))
+    for h in HEADLINES:
+        fig = F.headline_figure(h, tab.assign(quantity=h.key))
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        box = fig.bbox
+        ax = fig.axes[0]
+        texts = [ax.title, ax.xaxis.label, *ax.get_yticklabels()]
+        for t in texts:
+            e = t.get_window_extent(r)
+            assert box.x0 - 0.5 <= e.x0 and e.x1 <= box.x1 + 0.5, (h.key, t.get_text(), e, box)
+        plt.close(fig)
