@@ -74,6 +74,49 @@ def phi_min_exact(D_rr, D_tt, D_rt) -> np.ndarray:
     return np.where(iso | ~np.isfinite(phi_max), np.nan, out)
 
 
+def rt_for_phi_min(tt_over_rr, phi_deg) -> np.ndarray:
+    """D_rt/D_rr that puts the minor axis at phi_deg for a tensor with the given D_tt/D_rr (phi_min_exact's
+    inverse at a fixed ratio): -(D_tt/D_rr - 1) tan(2 phi) / 2, from dD_phiphi/dphi = 0.
+
+    Parameters
+    ----------
+    tt_over_rr : float or array_like
+        D_tt/D_rr (dimensionless, > 1: the tangential axis is the major one).
+    phi_deg : float or array_like
+        The wanted phi_min in degrees, in (-45, 45).
+
+    Returns
+    -------
+    numpy.ndarray
+        D_rt/D_rr (dimensionless; negative for phi > 0); NaN outside the stated ranges.
+    """
+    q, p = np.asarray(tt_over_rr, dtype=np.float64), np.deg2rad(np.asarray(phi_deg, dtype=np.float64))
+    ok = (q > 1.0) & (np.abs(p) < np.pi / 4)
+    return np.where(ok, -(q - 1.0) * np.tan(2 * p) / 2.0, np.nan)
+
+
+def ratio_for_phi_min(rt_over_rr, phi_deg) -> np.ndarray:
+    """D_tt/D_rr that puts the minor axis at phi_deg for a tensor with the given D_rt/D_rr (phi_min_exact's
+    inverse at a fixed off-diagonal): 1 - 2 (D_rt/D_rr) / tan(2 phi).
+
+    Parameters
+    ----------
+    rt_over_rr : float or array_like
+        D_rt/D_rr (dimensionless; its sign must be opposite to phi's).
+    phi_deg : float or array_like
+        The wanted phi_min in degrees, in (-45, 45), not 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        D_tt/D_rr (dimensionless, > 1); NaN where no ratio does it (D_rt of phi's sign, or phi outside the range).
+    """
+    c, p = np.asarray(rt_over_rr, dtype=np.float64), np.deg2rad(np.asarray(phi_deg, dtype=np.float64))
+    ok = (np.abs(p) < np.pi / 4) & (p != 0) & (c * p < 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(ok, 1.0 - 2.0 * c / np.tan(2 * p), np.nan)
+
+
 def phi_min_parabola(phi_deg: np.ndarray, D: np.ndarray, half_width: float = 30.0) -> np.ndarray:
     """The paper's phi_min: vertex of a parabola fitted to D(phi) within +-half_width of the grid minimum.
 

@@ -82,3 +82,19 @@ def test_ci_wraps_across_90():
     row = pa.phi_min_table(diff, samples=samples).iloc[0]
     assert row["phi_min_exact_lo"] < 89.0 < row["phi_min_exact_hi"]
     assert row["phi_min_exact_hi"] - row["phi_min_exact_lo"] < 10  # not a spurious ~180 deg interval
+
+
+def test_the_off_diagonal_and_the_ratio_that_put_phi_min_at_an_angle_invert_phi_min_exact():
+    q = np.array([1.2, 2.0, 3.0, 4.1])
+    phi = np.array([5.0, 20.0, 25.0, 30.0])
+    c = pa.rt_for_phi_min(q[:, None], phi[None, :])
+    np.testing.assert_allclose(pa.phi_min_exact(1.0, q[:, None], c), np.broadcast_to(phi, c.shape), atol=1e-9)
+    assert c.max() < 0  # phi_min > 0 needs D_rt < 0
+    np.testing.assert_allclose(pa.rt_for_phi_min(2.0, 20.0), -np.tan(np.deg2rad(40.0)) / 2)  # -0.42
+    q_back = pa.ratio_for_phi_min(c, phi[None, :])
+    np.testing.assert_allclose(q_back, np.broadcast_to(q[:, None], c.shape), rtol=1e-9)
+    # the paper's ratio (about 2) with |D_rt| a tenth of D_rr: phi_min is at most ~5.7 deg
+    assert 5.6 < float(pa.phi_min_exact(1.0, 2.0, -0.1)) < 5.8
+    # no ratio turns a positive D_rt into a positive phi_min; no ratio > 1 for |phi| >= 45 deg
+    assert np.isnan(pa.ratio_for_phi_min(0.05, 20.0)) and np.isnan(pa.rt_for_phi_min(2.0, 50.0))
+    assert np.isnan(pa.rt_for_phi_min(0.8, 20.0))

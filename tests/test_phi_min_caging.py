@@ -78,6 +78,11 @@ def test_a_bin_past_the_first_caged_one_is_not_diffusive_even_with_alpha_one():
     assert row["r_caged"] == 6.0 and row["n_diffusive"] == 3 and row["phi_diffusive"] == pytest.approx(2.0)
     assert row["phi_diffusive_max"] == pytest.approx(2.0)
     assert row["tt_over_rr_caged"] == pytest.approx(0.6)
+    # the diffusive bins' tensor (D_tt/D_rr 3, D_rt/D_rr +0.1) against the paper's: at ratio 2 its phi_min would be
+    # 0.5 atan2(-0.2, -1) + 90 = -5.65 deg; 25 deg at ratio 3 needs D_rt/D_rr = -tan(50 deg) = -1.19
+    assert row["tt_over_rr_diffusive"] == pytest.approx(3.0)
+    assert row["phi_at_paper_ratio"] == pytest.approx(-np.degrees(np.arctan(0.2)) / 2, abs=1e-9)
+    assert row["rt_for_paper_phi"] == pytest.approx(-np.tan(np.deg2rad(50.0)), rel=1e-9)
 
 
 def test_pooling_by_setting_and_the_cli_guard(tmp_path):
