@@ -75,8 +75,9 @@ def phi_min_exact(D_rr, D_tt, D_rt) -> np.ndarray:
 
 
 def rt_for_phi_min(tt_over_rr, phi_deg) -> np.ndarray:
-    """D_rt/D_rr that puts the minor axis at phi_deg for a tensor with the given D_tt/D_rr (phi_min_exact's
-    inverse at a fixed ratio): -(D_tt/D_rr - 1) tan(2 phi) / 2, from dD_phiphi/dphi = 0.
+    """D_rt/D_rr that puts the minor axis at phi_deg for a tensor with the given D_tt/D_rr.
+
+    phi_min_exact's inverse at a fixed ratio: -(D_tt/D_rr - 1) tan(2 phi) / 2, from dD_phiphi/dphi = 0.
 
     Parameters
     ----------
@@ -96,8 +97,9 @@ def rt_for_phi_min(tt_over_rr, phi_deg) -> np.ndarray:
 
 
 def ratio_for_phi_min(rt_over_rr, phi_deg) -> np.ndarray:
-    """D_tt/D_rr that puts the minor axis at phi_deg for a tensor with the given D_rt/D_rr (phi_min_exact's
-    inverse at a fixed off-diagonal): 1 - 2 (D_rt/D_rr) / tan(2 phi).
+    """D_tt/D_rr that puts the minor axis at phi_deg for a tensor with the given D_rt/D_rr.
+
+    phi_min_exact's inverse at a fixed off-diagonal: 1 - 2 (D_rt/D_rr) / tan(2 phi).
 
     Parameters
     ----------
