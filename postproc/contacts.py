@@ -3,8 +3,10 @@
 Units: lengths in mean diameters d, times in paper seconds, forces in the simulation's force unit, angles in
 degrees from r-hat toward theta-hat (axial, in (-90, 90]). Input: ``dump local`` of ``compute pair/local dist dx
 dy fx fy`` with ``property/local patom1 patom2`` (columns index id_i id_j dist dx dy fx fy); dx = x_i - x_j,
-(fx, fy) the normal force on i due to j (positive along dx for a compressive contact). Grain-tooth contacts are
-flagged ``wall``; a contact is ``strong`` when |f| exceeds its snapshot's mean over grain-grain contacts.
+(fx, fy) the normal force on i due to j (positive along dx for a compressive contact). Dumps made since
+2026-12-24 add ``p1 p2``, the tangential (frictional) force on i (columns ftx fty); older ones have no tangential
+force, and it reads as 0 (ContactDump.meta["tangential"] says which). Grain-tooth contacts are flagged ``wall``; a
+contact is ``strong`` when its normal force |f| exceeds its snapshot's mean over grain-grain contacts.
 """
 from __future__ import annotations
 
@@ -19,8 +21,9 @@ from inputs.rundir import RunDir
 from .angles import wrap180
 
 ENTRY_COLUMNS = ["index", "id_i", "id_j", "dist", "dx", "dy", "fx", "fy"]
+TANGENTIAL_COLUMNS = ["ftx", "fty"]  # the dump's optional last two columns (0 when it has none)
 CONTACT_COLUMNS = ["block", "step", "t", "id_i", "id_j", "type_i", "type_j", "wall", "x", "y", "r", "theta",
-                   "nx", "ny", "n_r", "n_t", "phi_deg", "f", "fn", "strong"]
+                   "nx", "ny", "n_r", "n_t", "phi_deg", "f", "fn", "f_r", "f_t", "dist", "strong"]
 
 
 
@@ -32,12 +35,13 @@ class ContactDump:
     Parameters
     ----------
     entries : pandas.DataFrame
-        ENTRY_COLUMNS (dist, dx, dy in the dump's length unit, or d once load_run_contacts has scaled them; fx, fy in
-        the simulation's force unit) plus block (0-based block number) and step (production timestep).
+        ENTRY_COLUMNS and TANGENTIAL_COLUMNS (dist, dx, dy in the dump's length unit, or d once load_run_contacts has
+        scaled them; fx, fy the normal and ftx, fty the tangential force on i in the simulation's force unit) plus
+        block (0-based block number) and step (production timestep).
     steps : numpy.ndarray
         (n_blocks,) timesteps in file order.
     meta : dict
-        Provenance (source: the file's absolute path).
+        Provenance (source: the file's absolute path; tangential: whether the file holds the tangential forces).
     """
 
     entries: pd.DataFrame
@@ -71,7 +75,8 @@ def read_contacts(path: str) -> ContactDump:
     FileNotFoundError
         When the file does not exist.
     ValueError
-        When the file is not a dump local with the 8 expected columns or a block's count does not match its entries.
+        When the file is not a dump local with the 8 or 10 expected columns or a block's count does not match its
+        entries.
     """
     if not os.path.exists(path):
         raise FileNotFoundError(f"contacts: no such file {path}")
@@ -82,10 +87,13 @@ def read_contacts(path: str) -> ContactDump:
         raise ValueError(f"contacts: {path} is not a LAMMPS dump local (expected 'ITEM: TIMESTEP' ... "
                          "'ITEM: NUMBER OF ENTRIES' ... 'ITEM: ENTRIES')")
     ncol = len(head[8].split()) - 2
-    if ncol != len(ENTRY_COLUMNS):
+    names = ENTRY_COLUMNS + TANGENTIAL_COLUMNS
+    if ncol not in (len(ENTRY_COLUMNS), len(names)):
         raise ValueError(f"contacts: {path} has {ncol} columns, expected {len(ENTRY_COLUMNS)} "
-                         f"({' '.join(ENTRY_COLUMNS)})")
-    raw = pd.read_csv(path, sep=r"\s+", header=None, names=ENTRY_COLUMNS, comment="I", engine="c",
+                         f"({' '.join(ENTRY_COLUMNS)}) or {len(names)} (with {' '.join(TANGENTIAL_COLUMNS)})")
+    tangential = ncol == len(names)
+    names = names if tangential else ENTRY_COLUMNS
+    raw = pd.read_csv(path, sep=r"\s+", header=None, names=names, comment="I", engine="c",
                       skip_blank_lines=True, dtype=np.float64)
     ncols = raw.notna().sum(axis=1).to_numpy()
     single = np.nonzero(ncols == 1)[0]
@@ -93,7 +101,7 @@ def read_contacts(path: str) -> ContactDump:
         raise ValueError(f"contacts: {path}: truncated block header")
     steps = raw["index"].to_numpy()[single[0::2]].astype(np.int64)
     counts = raw["index"].to_numpy()[single[1::2]].astype(np.int64)
-    is_entry = ncols == len(ENTRY_COLUMNS)
+    is_entry = ncols == len(names)
     block = np.cumsum(np.isin(np.arange(len(raw)), single[0::2]))[is_entry] - 1
     df = raw[is_entry].reset_index(drop=True)
     found = np.bincount(block, minlength=len(steps)) if len(block) else np.zeros(len(steps), int)
@@ -104,7 +112,9 @@ def read_contacts(path: str) -> ContactDump:
         df[c] = df[c].astype(np.int64)
     df.insert(0, "block", block.astype(np.int64))
     df.insert(1, "step", steps[block])
-    return ContactDump(entries=df, steps=steps, meta=dict(source=os.path.abspath(path)))
+    for c in TANGENTIAL_COLUMNS if not tangential else ():
+        df[c] = 0.0
+    return ContactDump(entries=df, steps=steps, meta=dict(source=os.path.abspath(path), tangential=tangential))
 
 
 # ----------------------------------------------------------------------------- geometry
@@ -139,7 +149,9 @@ def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.
     distance from the wheel surface (d); theta its lab angle times sense (rad); nx, ny the lab-frame unit normal;
     n_r, n_t its components along r-hat and theta-hat (theta-hat along the wheel's motion); phi_deg the axial normal
     angle in degrees from r-hat toward theta-hat, in (-90, 90]; f = |(fx, fy)| and fn = f . n (> 0 compressive) in
-    the simulation's force unit; strong: f > the block's mean f over grain-grain contacts; t the block's time (s).
+    the simulation's force unit, f_r and f_t the whole force on i (normal and tangential) along r-hat and theta-hat
+    at the contact point; dist the
+    centre distance |x_i - x_j| (d; the branch vector is dist n); strong: f > the block's mean f over grain-grain contacts; t the block's time (s).
 
     Parameters
     ----------
@@ -194,6 +206,8 @@ def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.
     n_t = sense * (-nx * sa + ny * ca)
     fx, fy = e["fx"].to_numpy(np.float64), e["fy"].to_numpy(np.float64)
     f = np.hypot(fx, fy)
+    tx, ty = (e[c].to_numpy(np.float64) if c in e else 0.0 for c in TANGENTIAL_COLUMNS)
+    gx, gy = fx + tx, fy + ty  # normal + tangential
     types = np.asarray(types).astype(np.int64)
     ti, tj = types[ai], types[aj]
     wall = np.isin(ti, wall_types) | np.isin(tj, wall_types)
@@ -204,7 +218,7 @@ def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.
         block=b, step=e["step"].to_numpy(), t=t[b], id_i=e["id_i"].to_numpy(), id_j=e["id_j"].to_numpy(),
         type_i=ti, type_j=tj, wall=wall, x=cx + center[0], y=cy + center[1], r=np.hypot(cx, cy) - wheel_radius,
         theta=sense * alpha, nx=nx, ny=ny, n_r=n_r, n_t=n_t, phi_deg=wrap180(np.degrees(np.arctan2(n_t, n_r))), f=f,
-        fn=fx * nx + fy * ny, strong=f > fmean[b]))
+        fn=fx * nx + fy * ny, f_r=gx * ca + gy * sa, f_t=sense * (-gx * sa + gy * ca), dist=dist, strong=f > fmean[b]))
 
 
 @dataclass

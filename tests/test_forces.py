@@ -13,12 +13,13 @@ from postproc.angles import wrap180
 
 
 def _write_dump(path, blocks):
-    """blocks: list of (step, rows (n, 7): id_i id_j dist dx dy fx fy)."""
+    """blocks: list of (step, rows (n, 7) or (n, 9): id_i id_j dist dx dy fx fy [ftx fty])."""
     with open(path, "w") as fh:
         for step, rows in blocks:
+            extra = "".join(f" c_cpair[{k}]" for k in range(6, np.shape(rows)[1] - 1))
             fh.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{len(rows)}\nITEM: BOX BOUNDS ff ff pp\n"
                      "-50 50\n-50 50\n-0.5 0.5\nITEM: ENTRIES index c_cprop[1] c_cprop[2] c_cpair[1] c_cpair[2] "
-                     "c_cpair[3] c_cpair[4] c_cpair[5]\n")
+                     f"c_cpair[3] c_cpair[4] c_cpair[5]{extra}\n")
             for k, r in enumerate(rows, 1):
                 fh.write(f"{k} {int(r[0])} {int(r[1])} " + " ".join(f"{v:.10g}" for v in r[2:]) + " \n")
 
@@ -75,6 +76,12 @@ def test_reader_round_trip(tmp_path):
     assert d.entries["block"].tolist() == [0, 0, 1]
     assert d.entries["id_j"].tolist() == [7, 9, 7]
     np.testing.assert_allclose(d.entries[["dist", "dx", "dy", "fx", "fy"]].to_numpy()[:2], rows[:, 2:])
+    assert not d.meta["tangential"] and (d.entries[["ftx", "fty"]] == 0).all().all()  # older dumps: normal force only
+    tang = np.column_stack([rows, [[0.3, 0.2], [-1.5, -0.1]]])
+    _write_dump(tmp_path / "t.dump", [(0, tang), (20300, tang[:1])])
+    t = C.read_contacts(str(tmp_path / "t.dump"))
+    assert t.meta["tangential"] and t.entries["block"].tolist() == [0, 0, 1]
+    np.testing.assert_allclose(t.entries[["fx", "fy", "ftx", "fty"]].to_numpy()[:2], tang[:, 5:])
 
 
 def test_reader_rejects_other_files(tmp_path):
@@ -230,3 +237,33 @@ def test_the_pooled_chain_angle_leaves_out_the_ring_notch_bin():
     assert pooled_all < 5.0  # the notch bin's weight is 625x any other's
     assert abs(inside["chain_deg"] - 40.0) < 1e-9 and inside["n_bins"] == 5
     assert chain_diffusion.annulus_gap(dict(wheel_radius=20.0, ring_radius=44.0, diameter=2.0)) == 12.0
+
+
+@pytest.mark.lammps
+def test_contact_forces_with_their_tangential_part_give_the_wheels_torque(tiny_run):
+    """The dump's forces on the wheel's teeth, normal (fx fy) plus tangential (p1 p2), sum to the torque LAMMPS
+    reports at the same step (production step 0, in torque_produce.dat) to float precision; the normal part alone
+    does not (friction carries much of it)."""
+    import yaml
+
+    cfg = yaml.safe_load((tiny_run / "run.yaml").read_text())
+    rc = C.load_run_contacts(str(tiny_run))
+    dump = C.read_contacts(str(tiny_run / "contacts.dump"))
+    assert dump.meta["tangential"] and rc.table["block"].min() == 0
+    e = dump.entries[dump.entries["block"] == 0]
+    col = {a: k for k, a in enumerate(rc.ids)}
+    i, j = (np.array([col[a] for a in e[c]]) for c in ("id_i", "id_j"))
+    d = float(cfg["diameter"])
+    x, y = rc.x[0] * d, rc.y[0] * d  # LAMMPS's torque is x fy - y fx about the box origin
+    wheel = 3  # the tiny preset's wheel type (wall_types 3, 4: wheel, ring)
+    on_i, on_j = rc.types[i] == wheel, rc.types[j] == wheel
+
+    def torque(fx, fy):  # the force on j is minus the force on i
+        return (np.sum(x[i[on_i]] * fy[on_i] - y[i[on_i]] * fx[on_i])
+                - np.sum(x[j[on_j]] * fy[on_j] - y[j[on_j]] * fx[on_j]))
+
+    want = float(np.loadtxt(tiny_run / "torque_produce.dat", comments="#")[0, 1])
+    fx, fy, tx, ty = (e[c].to_numpy() for c in ("fx", "fy", "ftx", "fty"))
+    assert on_i.sum() + on_j.sum() > 10
+    assert torque(fx + tx, fy + ty) == pytest.approx(want, rel=1e-5)
+    assert abs(torque(fx, fy) - want) > 0.1 * abs(want)
