@@ -250,7 +250,7 @@ class RunContacts:
     flow_types : tuple
         Atom types of the flowing grains.
     meta : dict
-        Provenance: config, contacts file, frames.
+        Provenance: config, contacts file, frames, tangential (whether the dump holds the tangential forces).
     """
 
     table: pd.DataFrame
@@ -383,6 +383,7 @@ def load_run_contacts(path: str, config: str | None = None) -> RunContacts:
     return RunContacts(table=tab, x=pos[:, :, 0] / d, y=pos[:, :, 1] / d, ids=ids, radius=0.5 * diam, types=types,
                        times=times, center=center, wheel_radius=float(cfg["wheel_radius"]) / d, sense=sense,
                        wall_types=wall_types, flow_types=tuple(int(t) for t in cfg.get("flow_types", (1, 2))),
-                       meta=dict(config=cfg, contacts=cfg["contacts"], frames=frames.tolist()))
+                       meta=dict(config=cfg, contacts=cfg["contacts"], frames=frames.tolist(),
+                                 tangential=dump.meta["tangential"]))
 
 

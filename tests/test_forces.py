@@ -249,7 +249,7 @@ def test_contact_forces_with_their_tangential_part_give_the_wheels_torque(tiny_r
     cfg = yaml.safe_load((tiny_run / "run.yaml").read_text())
     rc = C.load_run_contacts(str(tiny_run))
     dump = C.read_contacts(str(tiny_run / "contacts.dump"))
-    assert dump.meta["tangential"] and rc.table["block"].min() == 0
+    assert dump.meta["tangential"] and rc.meta["tangential"] and rc.table["block"].min() == 0
     e = dump.entries[dump.entries["block"] == 0]
     col = {a: k for k, a in enumerate(rc.ids)}
     i, j = (np.array([col[a] for a in e[c]]) for c in ("id_i", "id_j"))

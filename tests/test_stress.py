@@ -61,3 +61,19 @@ def test_the_hoop_ratio_that_puts_the_compressive_axis_at_an_angle():
             assert float(S.principal_angle(1.0, q, mu)) == pytest.approx(psi)
     assert float(S.principal_angle(1.0, 1.0, 0.2)) == pytest.approx(45.0)  # equal normal stresses: 45 deg
     assert np.isnan(S.hoop_ratio_for_angle(0.2, 50.0)) and np.isnan(S.hoop_ratio_for_angle(-0.2, 25.0))
+
+
+@pytest.mark.lammps
+def test_the_chain_angle_benchmark_on_a_real_run_with_tangential_forces(tiny_run):
+    """benchmarks/stress_chain_angle.py on the tiny run: its dump holds the tangential forces, which carry part of
+    sigma_rt (0 < share < 1), and the pooled psi is the principal angle of the pooled stress."""
+    from benchmark_scripts import load
+
+    sca = load("stress_chain_angle")
+    prof, row = sca.run_rows(tiny_run)
+    assert row["tangential"] and 0.0 < row["tangential_share"] < 1.0
+    assert row["psi_deg"] == pytest.approx(float(S.principal_angle(row["sigma_rr"], row["sigma_tt"], row["sigma_rt"])))
+    assert row["sigma_rr"] > 0 and row["sigma_tt"] > 0 and row["sigma_rt"] > 0  # compressive, sheared with the wheel
+    assert -90.0 < row["fabric_deg"] <= 90.0 and list(prof.columns) == S.STRESS_COLUMNS + ["run"]
+    text = sca.markdown(pd.DataFrame([row]), prof)
+    assert "| yes |" in text and text.count("\n| ") >= 3
