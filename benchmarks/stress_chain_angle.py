@@ -7,7 +7,9 @@ force exceeds the mean) at ~43 deg. Chains carry the compressive stress, so the 
 for each run this reads its contacts (postproc.contacts: the normal force and, in dumps made since 2026-12-24, the
 tangential one) and tabulates the contact stress (postproc.stress) over radial bins and pooled over 2 <= r < 12 d:
 sigma_rr, sigma_tt, sigma_rt (force/d, compressive positive), the compressive principal angle psi, mu_eff =
-sigma_rt/sigma_rr, the share of sigma_rt the tangential forces carry, and the hoop ratio sigma_tt/sigma_rr that
+sigma_rt/sigma_rr, the share of sigma_rt the tangential forces carry, the torque the packing carries next to the
+wheel (2 pi R^2 sigma_rt over 0-2 d) against the wheel's mean torque in torque_produce.dat (a check of the stress:
+near 1 with the tangential forces, less by what the base friction takes up inside the bin), and the hoop ratio sigma_tt/sigma_rr that
 would put psi at 25 deg at the run's own mu_eff (postproc.stress.hoop_ratio_for_angle) beside the run's. The strong
 fabric's angle over the same region comes from postproc.forces. Angles in degrees from r-hat toward theta-hat.
 Reads the run's contacts.dump and the matching frames (~10-60 s per run). A benchmark, not a test.
@@ -50,6 +52,10 @@ def run_rows(run: Path) -> tuple[pd.DataFrame, dict]:
     pool = stress_profile(tab, rc.wheel_radius, POOL, n_blocks=nb).iloc[0]
     normal = stress_profile(_normal_only(tab), rc.wheel_radius, POOL, n_blocks=nb).iloc[0]
     tangential = bool(rc.meta.get("tangential"))
+    first = prof.iloc[0]  # the torque the packing carries next to the wheel, 2 pi R^2 sigma_rt, in the engine's units
+    R = rc.wheel_radius + 0.5 * (first["r_lo"] + first["r_hi"])
+    d = float(rc.meta["config"].get("diameter", 1.0))
+    torque = np.loadtxt(run / "torque_produce.dat", comments="#", ndmin=2)[:, 1]
     strong = tab[tab["strong"] & tab["r"].between(*POOL, inclusive="left")]
     fab = fabric(strong["n_r"].to_numpy(), strong["n_t"].to_numpy())
     row = dict(run=run.name, tangential=tangential, n_blocks=nb, **{c: float(pool[c]) for c in
@@ -57,7 +63,8 @@ def run_rows(run: Path) -> tuple[pd.DataFrame, dict]:
                hoop=float(pool["sigma_tt"] / pool["sigma_rr"]),
                hoop_for_25=float(hoop_ratio_for_angle(pool["mu_eff"], PSI_PAPER)),
                tangential_share=float(1.0 - normal["sigma_rt"] / pool["sigma_rt"]) if tangential else np.nan,
-               psi_normal_only=float(normal["psi_deg"]), fabric_deg=float(fabric_angle(fab)))
+               psi_normal_only=float(normal["psi_deg"]), fabric_deg=float(fabric_angle(fab)),
+               torque_ratio=float(2 * np.pi * R * R * first["sigma_rt"] * d / abs(torque.mean())))
     return prof.assign(run=run.name), row
 
 
@@ -66,13 +73,14 @@ def markdown(rows: pd.DataFrame, profiles: pd.DataFrame) -> str:
     f = lambda v, n=2: "–" if not np.isfinite(v) else f"{v:.{n}f}"  # noqa: E731
     out = [f"Pooled over {POOL[0]:g} <= r < {POOL[1]:g} d (grain-grain contacts):", "",
            "| run | tangential forces | blocks | σ_rr | σ_θθ | σ_rθ | σ_θθ/σ_rr | ψ stress | ψ, normal forces only | "
-           "strong fabric angle | μ_eff = σ_rθ/σ_rr | tangential share of σ_rθ | σ_θθ/σ_rr for ψ = 25° |",
-           "|" + "---|" * 13]
+           "strong fabric angle | μ_eff = σ_rθ/σ_rr | tangential share of σ_rθ | σ_θθ/σ_rr for ψ = 25° | "
+           f"2π R² σ_rθ at {EDGES[0]:g}–{EDGES[1]:g} d / the wheel's mean torque |",
+           "|" + "---|" * 14]
     for _, r in rows.iterrows():
         out.append(f"| {r['run']} | {'yes' if r['tangential'] else 'no'} | {r['n_blocks']} | {f(r['sigma_rr'], 1)} | "
                    f"{f(r['sigma_tt'], 1)} | {f(r['sigma_rt'], 2)} | {f(r['hoop'])} | {f(r['psi_deg'], 1)} | "
                    f"{f(r['psi_normal_only'], 1)} | {f(r['fabric_deg'], 1)} | {f(r['mu_eff'], 3)} | "
-                   f"{f(r['tangential_share'])} | {f(r['hoop_for_25'])} |")
+                   f"{f(r['tangential_share'])} | {f(r['hoop_for_25'])} | {f(r['torque_ratio'])} |")
     out += ["", "Per bin (σ in force/d, ± the standard error over blocks):", "",
             "| run | r (d) | contacts per block | σ_rr | σ_θθ | σ_rθ | ψ | μ_eff |", "|" + "---|" * 8]
     for _, p in profiles.iterrows():

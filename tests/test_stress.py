@@ -75,5 +75,6 @@ def test_the_chain_angle_benchmark_on_a_real_run_with_tangential_forces(tiny_run
     assert row["psi_deg"] == pytest.approx(float(S.principal_angle(row["sigma_rr"], row["sigma_tt"], row["sigma_rt"])))
     assert row["sigma_rr"] > 0 and row["sigma_tt"] > 0 and row["sigma_rt"] > 0  # compressive, sheared with the wheel
     assert -90.0 < row["fabric_deg"] <= 90.0 and list(prof.columns) == S.STRESS_COLUMNS + ["run"]
+    assert 0.7 < row["torque_ratio"] < 1.1  # the stress next to the wheel carries its torque (less the base friction)
     text = sca.markdown(pd.DataFrame([row]), prof)
     assert "| yes |" in text and text.count("\n| ") >= 3
