@@ -70,7 +70,8 @@ def caging_row(diff: pd.DataFrame, phi: pd.DataFrame, meta: dict, alpha_min: flo
         rt_over_rr_caged (means over the far bins from r_caged out); over the diffusive bins also tt_over_rr_diffusive
         (mean D_tt/D_rr), phi_at_paper_ratio (deg: the mean of each bin's phi_min_exact with its own D_rt/D_rr and
         D_tt/D_rr = PAPER_RATIO) and rt_for_paper_phi (the mean D_rt/D_rr that would put each bin's phi_min at
-        PAPER_PHI with its own ratio). Flagged bins enter no mean.
+        PAPER_PHI with its own ratio; bins with D_tt/D_rr <= 1 have none and enter no mean). Flagged bins enter no
+        mean.
     """
     t = diff.merge(phi[["r_lo", "phi_min_deg"]], on="r_lo", how="inner")
     t = t[in_flow(t, meta, R_FAR)].sort_values("r_lo")

@@ -4,8 +4,9 @@
 
 The paper's strong chains lie at 20-30 deg from r-hat; band's strong network (the fabric of contacts whose normal
 force exceeds the mean) at ~43 deg. Chains carry the compressive stress, so the question is what the stress is:
-for each run this reads its contacts (postproc.contacts: the normal force and, in dumps made since 2026-12-24, the
-tangential one) and tabulates the contact stress (postproc.stress) over radial bins and pooled over 2 <= r < 12 d:
+for each run this reads its contacts (postproc.contacts: the normal force and, in dumps from production decks
+since commit fe493f2, the tangential one) and tabulates the contact stress (postproc.stress) over radial bins and
+pooled over 2 <= r < 12 d:
 sigma_rr, sigma_tt, sigma_rt (force/d, compressive positive), the compressive principal angle psi, mu_eff =
 sigma_rt/sigma_rr, the share of sigma_rt the tangential forces carry, the torque the packing carries next to the
 wheel (2 pi R^2 sigma_rt over 0-2 d) against the wheel's mean torque in torque_produce.dat (a check of the stress:

@@ -56,7 +56,8 @@ def deck_values(scene: Scene) -> dict:
         dt and wheel_period in sim time; wheel_speed and base_v_reg in d per sim time; kn, kt (force per d;
         hertz: force per d^1.5), gamma_n (1/sim time), damp_prepare (fix viscous, mass per sim time),
         ke_limit (mean kinetic energy per flowing grain, sim units);
-        frame_dt_s in paper s; names (contact_model, pair_style, layout, resume_from "none").
+        frame_dt_s in paper s; names (contact_model, pair_style, layout, resume_from "none", contact_forces
+        "normal_tangential": the contact dump's forces, see render_resume_deck).
     """
     c = scene.config
     grow_from = c["protocol"]["grow_from"]
@@ -97,7 +98,7 @@ def deck_values(scene: Scene) -> dict:
         "frame_every": scene.frame_every, "frame_dt_s": scene.frame_dt,
         "production_steps": scene.production_steps,
         "annulus_area": scene.annulus_area,
-        "resume_from": "none",
+        "resume_from": "none", "contact_forces": "normal_tangential",
         "layout": layout(c), "balance_every": BALANCE_EVERY,
         "ke_speed_factor": KE_SPEED_FACTOR, "halt_every": halt_every(c),
         "ke_limit": 0.5 * c["grains"]["density"] * math.pi / 4 * (KE_SPEED_FACTOR * c["drive"]["wheel_speed"]) ** 2
@@ -112,7 +113,7 @@ def _env() -> jinja2.Environment:
         undefined=jinja2.StrictUndefined, keep_trailing_newline=True, autoescape=False)
 
 
-def render_resume_deck(scene: Scene, restart: str) -> str:
+def render_resume_deck(scene: Scene, restart: str, contact_forces: str = "normal_tangential") -> str:
     """The production deck continuing from one of its own restart files.
 
     Parameters
@@ -121,13 +122,16 @@ def render_resume_deck(scene: Scene, restart: str) -> str:
         The scene of the stopped production, validated.
     restart : str
         The restart file to read, a name from rundir.RESUME_FILES.
+    contact_forces : str
+        What the stopped production's contact dump holds, so that the resumed blocks have its columns: "normal"
+        (fx fy only: decks rendered before the tangential forces were dumped) or "normal_tangential" (fx fy p1 p2).
 
     Returns
     -------
     str
         The deck text (written as in.resume.lmp).
     """
-    values = checked({**deck_values(scene), "resume_from": restart})
+    values = checked({**deck_values(scene), "resume_from": restart, "contact_forces": contact_forces})
     values["name"] = scene.config["name"]
     return _env().get_template("produce.in").render(**values)
 

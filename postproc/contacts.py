@@ -3,10 +3,11 @@
 Units: lengths in mean diameters d, times in paper seconds, forces in the simulation's force unit, angles in
 degrees from r-hat toward theta-hat (axial, in (-90, 90]). Input: ``dump local`` of ``compute pair/local dist dx
 dy fx fy`` with ``property/local patom1 patom2`` (columns index id_i id_j dist dx dy fx fy); dx = x_i - x_j,
-(fx, fy) the normal force on i due to j (positive along dx for a compressive contact). Dumps made since
-2026-12-24 add ``p1 p2``, the tangential (frictional) force on i (columns ftx fty); older ones have no tangential
-force, and it reads as 0 (ContactDump.meta["tangential"] says which). Grain-tooth contacts are flagged ``wall``; a
-contact is ``strong`` when its normal force |f| exceeds its snapshot's mean over grain-grain contacts.
+(fx, fy) the normal force on i due to j (positive along dx for a compressive contact). Dumps from production
+decks since commit fe493f2 add ``p1 p2``, the tangential (frictional) force on i (columns ftx fty); older ones
+have no tangential force, and it reads as 0 (ContactDump.meta["tangential"] says which). Grain-tooth contacts are
+flagged ``wall``; a contact is ``strong`` when its normal force |f| exceeds its snapshot's mean over grain-grain
+contacts.
 """
 from __future__ import annotations
 
@@ -93,8 +94,11 @@ def read_contacts(path: str) -> ContactDump:
                          f"({' '.join(ENTRY_COLUMNS)}) or {len(names)} (with {' '.join(TANGENTIAL_COLUMNS)})")
     tangential = ncol == len(names)
     names = names if tangential else ENTRY_COLUMNS
-    raw = pd.read_csv(path, sep=r"\s+", header=None, names=names, comment="I", engine="c",
-                      skip_blank_lines=True, dtype=np.float64)
+    try:
+        raw = pd.read_csv(path, sep=r"\s+", header=None, names=names, comment="I", engine="c",
+                          skip_blank_lines=True, dtype=np.float64)
+    except pd.errors.ParserError as err:  # a block wider than the first (e.g. a resume with other columns)
+        raise ValueError(f"contacts: {path}: a block has more columns than the first one's {ncol} ({err})") from None
     ncols = raw.notna().sum(axis=1).to_numpy()
     single = np.nonzero(ncols == 1)[0]
     if single.size % 2:

@@ -5,13 +5,14 @@ contact point lies in it, with f the force on grain i from grain j and l = x_i -
 compressive stress is positive, in the simulation's force unit per d (a 2D stress). Components are taken along
 r-hat and theta-hat (theta-hat along the wheel's motion) at each contact point, then averaged over the dump's
 blocks; the error is the standard error over blocks (snapshots ~10 paper s apart, taken as independent). Dumps
-made before 2026-12-24 hold the normal forces only (postproc.contacts): their sigma_rt and sigma_rr - sigma_tt
+from production decks before commit fe493f2 hold the normal forces only (postproc.contacts; RunContacts.meta
+["tangential"] says which): their sigma_rt and sigma_rr - sigma_tt
 lack the frictional part, which carries much of the shear (the tiny preset: 61% of the wheel's torque).
 
 What the chain angle needs from the stress: the compressive principal axis lies at
 psi = 1/2 atan2(2 sigma_rt, sigma_rr - sigma_tt) from r-hat toward theta-hat, so chains at 20-30 deg (the paper)
-need sigma_rr - sigma_tt = 2 sigma_rt / tan(2 psi), i.e. 1.2-3.3 sigma_rt: a radial normal stress well above the
-hoop stress. In a steady annulus with no radial body force the stress obeys d sigma_rr/dR + (sigma_rr -
+need sigma_rr - sigma_tt = 2 sigma_rt / tan(2 psi), i.e. 1.15-2.4 sigma_rt: a radial normal stress well above
+the hoop stress. In a steady annulus with no radial body force the stress obeys d sigma_rr/dR + (sigma_rr -
 sigma_tt)/R = 0 (R from the wheel's centre), so that excess is a radial stress gradient, and torque balance
 gives sigma_rt R^2 = the wheel's torque / (2 pi) less what the base friction takes up between R_i and R.
 """
@@ -19,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+
+from .angles import wrap180
 
 STRESS_COLUMNS = ["r_lo", "r_hi", "n_contacts", "sigma_rr", "sigma_tt", "sigma_rt", "sigma_rr_se", "sigma_tt_se",
                   "sigma_rt_se", "asym", "pressure", "psi_deg", "mu_eff"]
@@ -91,10 +94,10 @@ def principal_angle(sigma_rr, sigma_tt, sigma_rt) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        psi = 1/2 atan2(2 sigma_rt, sigma_rr - sigma_tt) in degrees.
+        psi = 1/2 atan2(2 sigma_rt, sigma_rr - sigma_tt) in degrees, mapped into (-90, 90].
     """
     rr, tt, rt = (np.asarray(x, dtype=np.float64) for x in (sigma_rr, sigma_tt, sigma_rt))
-    return 0.5 * np.degrees(np.arctan2(2 * rt, rr - tt))
+    return wrap180(0.5 * np.degrees(np.arctan2(2 * rt, rr - tt)))
 
 
 def hoop_ratio_for_angle(mu_eff, psi_deg) -> np.ndarray:
@@ -107,14 +110,17 @@ def hoop_ratio_for_angle(mu_eff, psi_deg) -> np.ndarray:
     mu_eff : float or array_like
         sigma_rt / sigma_rr (dimensionless).
     psi_deg : float or array_like
-        The wanted principal angle in degrees, in (0, 45) for mu_eff > 0.
+        The wanted principal angle in degrees, in (0, 90) for mu_eff > 0 (below 45 deg the hoop stress is the
+        smaller one, above it the larger).
 
     Returns
     -------
     numpy.ndarray
-        sigma_tt / sigma_rr (dimensionless); NaN outside the stated range.
+        sigma_tt / sigma_rr (dimensionless); NaN outside the stated ranges and where the answer is <= 0 (a tensile
+        hoop stress, which a packing of grains cannot carry).
     """
     m, p = np.asarray(mu_eff, dtype=np.float64), np.deg2rad(np.asarray(psi_deg, dtype=np.float64))
-    ok = (p > 0) & (p < np.pi / 4) & (m > 0)
+    ok = (p > 0) & (p < np.pi / 2) & (m > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(ok, 1.0 - 2.0 * m / np.tan(2 * p), np.nan)
+        q = 1.0 - 2.0 * m / np.tan(2 * p)
+        return np.where(ok & (q > 0), q, np.nan)

@@ -116,6 +116,39 @@ def test_contact_geometry_radial_and_tangential(synth):
     np.testing.assert_allclose(tab[tab["strong"]]["n_t"].abs(), 1.0, atol=1e-6)
 
 
+
+@pytest.mark.parametrize("sense", [1, -1])
+def test_the_tangential_force_enters_the_polar_components_with_its_sign(tmp_path, sense):
+    """A dump with p1 p2: each contact's tangential force ft along the normal turned +90 deg in the lab. In the
+    table the normal part of (f_r, f_t) is fn, the magnitude is |(fn, ft)|, and the part along the normal turned
+    +90 deg in the (r-hat, theta-hat) frame is +ft when theta-hat is the lab's counter-clockwise direction
+    (sense +1), -ft when it is clockwise; fn and the strong set stay the normal force's."""
+    blocks, X, Y, ids, rad, types = synthetic_contacts(sense=sense)
+    ft = np.linspace(-1.0, 1.0, len(blocks[0][1]))
+    tang = []
+    for step, rows in blocks:
+        nx, ny = rows[:, 3] / rows[:, 2], rows[:, 4] / rows[:, 2]
+        tang.append((step, np.column_stack([rows, -ft * ny, ft * nx])))
+    _write_dump(tmp_path / "t.dump", tang)
+    tab = C.contact_table(C.read_contacts(str(tmp_path / "t.dump")), X, Y, ids, rad, types, wheel_radius=30.0,
+                          sense=sense)
+    fn = np.concatenate([np.hypot(rows[:, 5], rows[:, 6]) for _, rows in blocks])
+    f_t_all = np.tile(ft, len(blocks))
+    np.testing.assert_allclose(tab["f_r"] * tab["n_r"] + tab["f_t"] * tab["n_t"], fn, atol=1e-9)
+    np.testing.assert_allclose(np.hypot(tab["f_r"], tab["f_t"]), np.hypot(fn, f_t_all), atol=1e-9)
+    np.testing.assert_allclose(-tab["f_r"] * tab["n_t"] + tab["f_t"] * tab["n_r"], sense * f_t_all, atol=1e-9)
+    np.testing.assert_allclose(tab["fn"], fn, atol=1e-9)
+    plain = synth_table(tmp_path, sense)
+    assert (plain["strong"] == tab["strong"]).all()
+
+
+def synth_table(tmp_path, sense):
+    """The same synthetic contacts without tangential forces, as a contact table."""
+    blocks, X, Y, ids, rad, types = synthetic_contacts(sense=sense)
+    _write_dump(tmp_path / "n.dump", blocks)
+    return C.contact_table(C.read_contacts(str(tmp_path / "n.dump")), X, Y, ids, rad, types, wheel_radius=30.0,
+                           sense=sense)
+
 def test_fabric_helpers():
     p = np.deg2rad(np.array([30.0, 30.0, -60.0]))
     Fm = fabric.fabric(np.cos(p), np.sin(p))
@@ -239,16 +272,13 @@ def test_the_pooled_chain_angle_leaves_out_the_ring_notch_bin():
     assert chain_diffusion.annulus_gap(dict(wheel_radius=20.0, ring_radius=44.0, diameter=2.0)) == 12.0
 
 
-@pytest.mark.lammps
-def test_contact_forces_with_their_tangential_part_give_the_wheels_torque(tiny_run):
-    """The dump's forces on the wheel's teeth, normal (fx fy) plus tangential (p1 p2), sum to the torque LAMMPS
-    reports at the same step (production step 0, in torque_produce.dat) to float precision; the normal part alone
-    does not (friction carries much of it)."""
+def _check_wheel_torque(run):
+    """The dump's forces on the wheel's teeth at production step 0 against torque_produce.dat's torque there."""
     import yaml
 
-    cfg = yaml.safe_load((tiny_run / "run.yaml").read_text())
-    rc = C.load_run_contacts(str(tiny_run))
-    dump = C.read_contacts(str(tiny_run / "contacts.dump"))
+    cfg = yaml.safe_load((run / "run.yaml").read_text())
+    rc = C.load_run_contacts(str(run))
+    dump = C.read_contacts(str(run / "contacts.dump"))
     assert dump.meta["tangential"] and rc.meta["tangential"] and rc.table["block"].min() == 0
     e = dump.entries[dump.entries["block"] == 0]
     col = {a: k for k, a in enumerate(rc.ids)}
@@ -262,8 +292,34 @@ def test_contact_forces_with_their_tangential_part_give_the_wheels_torque(tiny_r
         return (np.sum(x[i[on_i]] * fy[on_i] - y[i[on_i]] * fx[on_i])
                 - np.sum(x[j[on_j]] * fy[on_j] - y[j[on_j]] * fx[on_j]))
 
-    want = float(np.loadtxt(tiny_run / "torque_produce.dat", comments="#")[0, 1])
+    want = float(np.loadtxt(run / "torque_produce.dat", comments="#")[0, 1])
     fx, fy, tx, ty = (e[c].to_numpy() for c in ("fx", "fy", "ftx", "fty"))
     assert on_i.sum() + on_j.sum() > 10
     assert torque(fx + tx, fy + ty) == pytest.approx(want, rel=1e-5)
     assert abs(torque(fx, fy) - want) > 0.1 * abs(want)
+
+
+@pytest.mark.lammps
+def test_contact_forces_with_their_tangential_part_give_the_wheels_torque(tiny_run):
+    """The dump's forces on the wheel's teeth, normal (fx fy) plus tangential (p1 p2), sum to the torque LAMMPS
+    reports at the same step (production step 0, in torque_produce.dat) to float precision; the normal part alone
+    does not (friction carries much of it). The tiny preset's pair style: granular."""
+    _check_wheel_torque(tiny_run)
+
+
+@pytest.mark.lammps
+def test_the_classic_pair_styles_tangential_forces_give_the_wheels_torque_too(tmp_path):
+    """The same with gran/hooke/history (band's pair style), a tiny run with 20 s of production (~6 s)."""
+    from inputs.build import write_run_dir
+    from inputs.rundir import STAGES, RunDir
+    from inputs.runner.stage import run_checked_stage
+    from inputs.scene import Scene, load_config
+
+    cfg = load_config("tiny")
+    cfg["contact"]["pair_style"] = "classic"
+    cfg["protocol"]["production_s"] = 20.0
+    scene = Scene(cfg)
+    write_run_dir(scene, tmp_path)
+    for stage in STAGES:
+        RunDir(tmp_path).write_timing(stage, run_checked_stage(scene, tmp_path, stage, echo=False))
+    _check_wheel_torque(tmp_path)

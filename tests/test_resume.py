@@ -96,3 +96,31 @@ def test_killed_production_resumes_without_lost_or_duplicated_frames(tiny_run, t
     steps_c = [int(l) for i, l in enumerate((run / "contacts.dump").read_text().splitlines())
                if i > 0 and (run / "contacts.dump").read_text().splitlines()[i - 1].startswith("ITEM: TIMESTEP")]
     assert steps_c == list(range(0, scene.production_steps + 1, scene.contact_every))
+
+
+def test_a_resume_dumps_the_contact_columns_of_the_run_it_continues(tmp_path):
+    """A production rendered before the tangential forces were dumped (8 columns) resumes with 8 columns, a newer
+    one with 10: a contacts.dump whose blocks differ in width cannot be read. A reader given one says so."""
+    from inputs.render import render_decks, render_resume_deck
+    from inputs.runner.resume import dumped_contact_forces
+    from inputs.scene import load_config
+    from postproc.contacts import read_contacts
+
+    scene = Scene(load_config("tiny"))
+    new = render_decks(scene)["produce"]
+    (tmp_path / "in.produce.lmp").write_text(new)
+    assert dumped_contact_forces(tmp_path) == "normal_tangential"
+    old = new.replace(" fx fy p1 p2 cutoff", " fx fy cutoff").replace(" c_cpair[6] c_cpair[7]", "")
+    (tmp_path / "in.produce.lmp").write_text(old)
+    assert dumped_contact_forces(tmp_path) == "normal"
+    deck = render_resume_deck(scene, "produce.a.restart", "normal")
+    assert "c_cpair[5]\n" in deck and "p1 p2" not in deck and "read_restart    produce.a.restart" in deck
+    assert "c_cpair[6] c_cpair[7]" in render_resume_deck(scene, "produce.a.restart")
+    with pytest.raises(ValueError, match="contact_forces"):
+        render_resume_deck(scene, "produce.a.restart", "friction")
+    head = ("ITEM: TIMESTEP\n{s}\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS ff ff pp\n-5 5\n-5 5\n-0.5 0.5\n"
+            "ITEM: ENTRIES index c_cprop[1] c_cprop[2] c_cpair[1] c_cpair[2] c_cpair[3] c_cpair[4] c_cpair[5]{x}\n")
+    (tmp_path / "mixed.dump").write_text(head.format(s=0, x="") + "1 1 2 0.9 0.9 0 1 0\n"
+                                         + head.format(s=10, x=" c_cpair[6] c_cpair[7]") + "1 1 2 0.9 0.9 0 1 0 0.1 0\n")
+    with pytest.raises(ValueError, match="more columns than the first"):
+        read_contacts(str(tmp_path / "mixed.dump"))

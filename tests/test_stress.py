@@ -56,11 +56,15 @@ def test_a_block_without_contacts_in_a_bin_counts_as_zero_and_the_error_sees_it(
 
 def test_the_hoop_ratio_that_puts_the_compressive_axis_at_an_angle():
     for mu in (0.1, 0.19, 0.4):
-        for psi in (10.0, 25.0, 40.0):
+        for psi in (10.0, 25.0, 40.0, 50.0, 80.0):
             q = S.hoop_ratio_for_angle(mu, psi)
-            assert float(S.principal_angle(1.0, q, mu)) == pytest.approx(psi)
+            if np.isfinite(q):
+                assert q > 0 and float(S.principal_angle(1.0, q, mu)) == pytest.approx(psi)
+            assert (q < 1) == (psi < 45) if np.isfinite(q) else True
     assert float(S.principal_angle(1.0, 1.0, 0.2)) == pytest.approx(45.0)  # equal normal stresses: 45 deg
-    assert np.isnan(S.hoop_ratio_for_angle(0.2, 50.0)) and np.isnan(S.hoop_ratio_for_angle(-0.2, 25.0))
+    assert np.isnan(S.hoop_ratio_for_angle(0.4, 10.0))  # would need a tensile hoop stress (-1.2)
+    assert np.isnan(S.hoop_ratio_for_angle(-0.2, 25.0)) and np.isnan(S.hoop_ratio_for_angle(0.2, 95.0))
+    assert float(S.principal_angle(1.0, 2.0, -0.0)) == pytest.approx(90.0)  # in (-90, 90]
 
 
 @pytest.mark.lammps

@@ -27,6 +27,25 @@ from .stage import run_checked_stage
 PARTIAL = PARTIAL_TRAJECTORY["lammps"]  # production writes here; renamed traj.dcd once complete
 
 
+def dumped_contact_forces(run_dir: Path) -> str:
+    """What the run's production deck dumps per contact, so that a resume appends blocks with the same columns.
+
+    Parameters
+    ----------
+    run_dir : pathlib.Path
+        The run directory (its in.produce.lmp is read; without one the current template's choice is assumed).
+
+    Returns
+    -------
+    str
+        "normal_tangential" (fx fy p1 p2) or "normal" (fx fy: decks rendered before the tangential forces were
+        dumped), a name of deckvalues.ALLOWED_NAMES["contact_forces"].
+    """
+    deck = Path(run_dir) / "in.produce.lmp"
+    text = deck.read_text() if deck.is_file() else ""
+    return "normal" if "pair/local dist dx dy fx fy cutoff" in text else "normal_tangential"
+
+
 def can_resume(run_dir: Path) -> bool:
     """Whether a stopped LAMMPS production left a partial trajectory (DCD) and at least one restart file.
 
@@ -178,7 +197,7 @@ def resume_production(scene: Scene, run_dir: str | Path, ranks: int = 1, launche
     if torque.exists():
         rows = torque.read_text().splitlines(keepends=True)
         torque.write_text("".join(l for l in rows if l.startswith("#") or int(l.split()[0]) <= step))
-    (run_dir / "in.resume.lmp").write_text(render_resume_deck(scene, name))
+    (run_dir / "in.resume.lmp").write_text(render_resume_deck(scene, name, dumped_contact_forces(run_dir)))
     record = run_checked_stage(scene, run_dir, "resume", ranks=ranks, launcher=launcher, echo=echo)
     total = fold_resume_tails(run_dir, fe)  # the same idempotent fold: an interrupt here is repaired by the next resume
     if total == scene.production_frames + 1:
