@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -41,6 +40,7 @@ from postproc.binning import bin_edges
 from postproc.diffusion import diffusivity_table, fit_shear_scaling
 from postproc.msd import compute_msd, polar_coordinates
 from postproc.profile import velocity_profile
+from postproc.provenance import head_commit
 from postproc.tables import annulus_gap
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -331,8 +331,7 @@ def main(argv=None) -> int:
     measured = [measure(run, args.sectors) for run in args.runs]
     tab = pd.DataFrame([row for rows, _ in measured for row in rows])
     corr = pd.concat([c for _, c in measured], ignore_index=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                            text=True).stdout.strip()
+    commit = head_commit()
     md = (f"<!-- commit {commit}; python benchmarks/collective_motion.py {shlex.join(argv)} -->\n\n"
           "D/rate (d^2) with each estimator:\n\n" + tab.to_markdown(index=False, floatfmt=".4g")
           + "\n\nStreamwise correlation of the velocities (tangential: flow removed; equal time, same bin), at "

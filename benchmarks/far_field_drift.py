@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import subprocess
 import sys
 from pathlib import Path
 
@@ -32,6 +31,7 @@ sys.path.insert(0, str(ROOT))
 from postproc.io import read_run_tracks  # noqa: E402
 from postproc.profile import bin_edges, velocity_profile  # noqa: E402
 from postproc.profile_fit import fit_profile  # noqa: E402
+from postproc.provenance import head_commit  # noqa: E402
 from postproc.tables import resolvable  # noqa: E402
 from postproc.tracks import Tracks  # noqa: E402
 
@@ -95,8 +95,7 @@ def main(argv=None) -> int:
                       f"{args.parts} parts of {span / args.parts:.0f} s\n\n"
                       + fits.to_markdown(index=False, floatfmt=".3g") + "\n\n"
                       + tab.to_markdown(index=False, floatfmt=".3g") + "\n")
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                            text=True).stdout.strip()
+    commit = head_commit()
     text = (f"# Far-field drift per time part (commit {commit})\n\n    python benchmarks/far_field_drift.py "
             f"{shlex.join(argv)}\n\n" + "\n".join(blocks))
     print(text)

@@ -32,6 +32,7 @@ from inputs.rundir import RunDir
 from inputs.scene import Scene, load_config, parse_set
 from postproc.fidelity import HEADLINES, convergence, summarise
 from postproc.fidelity_runs import deck_digest, run_deck_digest, run_rows
+from postproc.provenance import head_commit
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "band"  # every setting is the band preset with these overrides (section.key=value, comma-separated)
@@ -273,8 +274,7 @@ def collect(runs: Path, todo: list[tuple[str, int]]) -> tuple[pd.DataFrame, pd.D
 
 
 def _commit() -> str:
-    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                          text=True).stdout.strip()
+    return head_commit()
 
 
 def _header(argv: list[str]) -> str:

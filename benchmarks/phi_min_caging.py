@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import argparse
 import re
-import shlex
-import subprocess
 import sys
 from pathlib import Path
 
@@ -39,6 +37,7 @@ sys.path.insert(0, str(ROOT))
 
 from postproc.angles import phi_min_exact, rt_for_phi_min  # noqa: E402
 from postproc.io import load_run_config  # noqa: E402
+from postproc.provenance import made_by  # noqa: E402
 from postproc.tables import ALPHA_DIFFUSIVE, diffusive_band, in_flow  # noqa: E402
 
 R_FAR = 3.0  # the headline's smallest r_lo, d
@@ -153,12 +152,9 @@ def main(argv=None) -> int:
     text = markdown(tab, args.alpha_min)
     print(text)
     if args.out:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                                text=True).stdout.strip()
-        cmd = "python benchmarks/phi_min_caging.py " + " ".join(shlex.quote(str(x)) for x in (argv or sys.argv[1:]))
+        made = made_by("benchmarks/phi_min_caging.py", argv or sys.argv[1:])
         runs = ", ".join(sorted(r["run"] for r in rows))
-        args.out.write_text(f"# φ_min over diffusive bins against caged ones\n\ncommit {commit}; `{cmd}`\n\n"
-                            f"Runs: {runs}.\n\n{text}")
+        args.out.write_text(f"# φ_min over diffusive bins against caged ones\n\n{made}\n\nRuns: {runs}.\n\n{text}")
     return 0
 
 

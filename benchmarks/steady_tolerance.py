@@ -16,12 +16,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 from pathlib import Path
 
 from _harness import publish
 
 from inputs.steadiness import shear_trend
+from postproc.provenance import head_commit
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -70,8 +70,7 @@ def main(argv=None) -> int:
     cols = list(dict.fromkeys(k for r in rows for k in r))
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=ROOT).stdout.strip()
+    commit = head_commit()
     # the command as run from the repository's root, whatever the working directory was
     shown = [_shown(r) for r in args.runs] + ["--tolerances", *map(str, args.tolerances)]
     if args.results:

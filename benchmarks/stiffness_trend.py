@@ -20,13 +20,13 @@ test.
 from __future__ import annotations
 
 import argparse
-import shlex
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from postproc.provenance import made_by
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = ROOT / "benchmarks" / "results" / "fidelity_runs.csv"
@@ -202,12 +202,10 @@ def main(argv=None) -> int:
     print(text)
     if args.results:
         figure(tab, fits.set_index("quantity").loc["D_tt_binmean"], args.results.with_suffix(".png"))
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                                text=True).stdout.strip()
         head = open(args.runs).readline().strip("# \n")
-        cmd = "python benchmarks/stiffness_trend.py " + " ".join(shlex.quote(str(a)) for a in (argv or sys.argv[1:]))
-        args.results.write_text(f"# Headlines against the stiffness number κ = k_n/P (band's family)\n\ncommit "
-                                f"{commit}; `{cmd}`; runs table: {head}\n\nFamily: {', '.join(FAMILY)}.\n\n{text}")
+        made = made_by("benchmarks/stiffness_trend.py", argv or sys.argv[1:])
+        args.results.write_text(f"# Headlines against the stiffness number κ = k_n/P (band's family)\n\n{made}; "
+                                f"runs table: {head}\n\nFamily: {', '.join(FAMILY)}.\n\n{text}")
     return 0
 
 

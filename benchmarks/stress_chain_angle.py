@@ -18,8 +18,6 @@ Reads the run's contacts.dump and the matching frames (~10-60 s per run). A benc
 from __future__ import annotations
 
 import argparse
-import shlex
-import subprocess
 import sys
 from pathlib import Path
 
@@ -31,6 +29,7 @@ sys.path.insert(0, str(ROOT))
 
 from postproc.contacts import load_run_contacts  # noqa: E402
 from postproc.fabric import fabric, fabric_angle  # noqa: E402
+from postproc.provenance import made_by  # noqa: E402
 from postproc.stress import hoop_ratio_for_angle, stress_profile  # noqa: E402
 
 EDGES = (0.0, 2.0, 4.0, 6.0, 8.0, 12.0, 16.0, 20.0)  # d from the wheel surface
@@ -104,11 +103,8 @@ def main(argv=None) -> int:
     text = markdown(pd.DataFrame([m[1] for m in made]), pd.concat([m[0] for m in made], ignore_index=True))
     print(text)
     if args.out:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                                text=True).stdout.strip()
-        cmd = "python benchmarks/stress_chain_angle.py " + " ".join(shlex.quote(str(x)) for x in (argv or sys.argv[1:]))
-        args.out.write_text(f"# The contact stress against the strong network's angle\n\ncommit {commit}; `{cmd}`\n\n"
-                            f"{text}")
+        made = made_by("benchmarks/stress_chain_angle.py", argv or sys.argv[1:])
+        args.out.write_text(f"# The contact stress against the strong network's angle\n\n{made}\n\n{text}")
     return 0
 
 
