@@ -388,10 +388,12 @@ def headline_figure(h, tab: pd.DataFrame):
         ax.errorbar(r["mean"], yi, xerr=2 * r["error"] if np.isfinite(r["error"]) else 0, fmt="o",
                     color=colors.get(r["verdict"], "0.5"), capsize=3)
     ax.set_yticks(y, [f"{s} (n={n})" for s, n in zip(tab["setting"], tab["n_seeds"])])
-    finite = np.concatenate([tab["mean"].to_numpy(float), [h.paper]])
-    span = np.nanmax(np.abs(finite)) if np.isfinite(finite).any() else 1.0
-    if h.kind == "sign":
+    if h.kind == "sign":  # h.paper is only the sign (-1): the axis spans the values and their error bars
+        m, e = tab["mean"].to_numpy(float), np.nan_to_num(tab["error"].to_numpy(float))
+        reach = np.abs(np.concatenate([m - 2 * e, m + 2 * e]))
+        span = np.nanmax(reach) if np.isfinite(reach).any() and np.nanmax(reach) > 0 else 1.0
         ax.set_xlim(-1.5 * span, 1.5 * span)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 3))
     ax.set_ylim(-0.7, len(tab) - 0.3)
     # wrapped to the axes' width (the y labels take the left half of the figure)
     ax.set_title("\n".join(textwrap.wrap(h.label, 60) + textwrap.wrap(f"paper: {h.paper_text}; {h.role}", 60)),

@@ -384,3 +384,10 @@ def test_every_headline_figures_title_and_labels_stay_inside_the_figure():
             e = t.get_window_extent(r)
             assert box.x0 - 0.5 <= e.x0 and e.x1 <= box.x1 + 0.5, (h.key, t.get_text(), e, box)
         plt.close(fig)
+    # a sign headline (D_rt: values ~1e-5 d^2/s, the paper's entry only a sign) is drawn at the values' scale
+    sign = next(h for h in HEADLINES if h.kind == "sign")
+    small = tab.assign(quantity=sign.key, mean=[-3e-5, 1e-6], error=[1e-5, 1e-5])
+    fig = F.headline_figure(sign, small)
+    lo, hi = fig.axes[0].get_xlim()
+    assert 5e-5 <= hi <= 1e-4 and lo == -hi
+    plt.close(fig)
