@@ -273,12 +273,8 @@ def collect(runs: Path, todo: list[tuple[str, int]]) -> tuple[pd.DataFrame, pd.D
             pd.DataFrame(diags))
 
 
-def _commit() -> str:
-    return head_commit()
-
-
 def _header(argv: list[str]) -> str:
-    return f"# commit {_commit()}; python benchmarks/fidelity.py {shlex.join(argv)}\n"
+    return f"# commit {head_commit()}; python benchmarks/fidelity.py {shlex.join(argv)}\n"
 
 
 HEAD_COLUMNS = ("setting", "seed", "quantity", "value", "se")
@@ -440,7 +436,7 @@ def main(argv=None) -> int:
     # partial --make never replaces the committed tables with a subset
     every = [(s, seed) for s in SETTINGS for seed in SEEDS.get(s, SEEDS["default"])]
     heads, diags = collect(args.runs, every)
-    commit = _commit()
+    commit = head_commit()
     if not heads.empty:
         diags["table_commit"] = commit
     heads, diags = carry_over(heads, diags, args.carry)

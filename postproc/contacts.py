@@ -116,8 +116,8 @@ def read_contacts(path: str) -> ContactDump:
         df[c] = df[c].astype(np.int64)
     df.insert(0, "block", block.astype(np.int64))
     df.insert(1, "step", steps[block])
-    for c in TANGENTIAL_COLUMNS if not tangential else ():
-        df[c] = 0.0
+    if not tangential:
+        df[TANGENTIAL_COLUMNS] = 0.0
     return ContactDump(entries=df, steps=steps, meta=dict(source=os.path.abspath(path), tangential=tangential))
 
 
@@ -154,8 +154,8 @@ def contact_table(dump: ContactDump, x: np.ndarray, y: np.ndarray, atom_ids: np.
     n_r, n_t its components along r-hat and theta-hat (theta-hat along the wheel's motion); phi_deg the axial normal
     angle in degrees from r-hat toward theta-hat, in (-90, 90]; f = |(fx, fy)| and fn = f . n (> 0 compressive) in
     the simulation's force unit, f_r and f_t the whole force on i (normal and tangential) along r-hat and theta-hat
-    at the contact point; dist the
-    centre distance |x_i - x_j| (d; the branch vector is dist n); strong: f > the block's mean f over grain-grain contacts; t the block's time (s).
+    at the contact point; dist the centre distance |x_i - x_j| (d; the branch vector is dist n); strong: f > the
+    block's mean f over grain-grain contacts; t the block's time (s).
 
     Parameters
     ----------
