@@ -13,8 +13,8 @@ paper seconds, then `couette analyze` and `couette report --figures VvsR`; the d
 the report (postproc.fidelity_runs.run_headlines: the exponential fit over 0 <= r < 7.5 d, the tail over
 resolvable bins r >= 3 d). The reference variant repeats the state's own settings from the same state, so its
 difference from the state's own run is the noise of one such re-shear. Besides the base friction's law, variants
-change the base friction itself, the grain friction, the wheel speed (the rate leg from one state), the stiffness
-and the restitution.
+change the base friction itself and its static part, the grain friction, the wheel speed (the rate leg from one
+state), the stiffness and the restitution.
 
 Each row also gives the per-bin means of D_rr/rate and D_tt/rate over 2 <= r < 7.5 d (reported beside the
 profile, never tuned on); a variant's come from its own --production-s, the whole runs' from their full
@@ -59,6 +59,11 @@ VARIANTS = {
     # follows the contact time, which the damping lengthens: 0.00315 at 0.1, 0.00254 at 0.9 against band's 0.00260
     "restitution 0.1": ["contact.restitution=0.1"],
     "restitution 0.9": ["contact.restitution=0.9"],
+    # the base friction's static part (contact.base_law = static: a resting grain holds up to mu_b m g without
+    # moving more than the stick length, 1e-4 d): whether the lab's static friction on the base quiets the far
+    # field (the tail) and holds the radial stress gradient that a 25 deg chain angle needs (sigma_tt/sigma_rr
+    # 0.67 against band's 0.95, benchmarks/results/stress_chain_angle.md). ~4x band's CPU per step
+    "static base friction": ["contact.base_law=static"],
 }
 
 

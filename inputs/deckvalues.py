@@ -18,6 +18,7 @@ ALLOWED_NAMES = {
     "resume_from": {"none", *RESUME_FILES},
     "pair_model": {"hooke/stiffness"},  # LIGGGHTS
     "layout": {"grid", "tiled"},
+    "base_law": {"regularised", "static"},  # contact.base_law
     "contact_forces": {"normal", "normal_tangential"},  # the contact dump's forces (p1 p2: tangential)
 }
 

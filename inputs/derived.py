@@ -297,7 +297,9 @@ class Scene:
         return {
             "normal contact": (f"{c['model']}, kn {c['kn']:g} "
                                f"({'pair granular' if c['pair_style'] == 'granular' else 'gran/hooke/history'})"),
-            "base friction": f"on (mu_b = {c['base_friction']:g})" if c["base_friction"] > 0 else "off",
+            "base friction": (f"on (mu_b = {c['base_friction']:g}"
+                              + (f", static, stick {c.get('base_stick_length', 1e-4):g} d)"
+                                 if c.get("base_law") == "static" else ")")) if c["base_friction"] > 0 else "off",
             "rolling resistance": f"on (mu_r = {c['rolling_friction']:g})" if c["rolling_friction"] > 0 else "off",
             "wall roughness": (f"on (glued teeth of {w['tooth_diameter']:g} d, gap {w['tooth_gap']:g} d, "
                                f"friction {c['friction']:g})"),

@@ -41,6 +41,11 @@ def layout(config: dict, ranks: int | None = None) -> str:
     return chosen
 
 
+def _short(x: float) -> float:
+    """x to 6 significant digits: LAMMPS parses an atom-style formula at every evaluation, so its length costs."""
+    return float(f"{x:.6g}")
+
+
 def deck_values(scene: Scene) -> dict:
     """Every value a deck template uses, in sim units (length d, lj time).
 
@@ -56,11 +61,14 @@ def deck_values(scene: Scene) -> dict:
         dt and wheel_period in sim time; wheel_speed and base_v_reg in d per sim time; kn, kt (force per d;
         hertz: force per d^1.5), gamma_n (1/sim time), damp_prepare (fix viscous, mass per sim time),
         ke_limit (mean kinetic energy per flowing grain, sim units);
-        frame_dt_s in paper s; names (contact_model, pair_style, layout, resume_from "none", contact_forces
+        the static base law's base_stick (d), base_cap (mu_b g, d per sim time^2), base_w2 (its spring's
+        w^2, per sim time^2) and base_damp (2 w, critical damping, per sim time); frame_dt_s in paper s; names (contact_model,
+        pair_style, base_law, layout, resume_from "none", contact_forces
         "normal_tangential": the contact dump's forces, see render_resume_deck).
     """
     c = scene.config
     grow_from = c["protocol"]["grow_from"]
+    mu_g, stick = c["contact"]["base_friction"] * c["contact"]["gravity"], c["contact"].get("base_stick_length", 1e-4)
     values = {
         "n_wheel": scene.n_wheel, "n_ring": scene.n_ring, "n_flow": scene.n_flow, "n_small": scene.n_small,
         "wheel_tooth_radius": scene.wheel_tooth_radius, "ring_tooth_radius": scene.ring_tooth_radius,
@@ -94,6 +102,8 @@ def deck_values(scene: Scene) -> dict:
         "base_friction": c["contact"]["base_friction"], "rolling_friction": c["contact"]["rolling_friction"], "gravity": c["contact"]["gravity"],
         "base_v_reg": c["contact"]["base_v_reg_over_wheel"] * c["drive"]["wheel_speed"],
         "base_every": c["contact"].get("base_every", 1),
+        "base_law": c["contact"].get("base_law", "regularised"), "base_stick": stick,
+        "base_cap": mu_g, "base_w2": _short(mu_g / stick), "base_damp": _short(2.0 * math.sqrt(mu_g / stick)),
         "contact_every": scene.contact_every, "restart_every": scene.restart_every,
         "frame_every": scene.frame_every, "frame_dt_s": scene.frame_dt,
         "production_steps": scene.production_steps,

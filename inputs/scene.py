@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from importlib import resources
 from pathlib import Path
 
@@ -134,6 +135,7 @@ def validate(config: dict) -> dict:
         raise SceneError("contact.pair_style = classic: has no rolling resistance; use pair_style granular "
                          "or contact.rolling_friction = 0")
     check_engine(config)
+    _check_base_law(config)
     return _check_wheel_motion(config)
 
 
@@ -163,11 +165,37 @@ def check_engine(config: dict, ranks: int | None = None) -> None:
     if c.get("base_every", 1) > 1:
         raise LiggghtsError(f"contact.base_every = {c['base_every']}: run.engine = liggghts applies base friction "
                             "every step (LIGGGHTS 3.8's fix addforce has no every keyword); use contact.base_every = 1")
+    if c.get("base_law", "regularised") == "static" and c["base_friction"] > 0:
+        raise LiggghtsError("contact.base_law = 'static': run.engine = liggghts has the regularised base friction "
+                            "only (LIGGGHTS 3.8 has no fix set to drag the anchors); use contact.base_law = "
+                            "regularised or run.engine = lammps")
     n = config["run"]["ranks"] if ranks is None else ranks
     if n != 1:
         raise LiggghtsError(
             f"run.ranks = {n}: run.engine = liggghts runs on 1 rank here; Debian's liggghts is linked to OpenMPI "
             "and the project's launcher is the mpich wheel's mpirun; use run.ranks = 1 (or run.engine = lammps)")
+
+
+MIN_STEPS_PER_BASE_PERIOD = 20  # the static base law's spring, period 2 pi sqrt(stick / (mu_b g)), in time steps
+
+
+def _check_base_law(config: dict) -> None:
+    """Rules of the static base law: applied every step (its anchors move each step), and its spring (period
+    2 pi sqrt(base_stick_length / (mu_b g)) in sim time, the same for every grain) resolved by at least
+    MIN_STEPS_PER_BASE_PERIOD time steps."""
+    c = config["contact"]
+    if c.get("base_law", "regularised") != "static" or not c["base_friction"] > 0:
+        return
+    if c.get("base_every", 1) != 1:
+        raise SceneError(f"contact.base_every = {c['base_every']}: contact.base_law = 'static' drags its anchors "
+                         "every step (allowed: base_every = 1)")
+    stick, dt = c.get("base_stick_length", 1e-4), Scene(config).dt
+    steps = 2 * math.pi * math.sqrt(stick / (c["base_friction"] * c["gravity"])) / dt
+    if not steps >= MIN_STEPS_PER_BASE_PERIOD:
+        need = stick * (MIN_STEPS_PER_BASE_PERIOD / steps) ** 2
+        raise SceneError(f"contact.base_stick_length = {stick:g}: the static base law's spring would have a period "
+                         f"of {steps:.3g} time steps (allowed: >= {MIN_STEPS_PER_BASE_PERIOD}); raise "
+                         f"contact.base_stick_length to >= {need:.3g} d, or lower time.dt_over_tc")
 
 
 def _check_wheel_motion(config: dict) -> dict:

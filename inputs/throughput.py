@@ -48,6 +48,10 @@ MEASURED_WHERE = ("measured 2026-12-15 on the project's 2-core machine: tiny pre
 # classic pair style (band's); base friction's cost per atom-step is the same with pair granular, whose contacts
 # cost ~2x, so there the factor overstates it (untested: no preset combines them)
 BASE_FRICTION_COST = 1.36
+# the static base law (contact.base_law = static: seven atom-style variables and a fix set every step) costs this
+# many times the regularised law's base friction: tiny with base friction 0.3, 1 rank, production loop 21.4 s
+# against 6.8 s, Modify 17.5 s against 2.8 s, 0.27 s without base friction (2026-12-24, the other core busy)
+BASE_STATIC_RATIO = 6.9
 
 
 def base_friction_factor(config: dict) -> float:
@@ -61,11 +65,14 @@ def base_friction_factor(config: dict) -> float:
     Returns
     -------
     float
-        1 + BASE_FRICTION_COST / base_every when contact.base_friction > 0, else 1 (dimensionless).
+        1 + BASE_FRICTION_COST / base_every when contact.base_friction > 0 (times BASE_STATIC_RATIO for the
+        static base law), else 1 (dimensionless).
     """
     c = config.get("contact", {})
     if not c.get("base_friction", 0.0) > 0:
         return 1.0
+    if c.get("base_law", "regularised") == "static":
+        return 1.0 + BASE_FRICTION_COST * BASE_STATIC_RATIO
     return 1.0 + BASE_FRICTION_COST / int(c.get("base_every", 1))
 
 
