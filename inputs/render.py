@@ -61,8 +61,9 @@ def deck_values(scene: Scene) -> dict:
         dt and wheel_period in sim time; wheel_speed and base_v_reg in d per sim time; kn, kt (force per d;
         hertz: force per d^1.5), gamma_n (1/sim time), damp_prepare (fix viscous, mass per sim time),
         ke_limit (mean kinetic energy per flowing grain, sim units);
-        the static base law's base_stick (d), base_cap (mu_b g, d per sim time^2), base_w2 (its spring's
-        w^2, per sim time^2) and base_damp (2 w, critical damping, per sim time); frame_dt_s in paper s; names (contact_model,
+        the static base law's base_stick (d) and base_stick2 (its square), base_cap (mu_b g, d per sim time^2)
+        and base_cap2, base_w2 (its spring's w^2, per sim time^2) and base_damp (2 w, critical damping, per
+        sim time); frame_dt_s in paper s; names (contact_model,
         pair_style, base_law, layout, resume_from "none", contact_forces
         "normal_tangential": the contact dump's forces, see render_resume_deck).
     """
@@ -103,7 +104,8 @@ def deck_values(scene: Scene) -> dict:
         "base_v_reg": c["contact"]["base_v_reg_over_wheel"] * c["drive"]["wheel_speed"],
         "base_every": c["contact"].get("base_every", 1),
         "base_law": c["contact"].get("base_law", "regularised"), "base_stick": stick,
-        "base_cap": mu_g, "base_w2": _short(mu_g / stick), "base_damp": _short(2.0 * math.sqrt(mu_g / stick)),
+        "base_cap": mu_g, "base_cap2": _short(mu_g ** 2),
+        "base_stick2": _short(stick ** 2), "base_w2": _short(mu_g / stick), "base_damp": _short(2.0 * math.sqrt(mu_g / stick)),
         "contact_every": scene.contact_every, "restart_every": scene.restart_every,
         "frame_every": scene.frame_every, "frame_dt_s": scene.frame_dt,
         "production_steps": scene.production_steps,

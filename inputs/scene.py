@@ -177,6 +177,7 @@ def check_engine(config: dict, ranks: int | None = None) -> None:
 
 
 MIN_STEPS_PER_BASE_PERIOD = 20  # the static base law's spring, period 2 pi sqrt(stick / (mu_b g)), in time steps
+MAX_STICK_LENGTH = 0.01  # d, the schema's maximum of contact.base_stick_length
 
 
 def _check_base_law(config: dict) -> None:
@@ -193,9 +194,10 @@ def _check_base_law(config: dict) -> None:
     steps = 2 * math.pi * math.sqrt(stick / (c["base_friction"] * c["gravity"])) / dt
     if not steps >= MIN_STEPS_PER_BASE_PERIOD:
         need = stick * (MIN_STEPS_PER_BASE_PERIOD / steps) ** 2
+        fix = (f"raise contact.base_stick_length to >= {need:.3g} d, or lower time.dt_over_tc"
+               if need <= MAX_STICK_LENGTH else "lower time.dt_over_tc")
         raise SceneError(f"contact.base_stick_length = {stick:g}: the static base law's spring would have a period "
-                         f"of {steps:.3g} time steps (allowed: >= {MIN_STEPS_PER_BASE_PERIOD}); raise "
-                         f"contact.base_stick_length to >= {need:.3g} d, or lower time.dt_over_tc")
+                         f"of {steps:.3g} time steps (allowed: >= {MIN_STEPS_PER_BASE_PERIOD}); {fix}")
 
 
 def _check_wheel_motion(config: dict) -> dict:

@@ -48,10 +48,10 @@ MEASURED_WHERE = ("measured 2026-12-15 on the project's 2-core machine: tiny pre
 # classic pair style (band's); base friction's cost per atom-step is the same with pair granular, whose contacts
 # cost ~2x, so there the factor overstates it (untested: no preset combines them)
 BASE_FRICTION_COST = 1.36
-# the static base law (contact.base_law = static: seven atom-style variables and a fix set every step) costs this
-# many times the regularised law's base friction: tiny with base friction 0.3, 1 rank, production loop 21.4 s
-# against 6.8 s, Modify 17.5 s against 2.8 s, 0.27 s without base friction (2026-12-24, the other core busy)
-BASE_STATIC_RATIO = 6.9
+# the static base law (contact.base_law = static: eight atom-style variables evaluated every step, and a fix set)
+# costs this many times the regularised law's base friction: tiny with base friction 0.3, 1 rank, production loop
+# 18.7 s against 6.8 s, Modify 14.9 s against 2.77 s, 0.27 s without base friction (2026-12-24, the other core busy)
+BASE_STATIC_RATIO = 5.9
 
 
 def base_friction_factor(config: dict) -> float:
