@@ -153,3 +153,27 @@ def test_the_extra_chunk_deck_reads_the_held_state_and_tests_against_the_last_ch
         "shear_trace.dat", "shear_trace.more.dat") in deck
     with pytest.raises(ValueError):
         render_shear_more_deck(scene, float("nan"), 78.9)
+
+
+def test_a_shear_whose_deck_finished_is_completed_from_its_log_on_resume(tiny_run, tmp_path):
+    """The runner stopped after the shear deck's LAMMPS run (no timing.shear.json): --resume-if-stopped finishes
+    the stage from log.shear.lammps (extension, checks, record) without running the deck again; a log that did
+    not reach its end still refuses to be overwritten."""
+    from inputs.runner.sequence import run_stages
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    rd = RunDir(run)
+    before = rd.timing("shear")
+    (run / "timing.shear.json").unlink()
+    log = (run / "log.shear.lammps").read_text()
+    [record] = list(run_stages(run, stage="shear", resume_if_stopped=True, echo=False))
+    assert (run / "log.shear.lammps").read_text() == log  # the deck did not run again
+    assert rd.timing("shear") == record
+    for key in ("steps", "atoms", "extra_chunks", "pressure", "revolutions"):
+        assert record[key] == pytest.approx(before[key]), key
+    assert record["steady_state"]["steady"] == before["steady_state"]["steady"]
+    (run / "timing.shear.json").unlink()
+    (run / "log.shear.lammps").write_text(log.replace("Total wall time", "Total"))  # stopped inside the deck
+    with pytest.raises(FileExistsError, match="stage shear already wrote"):
+        list(run_stages(run, stage="shear", resume_if_stopped=True, echo=False))

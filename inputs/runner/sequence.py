@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from ..rundir import STAGES, RunDir
 from ..scene import Scene, validate
 from .resume import can_resume, resume_production
-from .stage import run_checked_stage
+from .stage import finish_shear, run_checked_stage, shear_deck_finished
 
 
 def load_scene(run_dir) -> Scene:
@@ -48,8 +48,9 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
     resume_if_stopped : bool
         Resume only if a stopped production left a partial trajectory and a restart, else run normally,
         skipping the stages already complete (their record timing.<stage>.json and all their outputs exist): a
-        run stopped in shear goes on from its prepared packing. A stage that left outputs but no record still
-        raises FileExistsError.
+        run stopped in shear goes on from its prepared packing, and a shear whose deck had finished (the runner
+        stopped while extending or checking it) is completed from its log (stage.finish_shear) without running
+        the deck again. Any other stage that left outputs but no record still raises FileExistsError.
     echo : bool
         Echo the engine's screen output.
 
@@ -71,6 +72,11 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
     for st in stages:
         done = [f for f in outputs[st] if (rd.path / f).exists()]
         if resume_if_stopped and not force and rd.timing(st) is not None and len(done) == len(outputs[st]):
+            continue
+        if st == "shear" and resume_if_stopped and not force and shear_deck_finished(rd.path):
+            record = finish_shear(scene, rd.path, ranks=ranks, launcher=launcher, echo=echo)
+            rd.write_timing(st, record)
+            yield record
             continue
         if done and not force:
             raise FileExistsError(f"{rd.path}: stage {st} already wrote {', '.join(done)}; pass --force to run it again")

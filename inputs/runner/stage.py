@@ -10,6 +10,7 @@ record (sequence.run_stages writes it as timing.<stage>.json).
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 from ..packing import check_packing, packing_report
@@ -73,14 +74,73 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     if stage == "produce":  # complete: only now the trajectory gets the name the workflow waits for
         os.replace(rd.path / PARTIAL_TRAJECTORY[engine], rd.path / TRAJECTORY[engine])
     if stage == "shear":
-        try:
-            result = extend_while_drifting(scene, rd.path, result, ranks=ranks, launcher=launcher, echo=echo)
-            record.update({k: result[k] for k in ("wall_s", "steps", "atom_steps_per_s", "extra_chunks")})
-            record.update(_check_shear(scene, rd))
-        except LammpsError:
-            _reject_state(rd.path)
-            raise
+        record = _extend_and_check(scene, rd, result, record, ranks, launcher, echo)
     return record
+
+
+def _extend_and_check(scene: Scene, rd: RunDir, result: dict, record: dict, ranks: int, launcher: str,
+                      echo: bool) -> dict:
+    """After the shear deck: extra chunks while drifting, then the shear's checks, into the stage record."""
+    try:
+        result = extend_while_drifting(scene, rd.path, result, ranks=ranks, launcher=launcher, echo=echo)
+        record.update({k: result[k] for k in ("wall_s", "steps", "atom_steps_per_s", "extra_chunks")})
+        record.update(_check_shear(scene, rd))
+    except LammpsError:
+        _reject_state(rd.path)
+        raise
+    return record
+
+
+def shear_deck_finished(run_dir) -> bool:
+    """Whether the shear deck ran to its end (its log has 'Total wall time', steady.restart exists) while the
+    stage has no record: the runner stopped after LAMMPS did, before or while it extended and checked the shear.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A rendered run directory.
+
+    Returns
+    -------
+    bool
+        True when finish_shear can complete the stage without running the shear deck again.
+    """
+    rd = RunDir(run_dir)
+    log = rd.log("shear")
+    return (rd.timing("shear") is None and log.is_file() and (rd.path / "steady.restart").is_file()
+            and parse_log(log.read_text(errors="replace"))["finished"])
+
+
+def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
+    """Complete a shear stage whose deck finished (shear_deck_finished): its record rebuilt from log.shear.lammps
+    (wall seconds from 'Total wall time'), then extended and checked as run_checked_stage does.
+
+    Parameters
+    ----------
+    scene : Scene
+        The run's validated scene.
+    run_dir : str or Path
+        The run directory.
+    ranks, launcher, echo : int, str, bool
+        As for run_checked_stage (the extra chunks' MPI ranks, launcher, screen echo).
+
+    Returns
+    -------
+    dict
+        The shear stage's record, as run_checked_stage returns it.
+    """
+    rd = RunDir(run_dir)
+    text = rd.log("shear").read_text(errors="replace")
+    info = parse_log(text)
+    h, m, sec = (int(x) for x in re.findall(r"Total wall time: (\d+):(\d+):(\d+)", text)[-1])
+    steps = sum(n for _, n, _ in info["loops"])
+    loop_s = sum(t for t, _, _ in info["loops"])
+    atoms = info["loops"][-1][2] if info["loops"] else 0
+    result = {"stage": "shear", "wall_s": float(3600 * h + 60 * m + sec), "steps": steps, "atoms": atoms,
+              "atom_steps_per_s": steps * atoms / loop_s if loop_s > 0 else None}
+    print(f"couette run: the shear deck had finished ({steps} steps); extending and checking it")
+    record = {"stage": "shear", "ranks": ranks, **{k: result[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}}
+    return _extend_and_check(scene, rd, result, record, ranks, launcher, echo)
 
 
 def _reject_state(run_dir: Path) -> None:
