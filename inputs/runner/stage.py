@@ -92,8 +92,10 @@ def _extend_and_check(scene: Scene, rd: RunDir, result: dict, record: dict, rank
 
 
 def shear_deck_finished(run_dir) -> bool:
-    """Whether the shear deck ran to its end (its log has 'Total wall time', steady.restart exists) while the
-    stage has no record: the runner stopped after LAMMPS did, before or while it extended and checked the shear.
+    """Whether the shear deck ran to its end while the stage has no record (the runner stopped after LAMMPS did).
+
+    The log has 'Total wall time' and steady.restart exists: the runner stopped before or while it extended and
+    checked the shear.
 
     Parameters
     ----------
@@ -112,8 +114,10 @@ def shear_deck_finished(run_dir) -> bool:
 
 
 def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
-    """Complete a shear stage whose deck finished (shear_deck_finished): its record rebuilt from log.shear.lammps
-    (wall seconds from 'Total wall time'), then extended and checked as run_checked_stage does.
+    """Complete a shear stage whose deck finished (shear_deck_finished) without running the deck again.
+
+    Its record is rebuilt from log.shear.lammps (wall seconds from 'Total wall time'), then the shear is extended
+    and checked as run_checked_stage does.
 
     Parameters
     ----------
