@@ -49,9 +49,10 @@ MEASURED_WHERE = ("measured 2026-12-15 on the project's 2-core machine: tiny pre
 # cost ~2x, so there the factor overstates it (untested: no preset combines them)
 BASE_FRICTION_COST = 1.36
 # the static base law (contact.base_law = static: eight atom-style variables evaluated every step, and a fix set)
-# costs this many times the regularised law's base friction: tiny with base friction 0.3, 1 rank, production loop
-# 18.7 s against 6.8 s, Modify 14.9 s against 2.77 s, 0.27 s without base friction (2026-12-24, the other core busy)
-BASE_STATIC_RATIO = 5.9
+# costs this many times the regularised law's base friction: band on 2 ranks, a re-shear from band-s4242's state at
+# 2.97 M atom-steps/s against the regularised law's 14.7 M, i.e. 4.9x the time, (1 + 1.36 r) / 2.36 = 4.9
+# (benchmarks/results/tail_from_state_static.md; tiny on 1 rank had given 5.9, Modify 14.9 s against 2.77 s)
+BASE_STATIC_RATIO = 7.8
 
 
 def base_friction_factor(config: dict) -> float:
