@@ -100,7 +100,7 @@ def shear_deck_finished(run_dir) -> bool:
     Parameters
     ----------
     run_dir : str or Path
-        A rendered run directory.
+        The run directory whose shear stage is asked about.
 
     Returns
     -------
