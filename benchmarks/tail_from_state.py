@@ -62,7 +62,7 @@ VARIANTS = {
     # the base friction's static part (contact.base_law = static: a resting grain holds up to mu_b m g without
     # moving more than the stick length, 1e-4 d): whether the lab's static friction on the base quiets the far
     # field (the tail) and holds the radial stress gradient that a 25 deg chain angle needs (sigma_tt/sigma_rr
-    # 0.67 against band's 0.95, benchmarks/results/stress_chain_angle.md). ~4x band's CPU per step
+    # 0.67 against band's 0.95, benchmarks/results/stress_chain_angle.md); 4.9x band's time per step
     "static base friction": ["contact.base_law=static"],
 }
 

@@ -42,7 +42,7 @@ def layout(config: dict, ranks: int | None = None) -> str:
 
 
 def _short(x: float) -> float:
-    """x to 6 significant digits: LAMMPS parses an atom-style formula at every evaluation, so its length costs."""
+    """x to 6 significant digits, so that the static base law's formulas read plainly in the deck."""
     return float(f"{x:.6g}")
 
 

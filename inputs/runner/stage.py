@@ -20,7 +20,7 @@ from ..steadiness import shear_trend, trend_words
 from .errors import CheckFailed, LammpsError
 from .extend import extend_while_drifting
 from .launch import run_stage
-from .logs import parse_log, steady_state
+from .logs import loop_totals, parse_log, steady_state
 
 
 def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launcher: str = "mpirun",
@@ -135,14 +135,11 @@ def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun"
     """
     rd = RunDir(run_dir)
     text = rd.log("shear").read_text(errors="replace")
-    info = parse_log(text)
+    totals = loop_totals(text)
     h, m, sec = (int(x) for x in re.findall(r"Total wall time: (\d+):(\d+):(\d+)", text)[-1])
-    steps = sum(n for _, n, _ in info["loops"])
-    loop_s = sum(t for t, _, _ in info["loops"])
-    atoms = info["loops"][-1][2] if info["loops"] else 0
-    result = {"stage": "shear", "wall_s": float(3600 * h + 60 * m + sec), "steps": steps, "atoms": atoms,
-              "atom_steps_per_s": steps * atoms / loop_s if loop_s > 0 else None}
-    print(f"couette run: the shear deck had finished ({steps} steps); extending and checking it")
+    result = {"stage": "shear", "wall_s": float(3600 * h + 60 * m + sec), "steps": totals["steps"],
+              "atoms": totals["n_atoms"], "atom_steps_per_s": totals["atom_steps_per_s"]}
+    print(f"couette run: the shear deck had finished ({totals['steps']} steps); extending and checking it")
     record = {"stage": "shear", "ranks": ranks, **{k: result[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}}
     return _extend_and_check(scene, rd, result, record, ranks, launcher, echo)
 
