@@ -9,13 +9,13 @@ from __future__ import annotations
 import math
 from numbers import Real
 
-from .rundir import RESUME_FILES
+from .rundir import RESUME_FILES, SHEAR_RESTARTS
 from .scene import FLOW_TYPES
 
 ALLOWED_NAMES = {
     "contact_model": {"hooke", "hertz"},
     "pair_style": {"granular", "classic"},
-    "resume_from": {"none", *RESUME_FILES},
+    "resume_from": {"none", *RESUME_FILES, *SHEAR_RESTARTS},
     "pair_model": {"hooke/stiffness"},  # LIGGGHTS
     "layout": {"grid", "tiled"},
     "base_law": {"regularised", "static"},  # contact.base_law

@@ -211,15 +211,18 @@ class Scene:
     @property
     def steady_chunk_steps(self) -> int:
         """Steps per steady-state chunk (its mean torque is compared with the previous chunk's), rounded up to whole
-        tens so that k chunks span at least k chunk revolutions (and shear_min_steps adds no chunk beyond
-        shear_revolutions)."""
+        fifties so that k chunks span at least k chunk revolutions (and shear_min_steps adds no chunk beyond
+        shear_revolutions) and five trace rows of whole tens fill a chunk exactly."""
         exact = self.config["protocol"]["steady_chunk_revolutions"] * self.wheel_period / self.dt
-        return max(100, int(math.ceil(exact / 10 - 1e-9)) * 10)
+        return max(100, int(math.ceil(exact / 50 - 1e-9)) * 50)
 
     @property
     def trace_steps(self) -> int:
-        """Steps per row of shear_trace.dat (a fifth of a chunk, whole tens): the trend test's resolution."""
-        return max(10, int(round(self.steady_chunk_steps / 50)) * 10)
+        """Steps per row of shear_trace.dat (a fifth of a chunk, whole tens): the trend test's resolution.
+
+        Chunk boundaries are trace rows, so a deck that starts at one (an extra chunk, a resumed shear) loses no row.
+        """
+        return self.steady_chunk_steps // 5
 
     @property
     def shear_min_steps(self) -> int:

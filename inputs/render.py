@@ -65,7 +65,8 @@ def deck_values(scene: Scene) -> dict:
         and base_cap2, base_w2 (its spring's w^2, per sim time^2) and base_damp (2 w, critical damping, per
         sim time); frame_dt_s in paper s; names (contact_model,
         pair_style, base_law, layout, resume_from "none", contact_forces
-        "normal_tangential": the contact dump's forces, see render_resume_deck).
+        "normal_tangential": the contact dump's forces, see render_resume_deck); a fresh shear's resume_step 0,
+        chunks_left (shear_max_chunks), torque_previous and pressure_previous (0.0: see render_shear_resume_deck).
     """
     c = scene.config
     grow_from = c["protocol"]["grow_from"]
@@ -111,6 +112,7 @@ def deck_values(scene: Scene) -> dict:
         "production_steps": scene.production_steps,
         "annulus_area": scene.annulus_area,
         "resume_from": "none", "contact_forces": "normal_tangential",
+        "resume_step": 0, "chunks_left": scene.shear_max_chunks, "torque_previous": 0.0, "pressure_previous": 0.0,
         "layout": layout(c), "balance_every": BALANCE_EVERY,
         "ke_speed_factor": KE_SPEED_FACTOR, "halt_every": halt_every(c),
         "ke_limit": 0.5 * c["grains"]["density"] * math.pi / 4 * (KE_SPEED_FACTOR * c["drive"]["wheel_speed"]) ** 2
@@ -169,6 +171,40 @@ def render_shear_more_deck(scene: Scene, torque_previous: float, pressure_previo
                       "pressure_previous": float(pressure_previous)})
     values["name"] = scene.config["name"]
     return _env().get_template("shear_more.in").render(**values)
+
+
+def render_shear_resume_deck(scene: Scene, restart: str, step: int, torque_previous: float,
+                             pressure_previous: float) -> str:
+    """The shear deck continuing a stopped shear from one of its chunk restarts, on the same clock.
+
+    From a step before the minimum it shears up to shear_min_steps and then runs the chunk test as the shear
+    deck does; from a step at or past it, the chunk that ended there is the first one compared. Either way only
+    the chunks left under shear_max_steps run.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene of the stopped shear, validated.
+    restart : str
+        The restart file to read, a name from rundir.SHEAR_RESTARTS.
+    step : int
+        Its timestep, a whole number of chunks.
+    torque_previous, pressure_previous : float
+        The mean wheel torque (force d) and 2D pressure (force per d), sim units, of the chunk that ended at
+        `step` (torque_shear.dat); used when `step` >= shear_min_steps.
+
+    Returns
+    -------
+    str
+        The deck text (written as in.shear_resume.lmp; it writes torque_shear.resume.dat, shear_trace.resume.dat,
+        the shear restarts and steady.restart).
+    """
+    done = max(0, step - scene.shear_min_steps) // scene.steady_chunk_steps
+    values = checked({**deck_values(scene), "resume_from": restart, "resume_step": int(step),
+                      "chunks_left": max(0, scene.shear_max_chunks - done),
+                      "torque_previous": float(torque_previous), "pressure_previous": float(pressure_previous)})
+    values["name"] = scene.config["name"]
+    return _env().get_template("shear.in").render(**values)
 
 
 def render_decks(scene: Scene) -> dict[str, str]:

@@ -30,6 +30,7 @@ STAGES = ("prepare", "shear", "produce")  # in order; each has its deck in.<stag
 TRAJECTORY = {"lammps": "traj.dcd", "liggghts": "traj.dump"}
 PARTIAL_TRAJECTORY = {"lammps": "traj.partial.dcd", "liggghts": "traj.partial.dump"}
 RESUME_FILES = ("produce.a.restart", "produce.b.restart")  # production restarts, written alternately
+SHEAR_RESTARTS = ("shear.a.restart", "shear.b.restart")  # the shear's restarts at chunk boundaries, alternately
 # config keys added after runs already existed -> the value every earlier run was rendered with; RunDir.config()
 # fills them in, so that an older scene.json still validates and means what it did
 ADDED_CONFIG_KEYS = {("contact", "base_v_reg_over_wheel"): 0.01}

@@ -76,6 +76,8 @@ def test_the_shear_minimum_is_the_asked_revolutions_in_whole_chunks(name, revolu
     chunks = math.ceil(revolutions / sc.config["protocol"]["steady_chunk_revolutions"] - 1e-9)
     assert sc.shear_min_steps == chunks * sc.steady_chunk_steps  # whole chunks, none beyond the asked revolutions
     assert sc.steady_chunk_steps * sc.dt >= sc.config["protocol"]["steady_chunk_revolutions"] * sc.wheel_period
+    # five trace rows of whole tens fill a chunk: a deck starting at a chunk boundary loses no trace row
+    assert sc.trace_steps * 5 == sc.steady_chunk_steps and sc.trace_steps % 10 == 0
 
 
 def test_deck_values_refuse_free_text():

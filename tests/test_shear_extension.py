@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 
+import numpy as np
 import pytest
 
 from inputs.rundir import RunDir
@@ -60,7 +61,8 @@ def test_a_drifting_shear_runs_one_chunk_more_on_its_own_clock(tiny_run, tmp_pat
     for r in more[-n:]:
         assert float(r[1]) * hi > 0 and 0.5 * abs(lo) < abs(float(r[1])) < 2 * abs(hi), (t_shear, r)
     new_trace = read_trace(run / "shear_trace.dat")
-    assert len(new_trace) > len(trace) and (new_trace[1:, 0] > new_trace[:-1, 0]).all()
+    # five trace rows per extra chunk, none lost at a chunk boundary
+    assert len(new_trace) == len(trace) + 5 * n and (np.diff(new_trace[:, 0]) == scene.trace_steps).all()
 
 
 def test_a_flat_shear_or_one_at_its_maximum_is_not_extended(tmp_path, monkeypatch):
@@ -148,7 +150,7 @@ def test_the_extra_chunk_deck_reads_the_held_state_and_tests_against_the_last_ch
     assert "abs(v_tnow-(-285368.5))" in deck and "abs(v_pnow-(78.9))" in deck
     assert "file torque_shear.more.dat" in deck and "file shear_trace.more.dat" in deck
     shear = render_decks(scene)["shear"]  # the same drive and records as the shear deck's
-    drive = shear[shear.index("# ---- shear: the wheel"):shear.index("run             ")]
+    drive = shear[shear.index("# ---- shear: the wheel"):shear.index("# a restart at every chunk boundary")]
     assert drive.replace("torque_shear.dat", "torque_shear.more.dat").replace(
         "shear_trace.dat", "shear_trace.more.dat") in deck
     with pytest.raises(ValueError):

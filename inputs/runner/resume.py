@@ -21,7 +21,7 @@ from ..rundir import PARTIAL_TRAJECTORY, RESUME_FILES, TRAJECTORY
 from ..scene import Scene
 from .dcd import dcd_frames
 from .errors import LammpsError
-from .launch import lammps_library
+from .restarts import latest_restart, restart_step  # noqa: F401 -- restart_step: this module's API too
 from .stage import run_checked_stage
 
 PARTIAL = PARTIAL_TRAJECTORY["lammps"]  # production writes here; renamed traj.dcd once complete
@@ -60,75 +60,6 @@ def can_resume(run_dir: Path) -> bool:
         True when traj.partial.dcd and a production restart (RESUME_FILES) exist.
     """
     return (run_dir / PARTIAL).is_file() and any((run_dir / n).is_file() for n in RESUME_FILES)
-
-
-def restart_step(path: Path) -> int:
-    """The timestep stored in a LAMMPS restart file (read in-process).
-
-    Parameters
-    ----------
-    path : Path
-        The restart file (its name: letters, digits, '.', '_' and '-' only).
-
-    Returns
-    -------
-    int
-        The timestep.
-
-    Raises
-    ------
-    LammpsError
-        The name holds other characters; LAMMPS's own exception when the file is unreadable.
-    """
-    lmp = lammps_library("-log", "none", "-screen", "none")
-    here = os.getcwd()
-    try:  # by its bare name from its own folder: a path with a space, '#' or '$' would be split or expanded
-        os.chdir(Path(path).parent)
-        lmp.command(f"read_restart {_bare_name(Path(path).name)}")
-        return int(lmp.extract_global("ntimestep"))
-    finally:
-        os.chdir(here)
-        lmp.close()
-
-
-def _bare_name(name: str) -> str:
-    if not all(c.isalnum() or c in "._-" for c in name):
-        raise LammpsError(f"restart file name {name!r}: only letters, digits, '.', '_' and '-' reach a LAMMPS command")
-    return name
-
-
-def latest_restart(run_dir: Path) -> tuple[str, int]:
-    """The newest production restart that LAMMPS can read.
-
-    Parameters
-    ----------
-    run_dir : Path
-        Where production wrote produce.a.restart and produce.b.restart.
-
-    Returns
-    -------
-    name : str
-        Its file name (one of RESUME_FILES).
-    step : int
-        Its timestep.
-
-    Raises
-    ------
-    LammpsError
-        No production restart is readable.
-    """
-    found = []
-    for name in RESUME_FILES:
-        p = run_dir / name
-        if p.is_file() and p.stat().st_size > 0:
-            try:
-                found.append((restart_step(p), name))
-            except Exception:  # a restart cut short by the kill: fall back to the other one
-                continue
-    if not found:
-        raise LammpsError(f"{run_dir}: no readable production restart ({', '.join(RESUME_FILES)}) to resume from")
-    step, name = max(found)
-    return name, step
 
 
 def _truncate_local_dump(path: Path, last_step: int) -> None:

@@ -7,6 +7,7 @@ from collections.abc import Iterator
 from ..rundir import STAGES, RunDir
 from ..scene import Scene, validate
 from .resume import can_resume, resume_production
+from .shear_resume import can_resume_shear, resume_shear
 from .stage import finish_shear, run_checked_stage, shear_deck_finished
 
 
@@ -48,9 +49,9 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
     resume_if_stopped : bool
         Resume only if a stopped production left a partial trajectory and a restart, else run normally,
         skipping the stages already complete (their record timing.<stage>.json and all their outputs exist): a
-        run stopped in shear goes on from its prepared packing, and a shear whose deck had finished (the runner
-        stopped while extending or checking it) is completed from its log (stage.finish_shear) without running
-        the deck again. Any other stage that left outputs but no record still raises FileExistsError.
+        shear stopped inside its deck goes on from its last chunk restart (shear_resume.resume_shear; from its
+        prepared packing when it left none), and a shear whose deck had finished (the runner stopped while
+        extending or checking it) is completed from its log (stage.finish_shear) without running the deck again. Any other stage that left outputs but no record still raises FileExistsError.
     echo : bool
         Echo the engine's screen output.
 
@@ -73,8 +74,10 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
         done = [f for f in outputs[st] if (rd.path / f).exists()]
         if resume_if_stopped and not force and rd.timing(st) is not None and len(done) == len(outputs[st]):
             continue
-        if st == "shear" and resume_if_stopped and not force and shear_deck_finished(rd.path):
-            record = finish_shear(scene, rd.path, ranks=ranks, launcher=launcher, echo=echo)
+        if st == "shear" and resume_if_stopped and not force and (shear_deck_finished(rd.path)
+                                                                   or can_resume_shear(rd.path)):
+            finish = finish_shear if shear_deck_finished(rd.path) else resume_shear
+            record = finish(scene, rd.path, ranks=ranks, launcher=launcher, echo=echo)
             rd.write_timing(st, record)
             yield record
             continue

@@ -14,13 +14,14 @@ import re
 from pathlib import Path
 
 from ..packing import check_packing, packing_report
-from ..rundir import PARTIAL_TRAJECTORY, TRAJECTORY, RunDir
+from ..rundir import PARTIAL_TRAJECTORY, SHEAR_RESTARTS, TRAJECTORY, RunDir
 from ..scene import Scene
 from ..steadiness import shear_trend, trend_words
 from .errors import CheckFailed, LammpsError
-from .extend import extend_while_drifting
+from .extend import HELD_RESTART, extend_while_drifting
 from .launch import run_stage
 from .logs import loop_totals, parse_log, steady_state
+from .restarts import restart_step
 
 
 def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launcher: str = "mpirun",
@@ -59,13 +60,16 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     rd = RunDir(run_dir)
     engine = scene.config["run"]["engine"]
     expect = None if stage == "shear" else scene.stage_end_step("produce" if stage == "resume" else stage)
+    if stage == "shear":  # an earlier shear's chunk restarts must not be resumed from if this one stops early
+        for name in SHEAR_RESTARTS:
+            (rd.path / name).unlink(missing_ok=True)
     try:
         result = run_stage(rd.path, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
                            expect_atoms=scene.n_atoms, echo=echo, engine=engine,
                            total_steps=scene.shear_max_steps if stage == "shear" else None)
     except LammpsError:
         if stage == "shear":
-            _reject_state(rd.path)
+            reject_state(rd.path)
         raise
     record = {"stage": stage, "ranks": ranks, **{k: result[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}}
     if stage == "prepare":
@@ -74,19 +78,38 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     if stage == "produce":  # complete: only now the trajectory gets the name the workflow waits for
         os.replace(rd.path / PARTIAL_TRAJECTORY[engine], rd.path / TRAJECTORY[engine])
     if stage == "shear":
-        record = _extend_and_check(scene, rd, result, record, ranks, launcher, echo)
+        record = extend_and_check(scene, rd, result, record, ranks, launcher, echo)
     return record
 
 
-def _extend_and_check(scene: Scene, rd: RunDir, result: dict, record: dict, ranks: int, launcher: str,
-                      echo: bool) -> dict:
-    """After the shear deck: extra chunks while drifting, then the shear's checks, into the stage record."""
+def extend_and_check(scene: Scene, rd: RunDir, result: dict, record: dict, ranks: int, launcher: str,
+                     echo: bool) -> dict:
+    """After the shear deck: extra chunks while drifting, then the shear's checks, into the stage record.
+
+    Parameters
+    ----------
+    scene : Scene
+        The run's validated scene.
+    rd : RunDir
+        The run directory, after its shear deck (or a resumed one) ran.
+    result : dict
+        launch.run_stage's record of that deck (wall_s, steps, atoms, atom_steps_per_s).
+    record : dict
+        The stage record so far (stage, ranks and result's numbers).
+    ranks, launcher, echo : int, str, bool
+        As for run_checked_stage (the extra chunks' MPI ranks, launcher, screen echo).
+
+    Returns
+    -------
+    dict
+        `record` with the extra chunks' wall seconds and steps and the shear's checks (as run_checked_stage).
+    """
     try:
         result = extend_while_drifting(scene, rd.path, result, ranks=ranks, launcher=launcher, echo=echo)
         record.update({k: result[k] for k in ("wall_s", "steps", "atom_steps_per_s", "extra_chunks")})
         record.update(_check_shear(scene, rd))
     except LammpsError:
-        _reject_state(rd.path)
+        reject_state(rd.path)
         raise
     return record
 
@@ -94,7 +117,8 @@ def _extend_and_check(scene: Scene, rd: RunDir, result: dict, record: dict, rank
 def shear_deck_finished(run_dir) -> bool:
     """Whether the shear deck ran to its end while the stage has no record (the runner stopped after LAMMPS did).
 
-    The log has 'Total wall time' and steady.restart exists: the runner stopped before or while it extended and
+    The log has 'Total wall time' and steady.restart exists, or the state held while extra chunks ran
+    (extend.HELD_RESTART) is at the log's last verdict: the runner stopped before or while it extended and
     checked the shear.
 
     Parameters
@@ -109,8 +133,21 @@ def shear_deck_finished(run_dir) -> bool:
     """
     rd = RunDir(run_dir)
     log = rd.log("shear")
-    return (rd.timing("shear") is None and log.is_file() and (rd.path / "steady.restart").is_file()
-            and parse_log(log.read_text(errors="replace"))["finished"])
+    if rd.timing("shear") is not None or not log.is_file():
+        return False
+    text = log.read_text(errors="replace")
+    return parse_log(text)["finished"] and ((rd.path / "steady.restart").is_file() or _held_at_verdict(rd.path, text))
+
+
+def _held_at_verdict(path: Path, log_text: str) -> bool:
+    """Whether the state held while extra chunks ran is at the log's last verdict (so it can stand for it)."""
+    held = path / HELD_RESTART
+    if (path / "steady.restart").exists() or not held.is_file():
+        return False
+    try:
+        return restart_step(held) == steady_state(log_text)["step"]
+    except Exception:  # unreadable, or no verdict in the log: the shear is run again
+        return False
 
 
 def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
@@ -135,18 +172,25 @@ def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun"
     """
     rd = RunDir(run_dir)
     text = rd.log("shear").read_text(errors="replace")
+    if _held_at_verdict(rd.path, text):
+        os.replace(rd.path / HELD_RESTART, rd.path / "steady.restart")
     totals = loop_totals(text)
     h, m, sec = (int(x) for x in re.findall(r"Total wall time: (\d+):(\d+):(\d+)", text)[-1])
     result = {"stage": "shear", "wall_s": float(3600 * h + 60 * m + sec), "steps": totals["steps"],
               "atoms": totals["n_atoms"], "atom_steps_per_s": totals["atom_steps_per_s"]}
     print(f"couette run: the shear deck had finished ({totals['steps']} steps); extending and checking it")
     record = {"stage": "shear", "ranks": ranks, **{k: result[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}}
-    return _extend_and_check(scene, rd, result, record, ranks, launcher, echo)
+    return extend_and_check(scene, rd, result, record, ranks, launcher, echo)
 
 
-def _reject_state(run_dir: Path) -> None:
-    """A shear stage that failed or whose checks reject its state must not look finished: its steady.restart,
-    if LAMMPS wrote one, is kept as steady.rejected.restart."""
+def reject_state(run_dir: Path) -> None:
+    """Keep a failed or rejected shear's steady.restart as steady.rejected.restart, so it does not look finished.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run directory (nothing happens without a steady.restart).
+    """
     if (run_dir / "steady.restart").exists():
         os.replace(run_dir / "steady.restart", run_dir / "steady.rejected.restart")
         print(f"couette run: the rejected state is kept as {run_dir / 'steady.rejected.restart'}")

@@ -1,0 +1,154 @@
+"""Resume a shear stopped inside its LAMMPS deck from its last whole chunk.
+
+The shear deck writes shear.a.restart / shear.b.restart alternately at every chunk boundary (steps that are
+multiples of the chunk, and so of a trace row). A shear stopped part-way (killed, the machine stopped) resumes
+from the newest readable one, at step S: torque_shear.dat and shear_trace.dat keep their rows up to S, and
+in.shear_resume.lmp (render.render_shear_resume_deck) shears on from S on the same clock, through what is left of
+the minimum and the chunks left under the maximum, with the same chunk test. Its records then replace the stopped
+deck's: log.shear.lammps becomes the resumed deck's log (the stopped one is kept as log.shear.stopped.lammps) and
+the resumed chunk means are appended, so the stage reads as one shear. It is then extended and checked as a fresh
+shear is (stage.run_checked_stage). The stage record's wall_s and steps are the resumed part's, with
+resumed_from and resumed_at_step.
+
+Each step can be interrupted in turn: the resumed deck writes the same restarts, and what an interrupted resume
+wrote (torque_shear.resume.dat, shear_trace.resume.dat) is folded in first. LAMMPS only.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from ..render import render_shear_resume_deck
+from ..rundir import SHEAR_RESTARTS, RunDir
+from ..scene import Scene
+from .errors import LammpsError
+from .launch import run_stage
+from .logs import parse_log
+from .restarts import latest_restart
+from .stage import extend_and_check, reject_state
+
+STAGE = "shear_resume"  # in.shear_resume.lmp, log.shear_resume.lammps
+RESUMED = {"torque_shear.resume.dat": "torque_shear.dat", "shear_trace.resume.dat": "shear_trace.dat"}
+STOPPED_LOG = "log.shear.stopped.lammps"
+
+
+def can_resume_shear(run_dir) -> bool:
+    """Whether a shear stopped inside its deck left a chunk restart to go on from.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run directory.
+
+    Returns
+    -------
+    bool
+        True when the shear has no record and no steady.restart, its log has no end ('Total wall time') and a
+        shear restart (rundir.SHEAR_RESTARTS) exists.
+    """
+    rd = RunDir(run_dir)
+    log = rd.log("shear")
+    return (rd.timing("shear") is None and not (rd.path / "steady.restart").exists() and log.is_file()
+            and not parse_log(log.read_text(errors="replace"))["finished"]
+            and any((rd.path / n).is_file() for n in SHEAR_RESTARTS))
+
+
+def _rows(path: Path) -> list[str]:
+    """A fix ave/time file's data lines (with their newlines)."""
+    if not path.is_file():
+        return []
+    return [line for line in path.read_text(errors="replace").splitlines(keepends=True)
+            if line.strip() and not line.startswith("#")]
+
+
+def fold_resumed_records(run_dir) -> None:
+    """Append what a resumed shear deck wrote (RESUMED) to the shear's own records, idempotently.
+
+    Rows at or before the shear file's last step are skipped; a row cut short by a kill is dropped.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run directory.
+    """
+    path = Path(run_dir)
+    for src, dst in RESUMED.items():
+        if not (path / src).is_file():
+            continue
+        kept = _rows(path / dst)
+        last = int(kept[-1].split()[0]) if kept else -1
+        new = [r for r in _rows(path / src) if r.endswith("\n") and len(r.split()) == 3 and int(r.split()[0]) > last]
+        with (path / dst).open("a") as fh:
+            fh.write("".join(new))
+        (path / src).unlink()
+
+
+def _truncate(path: Path, step: int) -> None:
+    """Keep a fix ave/time file's header and its rows up to `step`."""
+    lines = path.read_text(errors="replace").splitlines(keepends=True)
+    path.write_text("".join(l for l in lines if l.startswith("#") or (l.endswith("\n") and l.strip()
+                                                                      and int(l.split()[0]) <= step)))
+
+
+def _chunk_at(path: Path, step: int) -> tuple[float, float]:
+    """The mean torque and pressure of the chunk that ended at `step` (0, 0 when none did)."""
+    for row in _rows(path):
+        s, torque, pressure = row.split()
+        if int(s) == step:
+            return float(torque), float(pressure)
+    return 0.0, 0.0
+
+
+def resume_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
+    """Continue a shear stopped inside its deck from its newest chunk restart, then extend and check it.
+
+    Parameters
+    ----------
+    scene : Scene
+        The run's validated scene (run.engine = lammps).
+    run_dir : str or Path
+        The run directory (can_resume_shear is true).
+    ranks, launcher, echo : int, str, bool
+        MPI ranks, launcher (mpirun or srun), echo the engine's screen output: as for launch.run_stage.
+
+    Returns
+    -------
+    dict
+        The shear stage's record, as stage.run_checked_stage returns it (wall_s and steps: the resumed part's),
+        plus resumed_from (restart file name) and resumed_at_step (its step S).
+
+    Raises
+    ------
+    LammpsError
+        No readable shear restart, or the resumed deck failed (its error line in the message); CheckFailed when
+        the shear's checks reject it (as for a fresh shear).
+    """
+    rd = RunDir(run_dir)
+    if scene.config["run"]["engine"] != "lammps":
+        raise ValueError(f"run.engine = {scene.config['run']['engine']}: a stopped shear resumes on lammps only")
+    fold_resumed_records(rd.path)  # an interrupted resume's chunk means, before its restarts are used
+    name, step = latest_restart(rd.path, SHEAR_RESTARTS)
+    if step % scene.steady_chunk_steps:
+        raise LammpsError(f"{rd.path / name} is at step {step}, not a chunk boundary "
+                          f"({scene.steady_chunk_steps} steps): rendered with other settings; shear again")
+    for f in RESUMED.values():
+        _truncate(rd.path / f, step)
+    torque, pressure = _chunk_at(rd.path / "torque_shear.dat", step)
+    print(f"couette run: the shear stopped; resuming it from {name} at step {step} "
+          f"({step * scene.dt / scene.wheel_period:.2f} revolutions)")
+    (rd.path / f"in.{STAGE}.lmp").write_text(render_shear_resume_deck(scene, name, step, torque, pressure))
+    try:
+        result = run_stage(rd.path, STAGE, ranks=ranks, launcher=launcher, expect_atoms=scene.n_atoms, echo=echo,
+                           total_steps=scene.shear_max_steps)
+    except LammpsError:
+        reject_state(rd.path)
+        raise
+    if not (rd.path / STOPPED_LOG).exists():  # a copy, then one rename: log.shear.lammps is never missing
+        shutil.copyfile(rd.log("shear"), rd.path / STOPPED_LOG)
+    os.replace(rd.log(STAGE), rd.log("shear"))
+    fold_resumed_records(rd.path)
+    result["stage"] = "shear"
+    record = {"stage": "shear", "ranks": ranks, **{k: result[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}}
+    record = extend_and_check(scene, rd, result, record, ranks, launcher, echo)
+    return {**record, "resumed_from": name, "resumed_at_step": step}

@@ -1,0 +1,137 @@
+"""A shear stopped inside its LAMMPS deck resumes from its last chunk restart (inputs.runner.shear_resume): a real
+tiny shear killed part-way, then `--resume-if-stopped`; the resume deck past the minimum; folding an interrupted
+resume's records; the state held during extra chunks standing for a finished deck."""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from inputs.build import write_run_dir
+from inputs.render import render_shear_resume_deck
+from inputs.rundir import SHEAR_RESTARTS, RunDir
+from inputs.runner import shear_resume, stage
+from inputs.runner.extend import HELD_RESTART
+from inputs.runner.launch import lammps_library
+from inputs.runner.logs import steady_state
+from inputs.runner.resume import restart_step
+from inputs.runner.sequence import run_stages
+from inputs.runner.stage import run_checked_stage
+from inputs.scene import WHEEL_TYPE, Scene, load_config
+
+
+def _steps(path):
+    return [int(line.split()[0]) for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
+
+
+def _wheel_angle(restart, reference):
+    """The wheel's rotation (rad, counter-clockwise) from `reference` to `restart`: the mean angle of its atoms."""
+    pos = {}
+    for name, path in (("ref", reference), ("now", restart)):
+        lmp = lammps_library("-log", "none", "-screen", "none")
+        here = os.getcwd()
+        try:
+            os.chdir(path.parent)
+            lmp.command(f"read_restart {path.name}")
+            ids, types, x = (np.array(lmp.numpy.extract_atom(k)) for k in ("id", "type", "x"))
+            wheel = types == WHEEL_TYPE
+            pos[name] = dict(zip(ids[wheel].tolist(), x[wheel, :2]))
+        finally:
+            os.chdir(here)
+            lmp.close()
+    keys = sorted(pos["ref"])
+    a, b = (np.array([pos[n][k] for k in keys]) for n in ("ref", "now"))
+    turn = np.arctan2(b[:, 1], b[:, 0]) - np.arctan2(a[:, 1], a[:, 0])
+    return float(np.angle(np.exp(1j * turn).mean()))
+
+
+@pytest.mark.lammps
+def test_a_shear_killed_inside_its_deck_resumes_from_its_last_chunk(tiny_run, tmp_path):
+    """Killed (SIGKILL to the whole session, as a machine stop does) after its second chunk restart, tiny's shear
+    resumes from a chunk restart before its minimum: the chunk means and trace rows go on without a gap or a
+    repeat (rows written after the restart are dropped), the verdict and steady.restart agree, the wheel has turned
+    2 pi steps dt / period from the prepared packing, and the chunk means stay within tiny's run-to-run spread
+    of an unbroken shear's."""
+    run = tmp_path / "run"
+    scene = Scene(load_config("tiny"))
+    write_run_dir(scene, run)
+    RunDir(run).write_timing("prepare", run_checked_stage(scene, run, "prepare", echo=False))
+    chunk, trace = scene.steady_chunk_steps, scene.trace_steps
+    proc = subprocess.Popen([sys.executable, "-c", "from postproc.cli import main; main()", "run", str(run),
+                             "--stage", "shear", "--quiet"], start_new_session=True, stdout=subprocess.DEVNULL)
+    t0 = time.monotonic()
+    while not (run / SHEAR_RESTARTS[1]).exists() and proc.poll() is None and time.monotonic() - t0 < 120:
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (run / "steady.restart").exists() and shear_resume.can_resume_shear(run)
+    for f in ("torque_shear.dat", "shear_trace.dat"):  # what a stopped deck wrote after its last restart
+        with (run / f).open("a") as fh:
+            fh.write(f"{scene.shear_max_steps} -1 1\n")
+
+    [record] = list(run_stages(run, stage="shear", resume_if_stopped=True, echo=False))
+    at = record["resumed_at_step"]
+    assert at in (chunk, 2 * chunk) and at < scene.shear_min_steps and record["stage"] == "shear"
+    assert RunDir(run).timing("shear") == record and (run / shear_resume.STOPPED_LOG).is_file()
+    end = record["steady_state"]["step"]
+    assert restart_step(run / "steady.restart") == end >= scene.shear_min_steps
+    assert record["steps"] == end - at  # the resumed part's steps
+    assert _steps(run / "torque_shear.dat") == list(range(chunk, end + 1, chunk))
+    assert _steps(run / "shear_trace.dat") == list(range(trace, end + 1, trace))
+    assert steady_state((run / "log.shear.lammps").read_text())["step"] == end
+    turned = _wheel_angle(run / "steady.restart", run / "prepared.restart")
+    expected = 2 * math.pi * end * scene.dt / scene.wheel_period
+    assert abs(math.remainder(turned - expected, 2 * math.pi)) < 1e-6, (turned, expected)
+    # the physics goes on: chunk means within tiny's spread of the unbroken fixture shear's
+    ref = {int(r[0]): (float(r[1]), float(r[2])) for r in (line.split() for line in
+           (tiny_run / "torque_shear.dat").read_text().splitlines() if line[:1].isdigit())}
+    for line in (run / "torque_shear.dat").read_text().splitlines():
+        if line[:1].isdigit() and int(line.split()[0]) in ref and int(line.split()[0]) > at:
+            s, t, p = line.split()
+            t0_, p0 = ref[int(s)]
+            assert abs(float(t) / t0_ - 1) < 0.15 and abs(float(p) / p0 - 1) < 0.10, (line, ref[int(s)])
+
+
+def test_a_resume_past_the_minimum_compares_the_chunk_that_ended_there_and_runs_only_the_chunks_left():
+    scene = Scene(load_config("band"))
+    chunk, low = scene.steady_chunk_steps, scene.shear_min_steps
+    deck = render_shear_resume_deck(scene, "shear.a.restart", low + 2 * chunk, -2.5e5, 61.5)
+    assert "read_restart    shear.a.restart" in deck and "reset_timestep" not in deck
+    assert "variable        tprev equal -250000.0" in deck and "variable        pprev equal 61.5" in deck
+    assert f"variable        c loop {scene.shear_max_chunks - 2}\n" in deck and f"run             {low} upto" not in deck
+    assert "file torque_shear.resume.dat" in deck and "file shear_trace.resume.dat" in deck
+    early = render_shear_resume_deck(scene, "shear.b.restart", chunk, 0.0, 0.0)
+    assert f"run             {low} upto" in early and "variable        tprev equal $(f_torque_chunk[1])" in early
+    at_max = render_shear_resume_deck(scene, "shear.b.restart", scene.shear_max_steps, -2.5e5, 61.5)
+    assert "label           steady_loop" not in at_max and "COUETTE NOT STEADY" in at_max
+    with pytest.raises(ValueError, match="resume_from"):
+        render_shear_resume_deck(scene, "../steady.restart", chunk, 0.0, 0.0)
+
+
+def test_an_interrupted_resumes_records_fold_in_once_and_a_cut_row_is_dropped(tmp_path):
+    head = "# Time-averaged data\n# TimeStep c_torque v_press\n"
+    (tmp_path / "torque_shear.dat").write_text(head + "100 -5 3\n200 -6 3.1\n")
+    (tmp_path / "torque_shear.resume.dat").write_text(head + "200 -6 3.1\n300 -7 3.2\n400 -7")
+    shear_resume.fold_resumed_records(tmp_path)
+    assert _steps(tmp_path / "torque_shear.dat") == [100, 200, 300]
+    assert not (tmp_path / "torque_shear.resume.dat").exists()
+    shear_resume.fold_resumed_records(tmp_path)  # nothing left to fold
+    assert _steps(tmp_path / "torque_shear.dat") == [100, 200, 300]
+
+
+def test_the_state_held_during_extra_chunks_stands_for_a_finished_deck_only_at_its_verdict(tmp_path, monkeypatch):
+    (tmp_path / "scene.json").write_text("{}")
+    (tmp_path / "log.shear.lammps").write_text("COUETTE STEADY at step 700: chunk-mean torque -5 vs -5.1, "
+                                               "pressure 3 vs 3\nTotal wall time: 0:00:07\n")
+    (tmp_path / HELD_RESTART).write_text("state\n")
+    for held_step, expected in ((700, True), (525, False)):
+        monkeypatch.setattr(stage, "restart_step", lambda path, s=held_step: s)
+        assert stage.shear_deck_finished(tmp_path) is expected
+    (tmp_path / "steady.restart").write_text("state\n")
+    assert stage.shear_deck_finished(tmp_path)  # the plain case: the deck's own steady.restart
