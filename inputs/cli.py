@@ -77,5 +77,6 @@ def add_parsers(sub) -> None:
     p.add_argument("--resume", action="store_true",
                    help="continue a stopped production run from its newest restart (no frame lost or duplicated)")
     p.add_argument("--resume-if-stopped", action="store_true",
-                   help="resume production if a stopped run left traj.partial.dcd and a restart; else run the stages not yet complete")
+                   help="resume production if a stopped run left traj.partial.dcd and a restart, a shear stopped inside its "
+                        "deck from its last chunk restart; else run the stages not yet complete")
     p.set_defaults(func=locked(_run))

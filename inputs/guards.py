@@ -236,7 +236,7 @@ def yaml_scalar(raw: str):
 
 RUN_OUTPUTS = ("system.data", "prepared.restart", "steady.restart", "steady.rejected.restart", "traj.partial.dcd",
                "traj.dcd", "produced.restart", "produce.a.restart", "produce.b.restart", "contacts.dump",
-               "torque_shear.dat", "torque_produce.dat")
+               "torque_shear.dat", "torque_produce.dat", "shear.a.restart", "shear.b.restart", "log.shear.lammps")
 
 
 def check_render_target(out: Path, config: dict, force: bool) -> None:

@@ -31,6 +31,9 @@ TRAJECTORY = {"lammps": "traj.dcd", "liggghts": "traj.dump"}
 PARTIAL_TRAJECTORY = {"lammps": "traj.partial.dcd", "liggghts": "traj.partial.dump"}
 RESUME_FILES = ("produce.a.restart", "produce.b.restart")  # production restarts, written alternately
 SHEAR_RESTARTS = ("shear.a.restart", "shear.b.restart")  # the shear's restarts at chunk boundaries, alternately
+# a resumed shear's chunk means (appended to the shear's own once its deck ends) and the stopped deck's log
+SHEAR_RESUMED = {"torque_shear.resume.dat": "torque_shear.dat", "shear_trace.resume.dat": "shear_trace.dat"}
+SHEAR_STOPPED_LOG = "log.shear.stopped.lammps"
 # config keys added after runs already existed -> the value every earlier run was rendered with; RunDir.config()
 # fills them in, so that an older scene.json still validates and means what it did
 ADDED_CONFIG_KEYS = {("contact", "base_v_reg_over_wheel"): 0.01}

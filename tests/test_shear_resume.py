@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -78,7 +79,7 @@ def test_a_shear_killed_inside_its_deck_resumes_from_its_last_chunk(tiny_run, tm
     [record] = list(run_stages(run, stage="shear", resume_if_stopped=True, echo=False))
     at = record["resumed_at_step"]
     assert at in (chunk, 2 * chunk) and at < scene.shear_min_steps and record["stage"] == "shear"
-    assert RunDir(run).timing("shear") == record and (run / shear_resume.STOPPED_LOG).is_file()
+    assert RunDir(run).timing("shear") == record and (run / shear_resume.SHEAR_STOPPED_LOG).is_file()
     end = record["steady_state"]["step"]
     assert restart_step(run / "steady.restart") == end >= scene.shear_min_steps
     assert record["steps"] == end - at  # the resumed part's steps
@@ -135,3 +136,67 @@ def test_the_state_held_during_extra_chunks_stands_for_a_finished_deck_only_at_i
         assert stage.shear_deck_finished(tmp_path) is expected
     (tmp_path / "steady.restart").write_text("state\n")
     assert stage.shear_deck_finished(tmp_path)  # the plain case: the deck's own steady.restart
+
+
+@pytest.mark.lammps
+def test_a_shear_stopped_past_its_minimum_resumes_with_the_chunk_test_against_the_last_chunk(tiny_run, tmp_path):
+    """Stopped at a chunk restart past the minimum (tiny's verdict step, with its steady.restart never written):
+    the resumed deck compares its first chunk with the chunk that ended there (torque_shear.dat's row), runs only
+    the chunks left, and the records go on on the shear's clock."""
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    scene = Scene(load_config("tiny"))
+    chunk, trace = scene.steady_chunk_steps, scene.trace_steps
+    stop = steady_state((run / "log.shear.lammps").read_text())["step"]
+    assert stop > scene.shear_min_steps and restart_step(run / SHEAR_RESTARTS[stop // chunk % 2 - 1]) == stop
+    for f in ("steady.restart", "timing.shear.json", "timing.produce.json"):
+        (run / f).unlink()
+    log = (run / "log.shear.lammps").read_text()
+    (run / "log.shear.lammps").write_text(log[:log.index("COUETTE ")])  # killed before its verdict
+    [record] = list(run_stages(run, stage="shear", resume_if_stopped=True, echo=False))
+    assert record["resumed_at_step"] == stop
+    deck = (run / "in.shear_resume.lmp").read_text()
+    assert "run             0 post no" in deck and "variable        tprev equal $(f_torque_chunk[1])" not in deck
+    end = record["steady_state"]["step"]
+    assert end > stop and (end - stop) % chunk == 0 and end <= scene.shear_max_steps
+    assert _steps(run / "torque_shear.dat") == list(range(chunk, end + 1, chunk))
+    assert _steps(run / "shear_trace.dat") == list(range(trace, end + 1, trace))
+    assert restart_step(run / "steady.restart") == end
+
+
+def test_finishing_from_the_held_state_cuts_rows_an_interrupted_chunk_appended(tmp_path, monkeypatch):
+    """Killed inside the append of an extra chunk's records: the log and the held state are at the verdict (700),
+    torque_shear.dat already has the chunk's row (1050); finishing cuts it, so the rerun chunk is not compared with
+    itself, and the wall time sums every deck's."""
+    head = "# Time-averaged data\n# TimeStep c_torque v_press\n"
+    (tmp_path / "scene.json").write_text("{}")
+    (tmp_path / "log.shear.lammps").write_text(
+        "Loop time of 5.0 on 1 procs for 700 steps with 622 atoms\nTotal wall time: 0:00:06\n"
+        "COUETTE STEADY at step 700: chunk-mean torque -5 vs -5.1, pressure 3 vs 3\n"
+        "Loop time of 2.0 on 1 procs for 350 steps with 622 atoms\nTotal wall time: 0:00:03\n")
+    (tmp_path / "torque_shear.dat").write_text(head + "350 -5.1 3\n700 -5 3\n1050 -5 3\n")
+    (tmp_path / "shear_trace.dat").write_text(head + "".join(f"{s} -5 3\n" for s in range(70, 1051, 70)))
+    (tmp_path / HELD_RESTART).write_text("state at 700\n")
+    (tmp_path / "torque_shear.more.dat").write_text(head)
+    monkeypatch.setattr(stage, "restart_step", lambda path: 700)
+    seen = {}
+    monkeypatch.setattr(stage, "extend_and_check", lambda scene, rd, result, record, *a: seen.update(record) or record)
+    record = stage.finish_shear(Scene(load_config("tiny")), tmp_path, echo=False)
+    assert _steps(tmp_path / "torque_shear.dat") == [350, 700] and _steps(tmp_path / "shear_trace.dat")[-1] == 700
+    assert (tmp_path / "steady.restart").read_text() == "state at 700\n" and not (tmp_path / HELD_RESTART).exists()
+    assert not (tmp_path / "torque_shear.more.dat").exists()
+    assert record["wall_s"] == 9.0 and record["steps"] == 1050
+
+
+def test_a_fresh_prepare_clears_an_earlier_shears_restarts_so_none_is_resumed(tiny_run, tmp_path):
+    """Chunk restarts older than prepared.restart are not resumed from: the packing they belong to is gone."""
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    for f in ("steady.restart", "timing.shear.json"):
+        (run / f).unlink()
+    log = (run / "log.shear.lammps").read_text()
+    (run / "log.shear.lammps").write_text(log[:log.index("Total wall time")])
+    assert shear_resume.can_resume_shear(run)
+    later = (run / "prepared.restart").stat().st_mtime + 10
+    os.utime(run / "prepared.restart", (later, later))  # prepared again after those restarts were written
+    assert not shear_resume.can_resume_shear(run)

@@ -13,8 +13,10 @@ torque_shear.dat and shear_trace.dat. The stage's outputs then read as if the de
 LAMMPS only: a LIGGGHTS shear is judged as it ended.
 
 While chunks run, the last good state is held as steady.shear.restart, which is not a stage output. A run stopped
-then (killed, Ctrl-C) has no steady.restart, so `couette run --resume-if-stopped` shears again from the prepared
-packing instead of refusing. An extra chunk that LAMMPS fails (its error line is printed) ends the extension: the
+then (killed, Ctrl-C) has no steady.restart; `couette run --resume-if-stopped` completes it from the held state
+(stage.finish_shear) when that is at the log's last verdict, and else shears again from the prepared packing.
+A shear whose verdict is not at a whole number of the scene's chunks (rendered with other chunk settings) is
+judged as it is, never extended. An extra chunk that LAMMPS fails (its error line is printed) ends the extension: the
 last good state becomes steady.restart again and is judged as it is. A failed physics check (CheckFailed: a
 blow-up, lost grains) is raised, with steady.restart back in place for the stage to reject.
 """
@@ -97,6 +99,10 @@ def _extend(scene: Scene, path: Path, result: dict, ranks: int, launcher: str, e
         step = verdict["step"]
         if step + chunk > scene.shear_max_steps:
             return result
+        if step % chunk:
+            print(f"couette run: warning: the shear's verdict at step {step} is not at a whole number of "
+                  f"{chunk}-step chunks (its deck was rendered with other settings): not extended")
+            return result
         why = (f"torque or pressure still drifts ({trend_words(trend)})" if verdict["steady"]
                else "chunk means still differ")
         if scene.config["run"]["engine"] != "lammps":
@@ -119,6 +125,23 @@ def _extend(scene: Scene, path: Path, result: dict, ranks: int, launcher: str, e
             return result
         _append_records(path)
         result = _combined(result, more)
+
+
+def truncate_rows(path: Path, step: int) -> None:
+    """Keep a fix ave/time file's header and its complete rows up to `step` (a missing file is left missing).
+
+    Parameters
+    ----------
+    path : Path
+        torque_shear.dat or shear_trace.dat (rows: step, torque, pressure).
+    step : int
+        The last timestep kept.
+    """
+    if not path.is_file():
+        return
+    lines = path.read_text(errors="replace").splitlines(keepends=True)
+    path.write_text("".join(line for line in lines if line.startswith("#") or (
+        line.endswith("\n") and len(line.split()) == 3 and int(line.split()[0]) <= step)))
 
 
 def _last_row(path: Path) -> tuple[float, ...]:

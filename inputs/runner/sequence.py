@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from ..rundir import STAGES, RunDir
 from ..scene import Scene, validate
 from .resume import can_resume, resume_production
-from .shear_resume import can_resume_shear, resume_shear
+from .shear_resume import can_resume_shear, fold_resumed_records, resume_shear
 from .stage import finish_shear, run_checked_stage, shear_deck_finished
 
 
@@ -70,6 +70,8 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
         yield record
         return
     outputs = rd.stage_outputs()
+    if resume_if_stopped and not force and "shear" in stages:
+        fold_resumed_records(rd.path)  # a resumed shear's chunk means, if its runner stopped before folding them
     for st in stages:
         done = [f for f in outputs[st] if (rd.path / f).exists()]
         if resume_if_stopped and not force and rd.timing(st) is not None and len(done) == len(outputs[st]):

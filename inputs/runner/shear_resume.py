@@ -20,17 +20,16 @@ import shutil
 from pathlib import Path
 
 from ..render import render_shear_resume_deck
-from ..rundir import SHEAR_RESTARTS, RunDir
+from ..rundir import SHEAR_RESTARTS, SHEAR_RESUMED, SHEAR_STOPPED_LOG, RunDir
 from ..scene import Scene
 from .errors import LammpsError
+from .extend import truncate_rows
 from .launch import run_stage
 from .logs import parse_log
 from .restarts import latest_restart
 from .stage import extend_and_check, reject_state
 
 STAGE = "shear_resume"  # in.shear_resume.lmp, log.shear_resume.lammps
-RESUMED = {"torque_shear.resume.dat": "torque_shear.dat", "shear_trace.resume.dat": "shear_trace.dat"}
-STOPPED_LOG = "log.shear.stopped.lammps"
 
 
 def can_resume_shear(run_dir) -> bool:
@@ -45,13 +44,14 @@ def can_resume_shear(run_dir) -> bool:
     -------
     bool
         True when the shear has no record and no steady.restart, its log has no end ('Total wall time') and a
-        shear restart (rundir.SHEAR_RESTARTS) exists.
+        shear restart (rundir.SHEAR_RESTARTS) no older than prepared.restart exists.
     """
     rd = RunDir(run_dir)
-    log = rd.log("shear")
+    log, prepared = rd.log("shear"), rd.path / "prepared.restart"
+    fresh = [n for n in SHEAR_RESTARTS if (rd.path / n).is_file() and prepared.is_file()
+             and (rd.path / n).stat().st_mtime >= prepared.stat().st_mtime]
     return (rd.timing("shear") is None and not (rd.path / "steady.restart").exists() and log.is_file()
-            and not parse_log(log.read_text(errors="replace"))["finished"]
-            and any((rd.path / n).is_file() for n in SHEAR_RESTARTS))
+            and not parse_log(log.read_text(errors="replace"))["finished"] and bool(fresh))
 
 
 def _rows(path: Path) -> list[str]:
@@ -63,7 +63,7 @@ def _rows(path: Path) -> list[str]:
 
 
 def fold_resumed_records(run_dir) -> None:
-    """Append what a resumed shear deck wrote (RESUMED) to the shear's own records, idempotently.
+    """Append what a resumed shear deck wrote (SHEAR_RESUMED) to the shear's own records, idempotently.
 
     Rows at or before the shear file's last step are skipped; a row cut short by a kill is dropped.
 
@@ -73,7 +73,7 @@ def fold_resumed_records(run_dir) -> None:
         The run directory.
     """
     path = Path(run_dir)
-    for src, dst in RESUMED.items():
+    for src, dst in SHEAR_RESUMED.items():
         if not (path / src).is_file():
             continue
         kept = _rows(path / dst)
@@ -84,20 +84,17 @@ def fold_resumed_records(run_dir) -> None:
         (path / src).unlink()
 
 
-def _truncate(path: Path, step: int) -> None:
-    """Keep a fix ave/time file's header and its rows up to `step`."""
-    lines = path.read_text(errors="replace").splitlines(keepends=True)
-    path.write_text("".join(l for l in lines if l.startswith("#") or (l.endswith("\n") and l.strip()
-                                                                      and int(l.split()[0]) <= step)))
-
-
 def _chunk_at(path: Path, step: int) -> tuple[float, float]:
-    """The mean torque and pressure of the chunk that ended at `step` (0, 0 when none did)."""
+    """The mean torque and pressure of the chunk that ended at `step` (torque_shear.dat's 6 digits).
+
+    Raises LammpsError when no row is at `step`: the first chunk test after the resume would have nothing to
+    compare with.
+    """
     for row in _rows(path):
         s, torque, pressure = row.split()
         if int(s) == step:
             return float(torque), float(pressure)
-    return 0.0, 0.0
+    raise LammpsError(f"{path} has no chunk mean at step {step}, where the shear resumes past its minimum")
 
 
 def resume_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
@@ -132,9 +129,10 @@ def resume_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun"
     if step % scene.steady_chunk_steps:
         raise LammpsError(f"{rd.path / name} is at step {step}, not a chunk boundary "
                           f"({scene.steady_chunk_steps} steps): rendered with other settings; shear again")
-    for f in RESUMED.values():
-        _truncate(rd.path / f, step)
-    torque, pressure = _chunk_at(rd.path / "torque_shear.dat", step)
+    for f in SHEAR_RESUMED.values():
+        truncate_rows(rd.path / f, step)
+    torque, pressure = (_chunk_at(rd.path / "torque_shear.dat", step) if step >= scene.shear_min_steps
+                        else (0.0, 0.0))
     print(f"couette run: the shear stopped; resuming it from {name} at step {step} "
           f"({step * scene.dt / scene.wheel_period:.2f} revolutions)")
     (rd.path / f"in.{STAGE}.lmp").write_text(render_shear_resume_deck(scene, name, step, torque, pressure))
@@ -144,8 +142,8 @@ def resume_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun"
     except LammpsError:
         reject_state(rd.path)
         raise
-    if not (rd.path / STOPPED_LOG).exists():  # a copy, then one rename: log.shear.lammps is never missing
-        shutil.copyfile(rd.log("shear"), rd.path / STOPPED_LOG)
+    if not (rd.path / SHEAR_STOPPED_LOG).exists():  # a copy, then one rename: log.shear.lammps is never missing
+        shutil.copyfile(rd.log("shear"), rd.path / SHEAR_STOPPED_LOG)
     os.replace(rd.log(STAGE), rd.log("shear"))
     fold_resumed_records(rd.path)
     result["stage"] = "shear"

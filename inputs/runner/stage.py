@@ -14,14 +14,17 @@ import re
 from pathlib import Path
 
 from ..packing import check_packing, packing_report
-from ..rundir import PARTIAL_TRAJECTORY, SHEAR_RESTARTS, TRAJECTORY, RunDir
+from ..rundir import PARTIAL_TRAJECTORY, SHEAR_RESTARTS, SHEAR_RESUMED, SHEAR_STOPPED_LOG, TRAJECTORY, RunDir
 from ..scene import Scene
 from ..steadiness import shear_trend, trend_words
 from .errors import CheckFailed, LammpsError
-from .extend import HELD_RESTART, extend_while_drifting
+from .extend import APPENDED, HELD_RESTART, MORE_RESTART, extend_while_drifting, truncate_rows
 from .launch import run_stage
 from .logs import loop_totals, parse_log, steady_state
 from .restarts import restart_step
+
+# what a stopped or resumed shear leaves besides its outputs; a fresh prepare or shear starts without them
+SHEAR_LEFTOVERS = (*SHEAR_RESTARTS, HELD_RESTART, MORE_RESTART, *APPENDED, *SHEAR_RESUMED, SHEAR_STOPPED_LOG)
 
 
 def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launcher: str = "mpirun",
@@ -60,8 +63,8 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     rd = RunDir(run_dir)
     engine = scene.config["run"]["engine"]
     expect = None if stage == "shear" else scene.stage_end_step("produce" if stage == "resume" else stage)
-    if stage == "shear":  # an earlier shear's chunk restarts must not be resumed from if this one stops early
-        for name in SHEAR_RESTARTS:
+    if stage in ("prepare", "shear"):  # an earlier shear's leftovers must not be resumed from or appended to
+        for name in SHEAR_LEFTOVERS:
             (rd.path / name).unlink(missing_ok=True)
     try:
         result = run_stage(rd.path, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
@@ -153,8 +156,9 @@ def _held_at_verdict(path: Path, log_text: str) -> bool:
 def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
     """Complete a shear stage whose deck finished (shear_deck_finished) without running the deck again.
 
-    Its record is rebuilt from log.shear.lammps (wall seconds from 'Total wall time'), then the shear is extended
-    and checked as run_checked_stage does.
+    Its record is rebuilt from log.shear.lammps (wall seconds: the sum of its decks' 'Total wall time'), its chunk
+    records are cut back to the log's last verdict (what an interrupted extra chunk appended goes), then the
+    shear is extended and checked as run_checked_stage does.
 
     Parameters
     ----------
@@ -174,9 +178,14 @@ def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun"
     text = rd.log("shear").read_text(errors="replace")
     if _held_at_verdict(rd.path, text):
         os.replace(rd.path / HELD_RESTART, rd.path / "steady.restart")
+    # the records as the log left them: rows an interrupted extra chunk appended past the verdict, and its files, go
+    for f in ("torque_shear.dat", "shear_trace.dat"):
+        truncate_rows(rd.path / f, steady_state(text)["step"])
+    for f in (*APPENDED, MORE_RESTART):
+        (rd.path / f).unlink(missing_ok=True)
     totals = loop_totals(text)
-    h, m, sec = (int(x) for x in re.findall(r"Total wall time: (\d+):(\d+):(\d+)", text)[-1])
-    result = {"stage": "shear", "wall_s": float(3600 * h + 60 * m + sec), "steps": totals["steps"],
+    wall = sum(3600 * int(h) + 60 * int(m) + int(s) for h, m, s in re.findall(r"Total wall time: (\d+):(\d+):(\d+)", text))
+    result = {"stage": "shear", "wall_s": float(wall), "steps": totals["steps"],
               "atoms": totals["n_atoms"], "atom_steps_per_s": totals["atom_steps_per_s"]}
     print(f"couette run: the shear deck had finished ({totals['steps']} steps); extending and checking it")
     record = {"stage": "shear", "ranks": ranks, **{k: result[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}}
