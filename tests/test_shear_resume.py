@@ -153,7 +153,8 @@ def test_a_shear_stopped_past_its_minimum_resumes_with_the_chunk_test_against_th
         (run / f).unlink()
     log = (run / "log.shear.lammps").read_text()
     (run / "log.shear.lammps").write_text(log[:log.index("COUETTE ")])  # killed before its verdict
-    [record] = list(run_stages(run, stage="shear", resume_if_stopped=True, echo=False))
+    # the workflow's rule: --force --resume-if-stopped resumes a shear stopped inside its deck as well
+    [record] = list(run_stages(run, stage="shear", force=True, resume_if_stopped=True, echo=False))
     assert record["resumed_at_step"] == stop
     deck = (run / "in.shear_resume.lmp").read_text()
     assert "run             0 post no" in deck and "variable        tprev equal $(f_torque_chunk[1])" not in deck
@@ -188,8 +189,9 @@ def test_finishing_from_the_held_state_cuts_rows_an_interrupted_chunk_appended(t
     assert record["wall_s"] == 9.0 and record["steps"] == 1050
 
 
-def test_a_fresh_prepare_clears_an_earlier_shears_restarts_so_none_is_resumed(tiny_run, tmp_path):
-    """Chunk restarts older than prepared.restart are not resumed from: the packing they belong to is gone."""
+def test_chunk_restarts_older_than_the_packing_or_the_deck_are_not_resumed(tiny_run, tmp_path):
+    """Chunk restarts older than prepared.restart or in.shear.lmp are not resumed from: they belong to another
+    packing or deck."""
     run = tmp_path / "run"
     shutil.copytree(tiny_run, run)
     for f in ("steady.restart", "timing.shear.json"):
@@ -197,6 +199,9 @@ def test_a_fresh_prepare_clears_an_earlier_shears_restarts_so_none_is_resumed(ti
     log = (run / "log.shear.lammps").read_text()
     (run / "log.shear.lammps").write_text(log[:log.index("Total wall time")])
     assert shear_resume.can_resume_shear(run)
-    later = (run / "prepared.restart").stat().st_mtime + 10
-    os.utime(run / "prepared.restart", (later, later))  # prepared again after those restarts were written
-    assert not shear_resume.can_resume_shear(run)
+    later = max((run / f).stat().st_mtime for f in SHEAR_RESTARTS) + 10
+    for f in ("prepared.restart", "in.shear.lmp"):  # prepared, or rendered, again after those restarts
+        os.utime(run / f, (later, later))
+        assert not shear_resume.can_resume_shear(run), f
+        os.utime(run / f, (later - 20, later - 20))
+    assert shear_resume.can_resume_shear(run)

@@ -44,12 +44,15 @@ def can_resume_shear(run_dir) -> bool:
     -------
     bool
         True when the shear has no record and no steady.restart, its log has no end ('Total wall time') and a
-        shear restart (rundir.SHEAR_RESTARTS) no older than prepared.restart exists.
+        shear restart (rundir.SHEAR_RESTARTS) no older than prepared.restart and in.shear.lmp exists (one older
+        belongs to an earlier packing or deck).
     """
     rd = RunDir(run_dir)
-    log, prepared = rd.log("shear"), rd.path / "prepared.restart"
-    fresh = [n for n in SHEAR_RESTARTS if (rd.path / n).is_file() and prepared.is_file()
-             and (rd.path / n).stat().st_mtime >= prepared.stat().st_mtime]
+    log = rd.log("shear")
+    before = [rd.path / "prepared.restart", rd.path / "in.shear.lmp"]  # a restart older than either is another shear's
+    newest = max((p.stat().st_mtime for p in before if p.is_file()), default=None)
+    fresh = [n for n in SHEAR_RESTARTS if (rd.path / n).is_file() and newest is not None
+             and (rd.path / n).stat().st_mtime >= newest]
     return (rd.timing("shear") is None and not (rd.path / "steady.restart").exists() and log.is_file()
             and not parse_log(log.read_text(errors="replace"))["finished"] and bool(fresh))
 

@@ -3,6 +3,7 @@
 # with exit code 0 (fewer steps than asked) or loses grains. Production writes traj.partial.dcd
 # and restarts; a stopped production resumes from its newest restart (`run N upto`) when the
 # rule runs again, and traj.dcd appears only once it is complete (no --keep-incomplete needed).
+# A shear stopped inside its deck resumes from its last chunk restart (shear.a/b.restart) the same way.
 
 rule render:
     output:
@@ -52,7 +53,8 @@ rule shear:
     log:
         "results/{run}/logs/shear.log",
     shell:
-        "{COUETTE} run results/{wildcards.run} --stage shear --ranks {resources.tasks} --launcher {resources.mpi} --force > {log} 2>&1"
+        "{COUETTE} run results/{wildcards.run} --stage shear --ranks {resources.tasks} --launcher {resources.mpi} "
+        "--force --resume-if-stopped > {log} 2>&1"
 
 
 rule produce:
