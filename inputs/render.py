@@ -66,7 +66,8 @@ def deck_values(scene: Scene) -> dict:
         sim time); frame_dt_s in paper s; names (contact_model,
         pair_style, base_law, layout, resume_from "none", contact_forces
         "normal_tangential": the contact dump's forces, see render_resume_deck); a fresh shear's resume_step 0,
-        chunks_left (shear_max_chunks), torque_previous and pressure_previous (0.0: see render_shear_resume_deck).
+        chunks_left (shear_max_chunks), torque_previous, pressure_previous, torque_before, pressure_before (0.0)
+        and test_at_resume (0): see render_shear_resume_deck.
     """
     c = scene.config
     grow_from = c["protocol"]["grow_from"]
@@ -113,6 +114,7 @@ def deck_values(scene: Scene) -> dict:
         "annulus_area": scene.annulus_area,
         "resume_from": "none", "contact_forces": "normal_tangential",
         "resume_step": 0, "chunks_left": scene.shear_max_chunks, "torque_previous": 0.0, "pressure_previous": 0.0,
+        "torque_before": 0.0, "pressure_before": 0.0, "test_at_resume": 0,
         "layout": layout(c), "balance_every": BALANCE_EVERY,
         "ke_speed_factor": KE_SPEED_FACTOR, "halt_every": halt_every(c),
         "ke_limit": 0.5 * c["grains"]["density"] * math.pi / 4 * (KE_SPEED_FACTOR * c["drive"]["wheel_speed"]) ** 2
@@ -173,13 +175,15 @@ def render_shear_more_deck(scene: Scene, torque_previous: float, pressure_previo
     return _env().get_template("shear_more.in").render(**values)
 
 
-def render_shear_resume_deck(scene: Scene, restart: str, step: int, torque_previous: float,
-                             pressure_previous: float) -> str:
+def render_shear_resume_deck(scene: Scene, restart: str, step: int, torque_previous: float = 0.0,
+                             pressure_previous: float = 0.0, before: tuple[float, float] | None = None) -> str:
     """The shear deck continuing a stopped shear from one of its chunk restarts, on the same clock.
 
     From a step before the minimum it shears up to shear_min_steps and then runs the chunk test as the shear
-    deck does; from a step at or past it, the chunk that ended there is the first one compared. Either way only
-    the chunks left under shear_max_steps run.
+    deck does; from a step at or past it, the chunk that ended there is the first one compared, and from one
+    past the minimum's first chunk (`before` given) the deck first makes the test the stopped deck was due to
+    make at `step` (it may have stopped between its restart and its verdict). Only the chunks left under
+    shear_max_steps run.
 
     Parameters
     ----------
@@ -192,6 +196,8 @@ def render_shear_resume_deck(scene: Scene, restart: str, step: int, torque_previ
     torque_previous, pressure_previous : float
         The mean wheel torque (force d) and 2D pressure (force per d), sim units, of the chunk that ended at
         `step` (torque_shear.dat); used when `step` >= shear_min_steps.
+    before : tuple of float, optional
+        The same two means of the chunk before it, for the test at `step` (when `step` > shear_min_steps).
 
     Returns
     -------
@@ -202,7 +208,9 @@ def render_shear_resume_deck(scene: Scene, restart: str, step: int, torque_previ
     done = max(0, step - scene.shear_min_steps) // scene.steady_chunk_steps
     values = checked({**deck_values(scene), "resume_from": restart, "resume_step": int(step),
                       "chunks_left": max(0, scene.shear_max_chunks - done),
-                      "torque_previous": float(torque_previous), "pressure_previous": float(pressure_previous)})
+                      "torque_previous": float(torque_previous), "pressure_previous": float(pressure_previous),
+                      "torque_before": float(before[0]) if before else 0.0,
+                      "pressure_before": float(before[1]) if before else 0.0, "test_at_resume": int(before is not None)})
     values["name"] = scene.config["name"]
     return _env().get_template("shear.in").render(**values)
 

@@ -89,14 +89,17 @@ def test_a_shear_killed_inside_its_deck_resumes_from_its_last_chunk(tiny_run, tm
     turned = _wheel_angle(run / "steady.restart", run / "prepared.restart")
     expected = 2 * math.pi * end * scene.dt / scene.wheel_period
     assert abs(math.remainder(turned - expected, 2 * math.pi)) < 1e-6, (turned, expected)
-    # the physics goes on: chunk means within tiny's spread of the unbroken fixture shear's
-    ref = {int(r[0]): (float(r[1]), float(r[2])) for r in (line.split() for line in
-           (tiny_run / "torque_shear.dat").read_text().splitlines() if line[:1].isdigit())}
-    for line in (run / "torque_shear.dat").read_text().splitlines():
-        if line[:1].isdigit() and int(line.split()[0]) in ref and int(line.split()[0]) > at:
-            s, t, p = line.split()
-            t0_, p0 = ref[int(s)]
-            assert abs(float(t) / t0_ - 1) < 0.15 and abs(float(p) / p0 - 1) < 0.10, (line, ref[int(s)])
+    # the physics goes on: the resumed chunks' mean torque and pressure have the sign and the size of the unbroken
+    # fixture shear's (a round-off apart at the restart, the two shears decorrelate within a few chunks)
+    ref = np.array([line.split() for line in (tiny_run / "torque_shear.dat").read_text().splitlines()
+                    if line[:1].isdigit()], dtype=float)
+    new = np.array([line.split() for line in (run / "torque_shear.dat").read_text().splitlines()
+                    if line[:1].isdigit()], dtype=float)
+    for col, lo, hi in ((1, 0.5, 2.0), (2, 0.7, 1.4)):
+        size = np.abs(ref[:, col])
+        resumed = new[new[:, 0] > at, col]
+        assert (np.sign(resumed) == np.sign(ref[0, col])).all(), (col, resumed, ref[:, col])
+        assert (lo * size.min() < np.abs(resumed)).all() and (np.abs(resumed) < hi * size.max()).all(), (col, resumed)
 
 
 def test_a_resume_past_the_minimum_compares_the_chunk_that_ended_there_and_runs_only_the_chunks_left():
@@ -109,8 +112,15 @@ def test_a_resume_past_the_minimum_compares_the_chunk_that_ended_there_and_runs_
     assert "file torque_shear.resume.dat" in deck and "file shear_trace.resume.dat" in deck
     early = render_shear_resume_deck(scene, "shear.b.restart", chunk, 0.0, 0.0)
     assert f"run             {low} upto" in early and "variable        tprev equal $(f_torque_chunk[1])" in early
-    at_max = render_shear_resume_deck(scene, "shear.b.restart", scene.shear_max_steps, -2.5e5, 61.5)
+    assert "if \"$(abs(v_tnow-v_tprev))" not in deck.split("label           steady_loop")[0]  # no test at low+2C: no before
+    due = render_shear_resume_deck(scene, "shear.a.restart", low + 2 * chunk, -2.5e5, 61.5, (-2.6e5, 62.0))
+    head = due.split("label           steady_loop")[0]
+    assert "variable        tprev equal -260000.0" in head and "jump SELF steady_reached" in head
+    assert f"restart         {chunk} shear.b.restart shear.a.restart" in due  # spares the one resumed from
+    assert f"restart         {chunk} shear.a.restart shear.b.restart" in early
+    at_max = render_shear_resume_deck(scene, "shear.b.restart", scene.shear_max_steps, -2.5e5, 61.5, (-2.6e5, 62.0))
     assert "label           steady_loop" not in at_max and "COUETTE NOT STEADY" in at_max
+    assert "jump SELF steady_reached" in at_max  # the last chunk is still judged
     with pytest.raises(ValueError, match="resume_from"):
         render_shear_resume_deck(scene, "../steady.restart", chunk, 0.0, 0.0)
 
@@ -139,10 +149,13 @@ def test_the_state_held_during_extra_chunks_stands_for_a_finished_deck_only_at_i
 
 
 @pytest.mark.lammps
-def test_a_shear_stopped_past_its_minimum_resumes_with_the_chunk_test_against_the_last_chunk(tiny_run, tmp_path):
-    """Stopped at a chunk restart past the minimum (tiny's verdict step, with its steady.restart never written):
-    the resumed deck compares its first chunk with the chunk that ended there (torque_shear.dat's row), runs only
-    the chunks left, and the records go on on the shear's clock."""
+@pytest.mark.parametrize("due_test", ["passes", "fails"])
+def test_a_shear_stopped_past_its_minimum_makes_the_test_it_was_due_then_goes_on(tiny_run, tmp_path, due_test):
+    """Stopped at its verdict's chunk restart before the verdict (tiny: past the minimum's first chunk): the resumed
+    deck first makes the chunk test the stopped deck was due to make there, from torque_shear.dat's rows. Passing,
+    the verdict is reached where the unbroken shear reached it, with no step run; failing (the earlier chunk's
+    torque tripled), the deck shears on, comparing its first chunk with the one that ended there, and the
+    records go on on the shear's clock. Through the workflow's flags, --force --resume-if-stopped."""
     run = tmp_path / "run"
     shutil.copytree(tiny_run, run)
     scene = Scene(load_config("tiny"))
@@ -153,16 +166,38 @@ def test_a_shear_stopped_past_its_minimum_resumes_with_the_chunk_test_against_th
         (run / f).unlink()
     log = (run / "log.shear.lammps").read_text()
     (run / "log.shear.lammps").write_text(log[:log.index("COUETTE ")])  # killed before its verdict
-    # the workflow's rule: --force --resume-if-stopped resumes a shear stopped inside its deck as well
+    if due_test == "fails":
+        rows = (run / "torque_shear.dat").read_text().splitlines(keepends=True)
+        (run / "torque_shear.dat").write_text("".join(
+            f"{r.split()[0]} {3 * float(r.split()[1])} {r.split()[2]}\n" if r.split()[0] == str(stop - chunk) else r
+            for r in rows))
     [record] = list(run_stages(run, stage="shear", force=True, resume_if_stopped=True, echo=False))
     assert record["resumed_at_step"] == stop
     deck = (run / "in.shear_resume.lmp").read_text()
-    assert "run             0 post no" in deck and "variable        tprev equal $(f_torque_chunk[1])" not in deck
+    assert "run             0 post no" in deck and f"run             {scene.shear_min_steps} upto" not in deck
     end = record["steady_state"]["step"]
-    assert end > stop and (end - stop) % chunk == 0 and end <= scene.shear_max_steps
+    if due_test == "passes":
+        assert end == stop and record["steady_state"]["steady"] and record["steps"] == 0
+        assert record["steady_state"]["pressure"] > 0  # the verdict line carries the chunk's pressure, not 0
+    else:
+        assert end > stop and (end - stop) % chunk == 0 and end <= scene.shear_max_steps
     assert _steps(run / "torque_shear.dat") == list(range(chunk, end + 1, chunk))
     assert _steps(run / "shear_trace.dat") == list(range(trace, end + 1, trace))
     assert restart_step(run / "steady.restart") == end
+
+
+def test_a_stopped_shear_that_cannot_resume_is_sheared_again(tmp_path, monkeypatch):
+    """A chunk restart off the scene's chunk grid (another deck's) or a missing chunk mean: the shear runs again
+    from the packing, with a warning, instead of failing every time it is asked to resume."""
+    scene = Scene(load_config("tiny"))
+    (tmp_path / "torque_shear.dat").write_text("# h\n# TimeStep c_torque v_press\n")
+    calls = []
+    monkeypatch.setattr(shear_resume, "run_checked_stage", lambda sc, path, st, **k: calls.append(st) or {"stage": st})
+    for step in (scene.steady_chunk_steps + 10, scene.shear_min_steps + scene.steady_chunk_steps):
+        monkeypatch.setattr(shear_resume, "latest_restart", lambda path, names, s=step: ("shear.a.restart", s))
+        monkeypatch.setattr(shear_resume, "run_stage", lambda *a, **k: pytest.fail("no resume deck should run"))
+        assert shear_resume.resume_shear(scene, tmp_path, echo=False) == {"stage": "shear"}
+    assert calls == ["shear", "shear"]
 
 
 def test_finishing_from_the_held_state_cuts_rows_an_interrupted_chunk_appended(tmp_path, monkeypatch):

@@ -15,14 +15,15 @@ LAMMPS only: a LIGGGHTS shear is judged as it ended.
 While chunks run, the last good state is held as steady.shear.restart, which is not a stage output. A run stopped
 then (killed, Ctrl-C) has no steady.restart; `couette run --resume-if-stopped` completes it from the held state
 (stage.finish_shear) when that is at the log's last verdict, and else shears again from the prepared packing.
-A shear whose verdict is not at a whole number of the scene's chunks (rendered with other chunk settings) is
-judged as it is, never extended. An extra chunk that LAMMPS fails (its error line is printed) ends the extension: the
+A shear whose deck averaged over other chunks than the scene's (rendered with other chunk settings) is judged
+as it is, never extended. An extra chunk that LAMMPS fails (its error line is printed) ends the extension: the
 last good state becomes steady.restart again and is judged as it is. A failed physics check (CheckFailed: a
 blow-up, lost grains) is raised, with steady.restart back in place for the stage to reject.
 """
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 from ..render import render_shear_more_deck
@@ -99,9 +100,9 @@ def _extend(scene: Scene, path: Path, result: dict, ranks: int, launcher: str, e
         step = verdict["step"]
         if step + chunk > scene.shear_max_steps:
             return result
-        if step % chunk:
-            print(f"couette run: warning: the shear's verdict at step {step} is not at a whole number of "
-                  f"{chunk}-step chunks (its deck was rendered with other settings): not extended")
+        if step % chunk or _deck_chunk(path) not in (None, chunk):
+            print(f"couette run: warning: the shear's deck (in.shear.lmp) averages over other chunks than the "
+                  f"scene's {chunk} steps (rendered with other settings): not extended")
             return result
         why = (f"torque or pressure still drifts ({trend_words(trend)})" if verdict["steady"]
                else "chunk means still differ")
@@ -140,8 +141,17 @@ def truncate_rows(path: Path, step: int) -> None:
     if not path.is_file():
         return
     lines = path.read_text(errors="replace").splitlines(keepends=True)
-    path.write_text("".join(line for line in lines if line.startswith("#") or (
+    tmp = path.with_name(path.name + ".tmp")  # then one rename: a stop never leaves the records half written
+    tmp.write_text("".join(line for line in lines if line.startswith("#") or (
         line.endswith("\n") and len(line.split()) == 3 and int(line.split()[0]) <= step)))
+    os.replace(tmp, path)
+
+
+def _deck_chunk(path: Path) -> int | None:
+    """The chunk (steps) in.shear.lmp averages the torque over (its fix ave/time's Nfreq), None without a deck."""
+    deck = path / "in.shear.lmp"
+    found = re.search(r"fix\s+torque_chunk\s+all\s+ave/time\s+\d+\s+\d+\s+(\d+)", deck.read_text()) if deck.is_file() else None
+    return int(found.group(1)) if found else None
 
 
 def _last_row(path: Path) -> tuple[float, ...]:

@@ -48,10 +48,12 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
         Continue a stopped production from its newest restart (record written as timing.resume.json).
     resume_if_stopped : bool
         Resume only if a stopped production left a partial trajectory and a restart, else run normally,
-        skipping the stages already complete (their record timing.<stage>.json and all their outputs exist): a
+        skipping the stages already complete (their record timing.<stage>.json and all their outputs exist). A
         shear stopped inside its deck goes on from its last chunk restart (shear_resume.resume_shear; from its
-        prepared packing when it left none; also with `force`, as for production), and a shear whose deck had finished (the runner stopped while
-        extending or checking it) is completed from its log (stage.finish_shear) without running the deck again. Any other stage that left outputs but no record still raises FileExistsError.
+        prepared packing when it left none), and one whose deck had finished (the runner stopped while extending
+        or checking it) is completed from its log (stage.finish_shear) without running the deck again; both
+        also with `force`, as production resumes (the workflow's rules pass both). Any other stage that left
+        outputs but no record still raises FileExistsError.
     echo : bool
         Echo the engine's screen output.
 
@@ -76,7 +78,7 @@ def run_stages(run_dir, stage: str = "all", ranks: int | None = None, launcher: 
         done = [f for f in outputs[st] if (rd.path / f).exists()]
         if resume_if_stopped and not force and rd.timing(st) is not None and len(done) == len(outputs[st]):
             continue
-        finished = st == "shear" and resume_if_stopped and not force and shear_deck_finished(rd.path)
+        finished = st == "shear" and resume_if_stopped and shear_deck_finished(rd.path)
         if finished or (st == "shear" and resume_if_stopped and can_resume_shear(rd.path)):
             finish = finish_shear if finished else resume_shear
             record = finish(scene, rd.path, ranks=ranks, launcher=launcher, echo=echo)

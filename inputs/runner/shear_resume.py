@@ -27,7 +27,7 @@ from .extend import truncate_rows
 from .launch import run_stage
 from .logs import parse_log
 from .restarts import latest_restart
-from .stage import extend_and_check, reject_state
+from .stage import extend_and_check, reject_state, run_checked_stage, shear_state_current
 
 STAGE = "shear_resume"  # in.shear_resume.lmp, log.shear_resume.lammps
 
@@ -49,10 +49,7 @@ def can_resume_shear(run_dir) -> bool:
     """
     rd = RunDir(run_dir)
     log = rd.log("shear")
-    before = [rd.path / "prepared.restart", rd.path / "in.shear.lmp"]  # a restart older than either is another shear's
-    newest = max((p.stat().st_mtime for p in before if p.is_file()), default=None)
-    fresh = [n for n in SHEAR_RESTARTS if (rd.path / n).is_file() and newest is not None
-             and (rd.path / n).stat().st_mtime >= newest]
+    fresh = [n for n in SHEAR_RESTARTS if shear_state_current(rd.path, n)]  # else another packing's or deck's
     return (rd.timing("shear") is None and not (rd.path / "steady.restart").exists() and log.is_file()
             and not parse_log(log.read_text(errors="replace"))["finished"] and bool(fresh))
 
@@ -100,6 +97,19 @@ def _chunk_at(path: Path, step: int) -> tuple[float, float]:
     raise LammpsError(f"{path} has no chunk mean at step {step}, where the shear resumes past its minimum")
 
 
+def _resume_deck(scene: Scene, path: Path, name: str, step: int) -> str:
+    """in.shear_resume.lmp's text from the restart `name` at `step`; LammpsError when the records cannot carry it
+    (a step off the chunk grid: rendered with other settings; a chunk mean the first test needs is missing)."""
+    chunk, low = scene.steady_chunk_steps, scene.shear_min_steps
+    if step % chunk:
+        raise LammpsError(f"{path / name} is at step {step}, not a whole number of {chunk}-step chunks")
+    if step < low:
+        return render_shear_resume_deck(scene, name, step)
+    torque, pressure = _chunk_at(path / "torque_shear.dat", step)
+    before = _chunk_at(path / "torque_shear.dat", step - chunk) if step > low else None
+    return render_shear_resume_deck(scene, name, step, torque, pressure, before)
+
+
 def resume_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
     """Continue a shear stopped inside its deck from its newest chunk restart, then extend and check it.
 
@@ -121,24 +131,25 @@ def resume_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun"
     Raises
     ------
     LammpsError
-        No readable shear restart, or the resumed deck failed (its error line in the message); CheckFailed when
-        the shear's checks reject it (as for a fresh shear).
+        The resumed deck failed (its error line in the message); CheckFailed when the shear's checks reject it
+        (as for a fresh shear). With no readable chunk restart, or records that cannot carry the resume, the shear
+        runs again from the prepared packing instead (its record then has no resumed_at_step).
     """
     rd = RunDir(run_dir)
     if scene.config["run"]["engine"] != "lammps":
         raise ValueError(f"run.engine = {scene.config['run']['engine']}: a stopped shear resumes on lammps only")
     fold_resumed_records(rd.path)  # an interrupted resume's chunk means, before its restarts are used
-    name, step = latest_restart(rd.path, SHEAR_RESTARTS)
-    if step % scene.steady_chunk_steps:
-        raise LammpsError(f"{rd.path / name} is at step {step}, not a chunk boundary "
-                          f"({scene.steady_chunk_steps} steps): rendered with other settings; shear again")
+    try:
+        name, step = latest_restart(rd.path, SHEAR_RESTARTS)
+        deck = _resume_deck(scene, rd.path, name, step)
+    except LammpsError as exc:  # nothing to go on from: the shear starts again, as it did before it could resume
+        print(f"couette run: warning: the stopped shear cannot resume ({exc}); shearing again from the packing")
+        return run_checked_stage(scene, rd.path, "shear", ranks=ranks, launcher=launcher, echo=echo)
     for f in SHEAR_RESUMED.values():
         truncate_rows(rd.path / f, step)
-    torque, pressure = (_chunk_at(rd.path / "torque_shear.dat", step) if step >= scene.shear_min_steps
-                        else (0.0, 0.0))
     print(f"couette run: the shear stopped; resuming it from {name} at step {step} "
           f"({step * scene.dt / scene.wheel_period:.2f} revolutions)")
-    (rd.path / f"in.{STAGE}.lmp").write_text(render_shear_resume_deck(scene, name, step, torque, pressure))
+    (rd.path / f"in.{STAGE}.lmp").write_text(deck)
     try:
         result = run_stage(rd.path, STAGE, ranks=ranks, launcher=launcher, expect_atoms=scene.n_atoms, echo=echo,
                            total_steps=scene.shear_max_steps)

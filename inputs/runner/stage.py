@@ -25,6 +25,8 @@ from .restarts import restart_step
 
 # what a stopped or resumed shear leaves besides its outputs; a fresh prepare or shear starts without them
 SHEAR_LEFTOVERS = (*SHEAR_RESTARTS, HELD_RESTART, MORE_RESTART, *APPENDED, *SHEAR_RESUMED, SHEAR_STOPPED_LOG)
+# a shear run again (--force) replaces these: gone at its start, so a stop cannot leave the old ones beside it
+SHEAR_REPLACED = ("steady.restart", "steady.rejected.restart", "timing.shear.json")
 
 
 def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launcher: str = "mpirun",
@@ -64,7 +66,7 @@ def run_checked_stage(scene: Scene, run_dir, stage: str, ranks: int = 1, launche
     engine = scene.config["run"]["engine"]
     expect = None if stage == "shear" else scene.stage_end_step("produce" if stage == "resume" else stage)
     if stage in ("prepare", "shear"):  # an earlier shear's leftovers must not be resumed from or appended to
-        for name in SHEAR_LEFTOVERS:
+        for name in SHEAR_LEFTOVERS + (SHEAR_REPLACED if stage == "shear" else ()):
             (rd.path / name).unlink(missing_ok=True)
     try:
         result = run_stage(rd.path, stage, ranks=ranks, launcher=launcher, expect_steps=expect,
@@ -139,13 +141,37 @@ def shear_deck_finished(run_dir) -> bool:
     if rd.timing("shear") is not None or not log.is_file():
         return False
     text = log.read_text(errors="replace")
-    return parse_log(text)["finished"] and ((rd.path / "steady.restart").is_file() or _held_at_verdict(rd.path, text))
+    if not parse_log(text)["finished"] or "COUETTE " not in text:
+        return False
+    return shear_state_current(rd.path, "steady.restart") or _held_at_verdict(rd.path, text)
+
+
+def shear_state_current(path: Path, name: str) -> bool:
+    """Whether a shear state file exists and is no older than prepared.restart and in.shear.lmp.
+
+    One older belongs to an earlier packing or deck and must not be finished or resumed from.
+
+    Parameters
+    ----------
+    path : Path
+        The run directory.
+    name : str
+        The state file: steady.restart, extend.HELD_RESTART or one of rundir.SHEAR_RESTARTS.
+
+    Returns
+    -------
+    bool
+        True when it exists and is current (or neither reference file exists).
+    """
+    before = [path / "prepared.restart", path / "in.shear.lmp"]
+    newest = max((p.stat().st_mtime for p in before if p.is_file()), default=None)
+    return (path / name).is_file() and (newest is None or (path / name).stat().st_mtime >= newest)
 
 
 def _held_at_verdict(path: Path, log_text: str) -> bool:
     """Whether the state held while extra chunks ran is at the log's last verdict (so it can stand for it)."""
     held = path / HELD_RESTART
-    if (path / "steady.restart").exists() or not held.is_file():
+    if (path / "steady.restart").exists() or not shear_state_current(path, HELD_RESTART):
         return False
     try:
         return restart_step(held) == steady_state(log_text)["step"]
