@@ -75,7 +75,7 @@ area fraction 0.86 -> 0.84 (calibration): band | band area fraction 0.84
 """
 LEGS = {leg.strip(): tuple(s.strip() for s in pair.split("|")) for leg, pair in
         (line.split(": ", 1) for line in _LEGS_TABLE.strip().splitlines())}
-SEEDS = {"band": [2004, 777, 31, 4242], "default": [2004, 777],
+SEEDS = {"band": [2004, 777, 31, 4242, 1234], "default": [2004, 777],  # band's 5th: D_rt's verdict is undecided
          "band production x2": [2004, 31],  # 31: a band seed whose run directory (its state) is at hand
          "band area fraction 0.85": [2004, 777, 31, 4242]}  # fits the profile as band does; D_tt verdict differs
 # settings that differ from another only after the shear (same prepare and shear decks): a finished run of the

@@ -268,11 +268,11 @@ def test_make_skips_the_runs_the_earlier_table_holds(tmp_path, monkeypatch):
     monkeypatch.setattr(F, "make_run", lambda d, setting, seed, runs=None: made.append((setting, seed)))
     args = ["--only", "band", "--runs", str(tmp_path / "runs"), "--results", str(tmp_path / "res"), "--carry", str(table)]
     assert F.main(["--make", *args]) == 0  # nothing finished here: the tables are the carried run's
-    assert made == [("band", 777), ("band", 31), ("band", 4242)]
+    assert made == [("band", seed) for seed in F.SEEDS["band"][1:]]
     assert (tmp_path / "res" / "fidelity.csv").is_file()
     made.clear()
     F.main(["--make", "--remake", *args])
-    assert made == [("band", 2004), ("band", 777), ("band", 31), ("band", 4242)]
+    assert made == [("band", seed) for seed in F.SEEDS["band"]] and F.SEEDS["band"][:2] == [2004, 777]
     tab = F.plan(tmp_path / "runs", [("band", 2004), ("band", 777)], table=table).set_index("seed")
     assert tab.loc[2004, "tabled"] and not tab.loc[777, "tabled"]
     # band seed 2004 is skipped, so production x2 seed 2004 has no state to copy: priced in full
