@@ -188,11 +188,11 @@ def render_shear_resume_deck(scene: Scene, restart: str, step: int, torque_previ
     Parameters
     ----------
     scene : Scene
-        The scene of the stopped shear, validated.
+        The validated scene whose shear stopped.
     restart : str
-        The restart file to read, a name from rundir.SHEAR_RESTARTS.
+        Which chunk restart the deck starts from: shear.a.restart or shear.b.restart (rundir.SHEAR_RESTARTS).
     step : int
-        Its timestep, a whole number of chunks.
+        That restart's timestep, a whole number of chunks.
     torque_previous, pressure_previous : float
         The mean wheel torque (force d) and 2D pressure (force per d), sim units, of the chunk that ended at
         `step` (torque_shear.dat); used when `step` >= shear_min_steps.
