@@ -154,10 +154,28 @@ def _deck_chunk(path: Path) -> int | None:
     return int(found.group(1)) if found else None
 
 
+def data_rows(path: Path) -> list[str]:
+    """A fix ave/time file's data lines, with their newlines ([] when the file is missing).
+
+    Parameters
+    ----------
+    path : Path
+        torque_shear.dat, shear_trace.dat or a deck's .more/.resume twin (rows: step, torque, pressure).
+
+    Returns
+    -------
+    list of str
+        Its non-blank lines that are not '#' comments, in file order.
+    """
+    if not path.is_file():
+        return []
+    return [line for line in path.read_text(errors="replace").splitlines(keepends=True)
+            if line.strip() and not line.startswith("#")]
+
+
 def _last_row(path: Path) -> tuple[float, ...]:
     """The last data row of a fix ave/time file (step, torque, pressure)."""
-    rows = [line.split() for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
-    return tuple(float(v) for v in rows[-1])
+    return tuple(float(v) for v in data_rows(path)[-1].split())
 
 
 def _append_records(path: Path) -> None:

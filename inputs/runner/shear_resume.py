@@ -23,7 +23,7 @@ from ..render import render_shear_resume_deck
 from ..rundir import SHEAR_RESTARTS, SHEAR_RESUMED, SHEAR_STOPPED_LOG, RunDir
 from ..scene import Scene
 from .errors import LammpsError
-from .extend import truncate_rows
+from .extend import data_rows, truncate_rows
 from .launch import run_stage
 from .logs import parse_log
 from .restarts import latest_restart
@@ -54,14 +54,6 @@ def can_resume_shear(run_dir) -> bool:
             and not parse_log(log.read_text(errors="replace"))["finished"] and bool(fresh))
 
 
-def _rows(path: Path) -> list[str]:
-    """A fix ave/time file's data lines (with their newlines)."""
-    if not path.is_file():
-        return []
-    return [line for line in path.read_text(errors="replace").splitlines(keepends=True)
-            if line.strip() and not line.startswith("#")]
-
-
 def fold_resumed_records(run_dir) -> None:
     """Append what a resumed shear deck wrote (SHEAR_RESUMED) to the shear's own records, idempotently.
 
@@ -76,9 +68,9 @@ def fold_resumed_records(run_dir) -> None:
     for src, dst in SHEAR_RESUMED.items():
         if not (path / src).is_file():
             continue
-        kept = _rows(path / dst)
+        kept = data_rows(path / dst)
         last = int(kept[-1].split()[0]) if kept else -1
-        new = [r for r in _rows(path / src) if r.endswith("\n") and len(r.split()) == 3 and int(r.split()[0]) > last]
+        new = [r for r in data_rows(path / src) if r.endswith("\n") and len(r.split()) == 3 and int(r.split()[0]) > last]
         with (path / dst).open("a") as fh:
             fh.write("".join(new))
         (path / src).unlink()
@@ -90,7 +82,7 @@ def _chunk_at(path: Path, step: int) -> tuple[float, float]:
     Raises LammpsError when no row is at `step`: the first chunk test after the resume would have nothing to
     compare with.
     """
-    for row in _rows(path):
+    for row in data_rows(path):
         s, torque, pressure = row.split()
         if int(s) == step:
             return float(torque), float(pressure)
