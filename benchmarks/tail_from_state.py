@@ -64,6 +64,13 @@ VARIANTS = {
     # field (the tail) and holds the radial stress gradient that a 25 deg chain angle needs (sigma_tt/sigma_rr
     # 0.67 against band's 0.95, benchmarks/results/stress_chain_angle.md); 4.9x band's time per step
     "static base friction": ["contact.base_law=static"],
+    # rolling resistance at the contacts (pair granular `rolling sds`, torque capped at mu_r F_n R_eff): the issue's
+    # last calibration lever, "only if needed", after grain and base friction, restitution, rate and run length
+    # left the tail at ~0.4-0.6 /d. Pair granular is ~2x the classic pair style's time per step; its own
+    # reference (no rolling) separates the pair style's change from the rolling resistance's
+    "pair granular (no rolling)": ["contact.pair_style=granular"],
+    "rolling friction 0.1": ["contact.pair_style=granular", "contact.rolling_friction=0.1"],
+    "rolling friction 0.3": ["contact.pair_style=granular", "contact.rolling_friction=0.3"],
 }
 
 
