@@ -20,7 +20,7 @@ from inputs.rundir import SHEAR_RESTARTS, RunDir
 from inputs.runner import shear_resume, stage
 from inputs.runner.extend import HELD_RESTART
 from inputs.runner.launch import lammps_library
-from inputs.runner.logs import steady_state
+from inputs.runner.logs import loop_totals, steady_state
 from inputs.runner.resume import restart_step
 from inputs.runner.sequence import run_stages
 from inputs.runner.stage import run_checked_stage
@@ -82,7 +82,9 @@ def test_a_shear_killed_inside_its_deck_resumes_from_its_last_chunk(tiny_run, tm
     assert RunDir(run).timing("shear") == record and (run / shear_resume.SHEAR_STOPPED_LOG).is_file()
     end = record["steady_state"]["step"]
     assert restart_step(run / "steady.restart") == end >= scene.shear_min_steps
-    assert record["steps"] == end - at  # the resumed part's steps
+    assert record["steps"] == end  # the whole shear's steps: the stopped deck's up to the restart, then the resumed part's
+    resumed_s = record["wall_s"] - record["stopped_part_s"]
+    assert record["stopped_part_s"] > 0 and resumed_s > 0  # the stopped deck's share is counted, not only the resumed one
     assert _steps(run / "torque_shear.dat") == list(range(chunk, end + 1, chunk))
     assert _steps(run / "shear_trace.dat") == list(range(trace, end + 1, trace))
     assert steady_state((run / "log.shear.lammps").read_text())["step"] == end
@@ -177,13 +179,26 @@ def test_a_shear_stopped_past_its_minimum_makes_the_test_it_was_due_then_goes_on
     assert "run             0 post no" in deck and f"run             {scene.shear_min_steps} upto" not in deck
     end = record["steady_state"]["step"]
     if due_test == "passes":
-        assert end == stop and record["steady_state"]["steady"] and record["steps"] == 0
+        assert end == stop and record["steady_state"]["steady"] and record["steps"] == stop  # none run again
+        # every run of the stopped deck ended at or before the restart: its share is their Loop times, exactly
+        assert record["stopped_part_s"] == pytest.approx(loop_totals(log[:log.index("COUETTE ")])["loop_s"])
         assert record["steady_state"]["pressure"] > 0  # the verdict line carries the chunk's pressure, not 0
     else:
         assert end > stop and (end - stop) % chunk == 0 and end <= scene.shear_max_steps
     assert _steps(run / "torque_shear.dat") == list(range(chunk, end + 1, chunk))
     assert _steps(run / "shear_trace.dat") == list(range(trace, end + 1, trace))
     assert restart_step(run / "steady.restart") == end
+
+
+def test_the_stopped_part_counts_its_loop_times_then_the_cut_run_at_the_given_speed():
+    """Runs that ended by the restart count with their Loop time; steps past them (a run the stop cut short) count
+    at the given rate; a restart inside the first run counts only at the rate."""
+    loop = "Loop time of {} on 2 procs for {} steps with 100 atoms\n"
+    text = "run 1000 upto\n" + loop.format(10.0, 1000) + "run 500\n" + loop.format(6.0, 500) + "run 500\n"
+    assert shear_resume.stopped_part_s(text, 1500, 100, 1e4) == pytest.approx(16.0)
+    assert shear_resume.stopped_part_s(text, 2000, 100, 1e4) == pytest.approx(16.0 + 500 * 100 / 1e4)
+    assert shear_resume.stopped_part_s(text, 500, 100, 1e4) == pytest.approx(500 * 100 / 1e4)
+    assert shear_resume.stopped_part_s(text, 1200, 100, None) == pytest.approx(10.0)
 
 
 def test_a_stopped_shear_that_cannot_resume_is_sheared_again(tmp_path, monkeypatch):
