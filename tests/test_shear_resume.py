@@ -20,7 +20,7 @@ from inputs.rundir import SHEAR_RESTARTS, RunDir
 from inputs.runner import shear_resume, stage
 from inputs.runner.extend import HELD_RESTART
 from inputs.runner.launch import lammps_library
-from inputs.runner.logs import loop_totals, steady_state
+from inputs.runner.logs import loop_totals, steady_state, stopped_part_s
 from inputs.runner.resume import restart_step
 from inputs.runner.sequence import run_stages
 from inputs.runner.stage import run_checked_stage
@@ -83,8 +83,17 @@ def test_a_shear_killed_inside_its_deck_resumes_from_its_last_chunk(tiny_run, tm
     end = record["steady_state"]["step"]
     assert restart_step(run / "steady.restart") == end >= scene.shear_min_steps
     assert record["steps"] == end  # the whole shear's steps: the stopped deck's up to the restart, then the resumed part's
-    resumed_s = record["wall_s"] - record["stopped_part_s"]
-    assert record["stopped_part_s"] > 0 and resumed_s > 0  # the stopped deck's share is counted, not only the resumed one
+    # the stopped deck died inside `run MIN upto` (no Loop line): its S steps count at the resumed deck's speed
+    resumed = loop_totals((run / "log.shear.lammps").read_text())
+    assert record["stopped_part_s"] == pytest.approx(at * scene.n_atoms / resumed["atom_steps_per_s"])
+    assert record["wall_s"] - record["stopped_part_s"] > 0
+    if record["extra_chunks"] == 0:
+        assert record["atom_steps_per_s"] == pytest.approx(resumed["atom_steps_per_s"])
+        # the runner stopped after the resumed deck, before the record: finishing from the logs counts the same
+        (run / "timing.shear.json").unlink()
+        [again] = list(run_stages(run, stage="shear", resume_if_stopped=True, echo=False))
+        assert again["steps"] == end and again["resumed_at_step"] == at
+        assert again["stopped_part_s"] == pytest.approx(record["stopped_part_s"])
     assert _steps(run / "torque_shear.dat") == list(range(chunk, end + 1, chunk))
     assert _steps(run / "shear_trace.dat") == list(range(trace, end + 1, trace))
     assert steady_state((run / "log.shear.lammps").read_text())["step"] == end
@@ -195,10 +204,10 @@ def test_the_stopped_part_counts_its_loop_times_then_the_cut_run_at_the_given_sp
     at the given rate; a restart inside the first run counts only at the rate."""
     loop = "Loop time of {} on 2 procs for {} steps with 100 atoms\n"
     text = "run 1000 upto\n" + loop.format(10.0, 1000) + "run 500\n" + loop.format(6.0, 500) + "run 500\n"
-    assert shear_resume.stopped_part_s(text, 1500, 100, 1e4) == pytest.approx(16.0)
-    assert shear_resume.stopped_part_s(text, 2000, 100, 1e4) == pytest.approx(16.0 + 500 * 100 / 1e4)
-    assert shear_resume.stopped_part_s(text, 500, 100, 1e4) == pytest.approx(500 * 100 / 1e4)
-    assert shear_resume.stopped_part_s(text, 1200, 100, None) == pytest.approx(10.0)
+    assert stopped_part_s(text, 1500, 100, 1e4) == pytest.approx(16.0)
+    assert stopped_part_s(text, 2000, 100, 1e4) == pytest.approx(16.0 + 500 * 100 / 1e4)
+    assert stopped_part_s(text, 500, 100, 1e4) == pytest.approx(500 * 100 / 1e4)
+    assert stopped_part_s(text, 1200, 100, None) == pytest.approx(10.0)
 
 
 def test_a_stopped_shear_that_cannot_resume_is_sheared_again(tmp_path, monkeypatch):

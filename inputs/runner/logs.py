@@ -69,7 +69,7 @@ def parse_log(text: str) -> dict:
     Returns
     -------
     dict
-        "last_step" (int or None: the last thermo line's timestep), "atoms" (set of int: atom counts seen in
+        "last_step" and "first_step" (int or None: the last and first thermo lines' timesteps), "atoms" (set of int: atom counts seen in
         thermo), "loops" (list of (loop wall seconds, steps, atoms), one per 'Loop time' line), "cpu_s" (sum
         over loops of T x procs x '% CPU use' / 100, CPU seconds), "finished" (bool: 'Total wall time' seen).
     """
@@ -100,7 +100,7 @@ def parse_log(text: str) -> dict:
                     atoms.add(int(float(parts[cols.index("Atoms")])))
             else:
                 cols = None
-    return {"last_step": steps[-1] if steps else None, "atoms": atoms, "loops": loops, "cpu_s": cpu_s,
+    return {"last_step": steps[-1] if steps else None, "first_step": steps[0] if steps else None, "atoms": atoms, "loops": loops, "cpu_s": cpu_s,
             "finished": "Total wall time" in text}
 
 
@@ -125,6 +125,67 @@ def loop_totals(text: str) -> dict:
     return {"steps": sum(n for _, n, _ in loops), "atom_steps": atom_steps, "loop_s": loop_s,
             "cpu_s": info["cpu_s"], "n_atoms": loops[-1][2] if loops else 0,
             "atom_steps_per_s": atom_steps / loop_s if loop_s > 0 else None}
+
+
+def stopped_part_s(log_text: str, step: int, atoms: int, rate: float | None) -> float:
+    """The loop seconds a stopped shear deck spent on its first `step` steps (what a resume does not run again).
+
+    Runs that ended at or before `step` count with their 'Loop time'; the steps past them up to `step` (a run the
+    stop cut short has no Loop line, nor has an interrupted resume's, whose log the next one overwrites) count at
+    `rate`. The deck's start-up and the steps it ran past `step`, which the resume repeats, are not counted.
+
+    Parameters
+    ----------
+    log_text : str
+        The stopped deck's log.
+    step : int
+        The restart's timestep S the shear resumes from.
+    atoms : int
+        Atoms in the run.
+    rate : float or None
+        Atom-steps per loop second to count the remaining steps at (None: they count 0).
+
+    Returns
+    -------
+    float
+        Seconds.
+    """
+    done_s, done_steps = 0.0, 0
+    for loop_s, n, _ in parse_log(log_text)["loops"]:
+        if done_steps + n > step:
+            break
+        done_s, done_steps = done_s + loop_s, done_steps + n
+    return done_s + ((step - done_steps) * atoms / rate if rate else 0.0)
+
+
+def with_stopped_part(result: dict, stopped_text: str, step: int, atoms: int) -> dict:
+    """A resumed shear deck's record made the whole shear's: the stopped deck's share up to `step` added.
+
+    Parameters
+    ----------
+    result : dict
+        The resumed deck's record: wall_s (seconds), steps (its own, from `step` on), atom_steps_per_s (per loop
+        second, or None when it ran no step).
+    stopped_text : str
+        The stopped deck's log.
+    step : int
+        The timestep S the shear resumed from.
+    atoms : int
+        Atoms in the run.
+
+    Returns
+    -------
+    dict
+        `result` with wall_s + stopped_part_s, steps + S, atom_steps_per_s over both parts (the stopped part's
+        cut steps at the resumed deck's rate, or at the stopped deck's own when the resume ran none), and
+        stopped_part_s (stopped_part_s's seconds).
+    """
+    rate = result["atom_steps_per_s"] or loop_totals(stopped_text)["atom_steps_per_s"]
+    before = stopped_part_s(stopped_text, step, atoms, rate)
+    loop_s = before + (result["steps"] * atoms / rate if rate else 0.0)
+    steps = result["steps"] + step
+    return {**result, "wall_s": result["wall_s"] + before, "steps": steps,
+            "atom_steps_per_s": steps * atoms / loop_s if loop_s > 0 else None, "stopped_part_s": before}
 
 
 _STEADY = re.compile(r"^COUETTE STEADY at step (\d+): chunk-mean torque (\S+) vs (\S+), pressure (\S+)", re.M)

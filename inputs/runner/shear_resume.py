@@ -8,8 +8,9 @@ the minimum and the chunks left under the maximum, with the same chunk test. Its
 deck's: log.shear.lammps becomes the resumed deck's log (the stopped one is kept as log.shear.stopped.lammps) and
 the resumed chunk means are appended, so the stage reads as one shear. It is then extended and checked as a fresh
 shear is (stage.run_checked_stage). The stage record's wall_s and steps are the whole shear's: the resumed part's
-plus the stopped deck's up to its restart (stopped_part_s: its 'Loop time' lines for the runs that ended there,
-and the steps of a run cut by the stop at the resumed part's speed), with resumed_from and resumed_at_step.
+plus the stopped deck's up to its restart (stopped_part_s, logs.with_stopped_part: its 'Loop time' lines for the
+runs that ended there, and the steps of a run cut by the stop at the resumed part's speed), with resumed_from and
+resumed_at_step; a resumed shear whose runner stopped after its deck is completed the same way (stage.finish_shear).
 
 Each step can be interrupted in turn: the resumed deck writes the same restarts, and what an interrupted resume
 wrote (torque_shear.resume.dat, shear_trace.resume.dat) is folded in first. LAMMPS only.
@@ -26,7 +27,7 @@ from ..scene import Scene
 from .errors import LammpsError
 from .extend import data_rows, truncate_rows
 from .launch import run_stage
-from .logs import loop_totals, parse_log
+from .logs import parse_log, with_stopped_part
 from .restarts import latest_restart
 from .stage import extend_and_check, reject_state, run_checked_stage, shear_state_current
 
@@ -103,36 +104,6 @@ def _resume_deck(scene: Scene, path: Path, name: str, step: int) -> str:
     return render_shear_resume_deck(scene, name, step, torque, pressure, before)
 
 
-def stopped_part_s(log_text: str, step: int, atoms: int, rate: float | None) -> float:
-    """The wall seconds the stopped deck spent on its first `step` steps (what the resume does not run again).
-
-    Runs that ended at or before `step` count with their 'Loop time'; the steps past them up to `step` (a run the
-    stop cut short has no Loop line, or an earlier resume's, whose log was overwritten) count at `rate`.
-
-    Parameters
-    ----------
-    log_text : str
-        The stopped deck's log.
-    step : int
-        The restart's timestep S the shear resumes from.
-    atoms : int
-        Atoms in the run.
-    rate : float or None
-        Atom-steps per wall second to count the remaining steps at (None: they count 0).
-
-    Returns
-    -------
-    float
-        Wall seconds.
-    """
-    done_s, done_steps = 0.0, 0
-    for loop_s, n, _ in parse_log(log_text)["loops"]:
-        if done_steps + n > step:
-            break
-        done_s, done_steps = done_s + loop_s, done_steps + n
-    return done_s + ((step - done_steps) * atoms / rate if rate else 0.0)
-
-
 def resume_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
     """Continue a shear stopped inside its deck from its newest chunk restart, then extend and check it.
 
@@ -187,11 +158,7 @@ def resume_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun"
     os.replace(rd.log(STAGE), rd.log("shear"))
     fold_resumed_records(rd.path)
     result["stage"] = "shear"
-    rate = result["atom_steps_per_s"] or loop_totals(stopped_text)["atom_steps_per_s"]
-    before_s = stopped_part_s(stopped_text, step, scene.n_atoms, rate)
-    loop_s = before_s + (result["steps"] * scene.n_atoms / rate if rate else 0.0)
-    result.update(wall_s=result["wall_s"] + before_s, steps=result["steps"] + step,
-                  atom_steps_per_s=(result["steps"] + step) * scene.n_atoms / loop_s if loop_s > 0 else None)
+    result = with_stopped_part(result, stopped_text, step, scene.n_atoms)
     record = {"stage": "shear", "ranks": ranks, **{k: result[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}}
     record = extend_and_check(scene, rd, result, record, ranks, launcher, echo)
-    return {**record, "stopped_part_s": before_s, "resumed_from": name, "resumed_at_step": step}
+    return {**record, "stopped_part_s": result["stopped_part_s"], "resumed_from": name, "resumed_at_step": step}

@@ -20,7 +20,7 @@ from ..steadiness import shear_trend, trend_words
 from .errors import CheckFailed, LammpsError
 from .extend import APPENDED, HELD_RESTART, MORE_RESTART, extend_while_drifting, truncate_rows
 from .launch import run_stage
-from .logs import loop_totals, parse_log, steady_state
+from .logs import loop_totals, parse_log, steady_state, with_stopped_part
 from .restarts import restart_step
 
 # what a stopped or resumed shear leaves besides its outputs; a fresh prepare or shear starts without them
@@ -182,7 +182,8 @@ def _held_at_verdict(path: Path, log_text: str) -> bool:
 def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun", echo: bool = True) -> dict:
     """Complete a shear stage whose deck finished (shear_deck_finished) without running the deck again.
 
-    Its record is rebuilt from log.shear.lammps (wall seconds: the sum of its decks' 'Total wall time'), its chunk
+    Its record is rebuilt from log.shear.lammps (wall seconds: the sum of its decks' 'Total wall time'; after a
+    resume, log.shear.stopped.lammps's share up to the resumed deck's first step is added), its chunk
     records are cut back to the log's last verdict (what an interrupted extra chunk appended goes), then the
     shear is extended and checked as run_checked_stage does.
 
@@ -213,9 +214,14 @@ def finish_shear(scene: Scene, run_dir, ranks: int = 1, launcher: str = "mpirun"
     wall = sum(3600 * int(h) + 60 * int(m) + int(s) for h, m, s in re.findall(r"Total wall time: (\d+):(\d+):(\d+)", text))
     result = {"stage": "shear", "wall_s": float(wall), "steps": totals["steps"],
               "atoms": totals["n_atoms"], "atom_steps_per_s": totals["atom_steps_per_s"]}
-    print(f"couette run: the shear deck had finished ({totals['steps']} steps); extending and checking it")
+    resumed = {}
+    if (rd.path / SHEAR_STOPPED_LOG).exists():  # a resumed deck's log: the stopped deck's share counts too
+        at = parse_log(text)["first_step"] or 0
+        result = with_stopped_part(result, (rd.path / SHEAR_STOPPED_LOG).read_text(errors="replace"), at, scene.n_atoms)
+        resumed = {"stopped_part_s": result["stopped_part_s"], "resumed_at_step": at}
+    print(f"couette run: the shear deck had finished ({result['steps']} steps); extending and checking it")
     record = {"stage": "shear", "ranks": ranks, **{k: result[k] for k in ("wall_s", "steps", "atoms", "atom_steps_per_s")}}
-    return extend_and_check(scene, rd, result, record, ranks, launcher, echo)
+    return {**extend_and_check(scene, rd, result, record, ranks, launcher, echo), **resumed}
 
 
 def reject_state(run_dir: Path) -> None:
