@@ -69,8 +69,8 @@ def parse_log(text: str) -> dict:
     Returns
     -------
     dict
-        "last_step" and "first_step" (int or None: the last and first thermo lines' timesteps), "atoms" (set of int: atom counts seen in
-        thermo), "loops" (list of (loop wall seconds, steps, atoms), one per 'Loop time' line), "cpu_s" (sum
+        "last_step" and "first_step" (int or None: the last and first thermo lines' timesteps), "atoms" (set of
+        int: atom counts seen in thermo), "loops" (list of (loop wall seconds, steps, atoms), one per 'Loop time' line), "cpu_s" (sum
         over loops of T x procs x '% CPU use' / 100, CPU seconds), "finished" (bool: 'Total wall time' seen).
     """
     steps, atoms, loops = [], set(), []
@@ -100,8 +100,8 @@ def parse_log(text: str) -> dict:
                     atoms.add(int(float(parts[cols.index("Atoms")])))
             else:
                 cols = None
-    return {"last_step": steps[-1] if steps else None, "first_step": steps[0] if steps else None, "atoms": atoms, "loops": loops, "cpu_s": cpu_s,
-            "finished": "Total wall time" in text}
+    return {"last_step": steps[-1] if steps else None, "first_step": steps[0] if steps else None, "atoms": atoms,
+            "loops": loops, "cpu_s": cpu_s, "finished": "Total wall time" in text}
 
 
 def loop_totals(text: str) -> dict:
