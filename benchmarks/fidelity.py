@@ -54,6 +54,7 @@ band area fraction 0.85: grains.area_fraction=0.85
 band area fraction 0.87: grains.area_fraction=0.87
 band area fraction 0.84: grains.area_fraction=0.84
 band area fraction 0.845: grains.area_fraction=0.845
+band tooth gap 0: walls.tooth_gap=0.0
 """
 SETTINGS = {name.strip(): sets.strip() for name, sets in
             (line.split(":", 1) for line in _SETTINGS_TABLE.strip().splitlines())}
@@ -74,6 +75,7 @@ area fraction 0.86 -> 0.85 (calibration): band | band area fraction 0.85
 area fraction 0.86 -> 0.87 (calibration): band | band area fraction 0.87
 area fraction 0.86 -> 0.84 (calibration): band | band area fraction 0.84
 area fraction 0.86 -> 0.845 (calibration): band | band area fraction 0.845
+tooth gap 0.9 -> 0 d (calibration): band | band tooth gap 0
 """
 LEGS = {leg.strip(): tuple(s.strip() for s in pair.split("|")) for leg, pair in
         (line.split(": ", 1) for line in _LEGS_TABLE.strip().splitlines())}
