@@ -126,6 +126,22 @@ def test_throughput_from_loop_time_lines(pair):
     assert loop_throughput.throughput(pair[0])["stages"] == ["prepare", "shear"]
 
 
+def test_throughput_counts_a_resumed_stage_s_logs(pair):
+    """A production stopped and resumed: its killed log has no finished loop, the resume's log has; a resumed
+    shear's stopped deck (log.shear.stopped.lammps) holds finished chunk loops. Both count."""
+    run = pair[0]
+    before = loop_throughput.throughput(run)
+    (run / "log.produce.lammps").write_text("LAMMPS (2 Aug 2023)\nStep Time Atoms\n0 0 100\n500 1.0 100\n")
+    (run / "log.resume.lammps").write_text("LAMMPS (2 Aug 2023)\nLoop time of 5 on 2 procs for 3000 steps with 100 "
+                                           "atoms\n\nPerformance: x\n")
+    (run / "log.shear.stopped.lammps").write_text("Loop time of 1 on 2 procs for 700 steps with 100 atoms\n")
+    produce = loop_throughput.throughput(run, ("produce",))
+    assert (produce["steps"], produce["loop_s"]) == (3000, pytest.approx(5.0)) and produce["stages"] == ["produce"]
+    both = loop_throughput.throughput(run)
+    assert both["steps"] == before["steps"] - 2500 + 3000 + 700  # the old produce loop (2500 steps) is gone
+    assert both["loop_s"] == pytest.approx(before["loop_s"] - 4 + 5 + 1)
+
+
 def test_pair_checks_engines_bins_and_scenes(pair, tmp_path):
     rec = xe.compare_pair(*pair)
     assert rec["scene_differences"] == []  # run.engine, run.ranks differ on purpose
