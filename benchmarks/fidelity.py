@@ -8,8 +8,9 @@ tabulate every headline number beside the paper (postproc.fidelity) and draw one
 Runs live in --runs (default benchmarks/out/fidelity/<setting>-s<seed>/, never committed); the tables go to
 --results (default benchmarks/results/): fidelity_runs.csv (one row per run and headline, with the run's
 state diagnostics), fidelity.csv (per setting: mean over seeds, error of the mean, verdict against the paper),
-fidelity_convergence.csv (per leg: change from the base setting and whether it is within noise) and
-fidelity_<quantity>.png. Each CSV's first line is a comment with the commit and the command that made it.
+fidelity_convergence.csv (per leg: change from the base setting and whether it is within noise),
+fidelity_seed_scatter.csv (per quantity: the seed scatter pooled over settings, which floors every setting's
+error, against the runs' median own error) and fidelity_<quantity>.png. Each CSV's first line is a comment with the commit and the command that made it.
 Runs of the committed fidelity_runs.csv that have no directory in --runs are carried over (--carry, column
 table_commit), so tabulating on a machine that lacks earlier run directories keeps their rows, and --make does not
 make them again (--remake does).
@@ -30,7 +31,7 @@ import pandas as pd
 
 from inputs.rundir import RunDir
 from inputs.scene import Scene, load_config, parse_set
-from postproc.fidelity import HEADLINES, convergence, summarise
+from postproc.fidelity import HEADLINES, convergence, seed_scatter, summarise
 from postproc.fidelity_runs import deck_digest, run_deck_digest, run_rows
 from postproc.provenance import head_commit
 
@@ -77,6 +78,11 @@ area fraction 0.86 -> 0.84 (calibration): band | band area fraction 0.84
 area fraction 0.86 -> 0.845 (calibration): band | band area fraction 0.845
 tooth gap 0.9 -> 0 d (calibration): band | band tooth gap 0
 """
+# the seed scatter that floors a setting's error is pooled over the settings of one wheel radius (a smaller wheel
+# has fewer grains per bin and scatters more: R_i 20 d's two seeds differ ~10x more in D_rr/gamma-dot per bin than
+# band's five)
+SCATTER_GROUPS = {name: next((f"R_i {x.split('=')[1]} d" for x in sets.split(",") if x.startswith("geometry.wheel_radius=")),
+                             "R_i 44.6 d") for name, sets in SETTINGS.items()}
 LEGS = {leg.strip(): tuple(s.strip() for s in pair.split("|")) for leg, pair in
         (line.split(": ", 1) for line in _LEGS_TABLE.strip().splitlines())}
 SEEDS = {"band": [2004, 777, 31, 4242, 1234], "default": [2004, 777],  # band's 5th: D_rt's verdict is undecided
@@ -448,12 +454,17 @@ def main(argv=None) -> int:
         print("fidelity: no finished run yet")
         return 1
     header = _header(argv)
-    summary = summarise(heads, diags)
+    summary = summarise(heads, diags, groups=SCATTER_GROUPS)
     conv = convergence(summary, LEGS)
     per_run = heads.merge(diags, on=["setting", "seed"], how="left")
     write_csv(per_run, args.results / "fidelity_runs.csv", header)
     write_csv(summary, args.results / "fidelity.csv", header)
     write_csv(conv, args.results / "fidelity_convergence.csv", header)
+    group = heads["setting"].map(SCATTER_GROUPS).rename("group")
+    scatter = seed_scatter(heads, SCATTER_GROUPS).join(
+        heads.groupby([group, heads["quantity"]])["se"].median().rename("median_run_se"))
+    scatter["sd_over_run_se"] = scatter["sd"] / scatter["median_run_se"]
+    write_csv(scatter.reset_index(), args.results / "fidelity_seed_scatter.csv", header)
     pd.set_option("display.width", 200)
     print(summary.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     if len(conv):

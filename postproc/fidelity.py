@@ -18,9 +18,16 @@ Verdicts against the paper:
 - ``sign`` quantities agree when the 2-sigma interval lies on the paper's side of zero, are outside when it lies
   on the other side, undecided when it straddles zero.
 
+Errors: a setting's error is the error of its mean over seeds, floored at the seed scatter pooled over the
+settings of its scatter group (by default all; e.g. those of one geometry) with two or more seeds
+(:func:`seed_scatter`: s_pooled^2 = sum (n_i - 1) s_i^2 / sum (n_i - 1)), as s_pooled / sqrt(n). A run's own error (its CI) counts its time noise only, and one packing differs from another by
+more than that (benchmarks/results/fidelity_seed_scatter.csv: sd against the runs' median own error), so a
+one-seed setting's error is the pooled scatter, and a two-seed setting's scatter (one degree of freedom) is not
+trusted below it. Column error_from says which: "seeds", "pooled seed scatter" or "run" (no setting of the group has two
+seeds).
+
 Convergence: a leg's change is within noise (*converged*) when |change| <= 2 sigma of the change, sigma the
-errors of both means in quadrature; otherwise *drifts*. With one seed on either side the error is the run's own
-(from its CI), which understates the seed scatter: n_seeds says so.
+errors of both means in quadrature; otherwise *drifts*.
 
 Units: as in the report (1/d for decay rates, d^2 for D/gamma-dot, degrees for angles).
 """
@@ -97,7 +104,8 @@ HEADLINES = (
 )
 BY_KEY = {h.key: h for h in HEADLINES}
 RUN_COLUMNS = ("setting", "seed", "quantity", "value", "se")
-FIDELITY_COLUMNS = ("quantity", "paper", "setting", "mean", "error", "n_seeds", "I_wheel", "verdict", "role")
+FIDELITY_COLUMNS = ("quantity", "paper", "setting", "mean", "error", "n_seeds", "I_wheel", "verdict", "role",
+                    "seed_sd", "error_from")
 
 
 def paper_verdict(h: Headline, mean: float, error: float) -> str:
@@ -141,18 +149,53 @@ def paper_verdict(h: Headline, mean: float, error: float) -> str:
     return "undecided"
 
 
-def _pool(values: np.ndarray, ses: np.ndarray) -> tuple[float, float]:
-    """Mean over seeds and its error: the seeds' scatter (n >= 2), else the single run's own error."""
+def seed_scatter(runs: pd.DataFrame, groups: dict[str, str] | None = None) -> pd.DataFrame:
+    """Per scatter group and quantity: the seed-to-seed standard deviation pooled over the group's settings with
+    two or more seeds.
+
+    Parameters
+    ----------
+    runs : pandas.DataFrame
+        The per-run table (RUN_COLUMNS); NaN values are left out.
+    groups : dict, optional
+        {setting: scatter group}; a setting not in it is a group of its own. None: one group, "all".
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by (group, quantity): sd (sqrt(sum (n_i - 1) s_i^2 / sum (n_i - 1)), s_i a setting's sample
+        standard deviation over its n_i seeds; headline units) and dof (sum (n_i - 1)). Pairs without a setting of
+        two seeds are absent.
+    """
+    ok = runs.dropna(subset=["value"])
+    group = ok["setting"].map(lambda st: "all" if groups is None else groups.get(st, st)).rename("group")
+    g = ok.groupby([group, ok["quantity"], ok["setting"]])["value"]
+    per = pd.DataFrame({"n": g.size(), "var": g.var(ddof=1)})
+    per = per[per["n"] >= 2]
+    per["ss"] = (per["n"] - 1) * per["var"]
+    out = per.groupby(level=["group", "quantity"]).agg(ss=("ss", "sum"), dof=("n", lambda n: int((n - 1).sum())))
+    return pd.DataFrame({"sd": np.sqrt(out["ss"] / out["dof"]), "dof": out["dof"]})
+
+
+def _pool(values: np.ndarray, ses: np.ndarray, seed_sd: float = np.nan) -> tuple[float, float, str]:
+    """Mean over seeds, its error and where the error comes from: the seeds' scatter (n >= 2) or the run's own
+    error (n = 1), either floored at seed_sd / sqrt(n) (the pooled seed scatter; NaN: no floor)."""
     ok = np.isfinite(values)
     v, s = values[ok], ses[ok]
     if v.size == 0:
-        return np.nan, np.nan
+        return np.nan, np.nan, ""
     if v.size == 1:
-        return float(v[0]), float(s[0]) if np.isfinite(s[0]) else np.nan
-    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size))
+        own, source = (float(s[0]) if np.isfinite(s[0]) else np.nan), "run"
+    else:
+        own, source = float(v.std(ddof=1) / np.sqrt(v.size)), "seeds"
+    floor = seed_sd / np.sqrt(v.size)
+    if np.isfinite(floor) and not own >= floor:  # a NaN own error takes the floor too
+        return float(v.mean()), float(floor), "pooled seed scatter"
+    return float(v.mean()), own, source
 
 
-def summarise(runs: pd.DataFrame, diagnostics: pd.DataFrame | None = None) -> pd.DataFrame:
+def summarise(runs: pd.DataFrame, diagnostics: pd.DataFrame | None = None,
+              groups: dict[str, str] | None = None) -> pd.DataFrame:
     """fidelity.csv's rows from a tidy per-run table: mean over seeds, its error and the verdict per setting.
 
     Parameters
@@ -162,11 +205,14 @@ def summarise(runs: pd.DataFrame, diagnostics: pd.DataFrame | None = None) -> pd
         values in the headline's units.
     diagnostics : pandas.DataFrame, optional
         Columns setting, seed, I_wheel (inertial number at the wheel, dimensionless), averaged per setting.
+    groups : dict, optional
+        {setting: scatter group} for the error floor (seed_scatter); None: one group of every setting.
 
     Returns
     -------
     pandas.DataFrame
-        FIDELITY_COLUMNS, one row per (setting, headline quantity) present in `runs`.
+        FIDELITY_COLUMNS, one row per (setting, headline quantity) present in `runs`: error is the 1-sigma error of
+        the mean (module docstring, Errors), seed_sd the pooled seed scatter it is floored at (NaN: none).
 
     Raises
     ------
@@ -182,13 +228,16 @@ def summarise(runs: pd.DataFrame, diagnostics: pd.DataFrame | None = None) -> pd
     i_wheel = {}
     if diagnostics is not None and len(diagnostics):
         i_wheel = diagnostics.groupby("setting")["I_wheel"].mean().to_dict()
+    scatter = seed_scatter(runs, groups)["sd"].to_dict()
     rows = []
     for (setting, key), g in runs.groupby(["setting", "quantity"], sort=False):
         h = BY_KEY[key]
-        mean, err = _pool(g["value"].to_numpy(float), g["se"].to_numpy(float))
+        sd = scatter.get(("all" if groups is None else groups.get(setting, setting), key), np.nan)
+        mean, err, source = _pool(g["value"].to_numpy(float), g["se"].to_numpy(float), sd)
         rows.append(dict(quantity=key, paper=h.paper, setting=setting, mean=mean, error=err,
                          n_seeds=int(np.isfinite(g["value"].to_numpy(float)).sum()),
-                         I_wheel=i_wheel.get(setting, np.nan), verdict=paper_verdict(h, mean, err), role=h.role))
+                         I_wheel=i_wheel.get(setting, np.nan), verdict=paper_verdict(h, mean, err), role=h.role,
+                         seed_sd=sd, error_from=source))
     return pd.DataFrame(rows, columns=list(FIDELITY_COLUMNS))
 
 

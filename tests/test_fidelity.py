@@ -42,9 +42,48 @@ def test_undecided_when_the_error_straddles_the_tolerance_edge():
     assert paper_verdict(a, 16.0, 0.5) == "agrees" and paper_verdict(a, 4.9, 1.7) == "outside"
 
 
-def test_one_seed_uses_the_runs_own_error():
+def test_one_seed_uses_the_runs_own_error_when_no_setting_has_two():
     tab = summarise(_runs("small", "D_rr_over_rate", [0.058], se=0.0033))
     assert tab["error"].iloc[0] == pytest.approx(0.0033) and tab["n_seeds"].iloc[0] == 1
+    assert tab["error_from"].iloc[0] == "run" and np.isnan(tab["seed_sd"].iloc[0])
+
+
+def test_seed_scatter_pools_the_settings_variances_by_their_degrees_of_freedom():
+    from postproc.fidelity import seed_scatter
+
+    runs = pd.concat([_runs("a", "D_ratio", [1.0, 2.0, 3.0]), _runs("b", "D_ratio", [5.0, 7.0]),
+                      _runs("c", "D_ratio", [9.0]), _runs("a", "chain_angle", [40.0])])
+    sc = seed_scatter(runs).loc["all"]
+    # a: var 1 on 2 dof, b: var 2 on 1 dof -> (2*1 + 1*2) / 3; c (one seed) adds nothing; chain_angle has no pool
+    assert sc.loc["D_ratio", "sd"] == pytest.approx(np.sqrt(4 / 3)) and sc.loc["D_ratio", "dof"] == 3
+    assert "chain_angle" not in sc.index
+    # groups: c with b (a is a group of its own): c's floor is b's scatter alone
+    by = seed_scatter(runs, {"b": "small cell", "c": "small cell"})
+    assert by.loc[("small cell", "D_ratio"), "sd"] == pytest.approx(np.sqrt(2)) and by.loc[("a", "D_ratio"), "dof"] == 2
+    grouped = summarise(runs, groups={"b": "small cell", "c": "small cell"}).set_index(["setting", "quantity"])
+    assert grouped.loc[("c", "D_ratio"), "error"] == pytest.approx(np.sqrt(2))
+    tab = summarise(runs).set_index(["setting", "quantity"])
+    assert tab.loc[("c", "D_ratio"), "error"] == pytest.approx(np.sqrt(4 / 3))  # one seed: the pooled scatter
+    assert tab.loc[("c", "D_ratio"), "error_from"] == "pooled seed scatter"
+    assert tab.loc[("b", "D_ratio"), "error"] == pytest.approx(1.0)  # its own, above the floor
+    assert tab.loc[("a", "chain_angle"), "error_from"] == "run"
+
+
+def test_errors_cover_the_truth_at_their_rate_when_runs_understate_the_seed_scatter():
+    """Each seed's value = truth + a packing's offset (sd 0.01) + time noise (its stated se, 0.001): the 2-sigma
+    interval of a one- or two-seed setting must cover the truth ~95% of the time, as a five-seed one does."""
+    rng = np.random.default_rng(11)
+    truth, sd_seed, se = 0.1, 0.01, 0.001
+    sizes = {"band": 5, **{f"leg {k}": 2 for k in range(6)}, **{f"one {k}": 1 for k in range(4)}}
+    hits = {1: [], 2: [], 5: []}
+    for _ in range(200):
+        runs = pd.concat([_runs(name, "D_rr_binmean", truth + sd_seed * rng.standard_normal(n)
+                                + se * rng.standard_normal(n), se=se) for name, n in sizes.items()])
+        tab = summarise(runs)
+        for n, err, mean in zip(tab["n_seeds"], tab["error"], tab["mean"]):
+            hits[n].append(abs(mean - truth) <= 2 * err)
+    rate = {n: np.mean(h) for n, h in hits.items()}
+    assert all(0.88 <= r <= 0.995 for r in rate.values()), rate  # one seed without the floor: ~16%; two: ~70%
 
 
 def test_a_converged_leg_and_a_drifting_one():
