@@ -150,8 +150,9 @@ def paper_verdict(h: Headline, mean: float, error: float) -> str:
 
 
 def seed_scatter(runs: pd.DataFrame, groups: dict[str, str] | None = None) -> pd.DataFrame:
-    """Per scatter group and quantity: the seed-to-seed standard deviation pooled over the group's settings with
-    two or more seeds.
+    """Per scatter group and quantity: the seed-to-seed standard deviation pooled over the group's settings.
+
+    Only settings with two or more seeds contribute.
 
     Parameters
     ----------
