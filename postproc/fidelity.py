@@ -317,7 +317,8 @@ def markdown(summary: pd.DataFrame, conv: pd.DataFrame | None = None, source: st
     """
     lines = ["## Fidelity: simulated headline numbers against the experiment", ""]
     if source:
-        lines += [f"From `{source}` (benchmarks/fidelity.py; mean over seeds ± error of the mean; verdicts as in "
+        lines += [f"From `{source}` (benchmarks/fidelity.py; mean over seeds ± error of the mean, never below the "
+                  "seed scatter pooled over settings ÷ √seeds (column error_from); verdicts as in "
                   "postproc.fidelity: relative tolerance 10% for the calibrated v_θ decay rates, 25% for D/γ̇, 20% "
                   "for D_θθ/D_rr, 5° beyond the paper's angle range).", ""]
     lines += ["| quantity | role | paper | setting | mean ± error | seeds | I at the wheel | verdict |",
