@@ -460,7 +460,7 @@ def main(argv=None) -> int:
     write_csv(per_run, args.results / "fidelity_runs.csv", header)
     write_csv(summary, args.results / "fidelity.csv", header)
     write_csv(conv, args.results / "fidelity_convergence.csv", header)
-    group = heads["setting"].map(SCATTER_GROUPS).rename("group")
+    group = heads["setting"].map(lambda st: SCATTER_GROUPS.get(st, st)).rename("group")  # seed_scatter's rule
     scatter = seed_scatter(heads, SCATTER_GROUPS).join(
         heads.groupby([group, heads["quantity"]])["se"].median().rename("median_run_se"))
     scatter["sd_over_run_se"] = scatter["sd"] / scatter["median_run_se"]
