@@ -67,6 +67,12 @@ def test_seed_scatter_pools_the_settings_variances_by_their_degrees_of_freedom()
     assert tab.loc[("c", "D_ratio"), "error_from"] == "pooled seed scatter"
     assert tab.loc[("b", "D_ratio"), "error"] == pytest.approx(1.0)  # its own, above the floor
     assert tab.loc[("a", "chain_angle"), "error_from"] == "run"
+    # three seeds whose own scatter (1/sqrt 3) is below the floor (sqrt(4/3)/sqrt 3) take the floor
+    assert tab.loc[("a", "D_ratio"), "error"] == pytest.approx(np.sqrt(4 / 3) / np.sqrt(3))
+    assert tab.loc[("a", "D_ratio"), "error_from"] == "pooled seed scatter"
+    # a one-seed run without an error of its own (se NaN) takes the floor too
+    no_se = pd.concat([runs, _runs("d", "D_ratio", [4.0], se=np.nan)])
+    assert summarise(no_se).set_index(["setting", "quantity"]).loc[("d", "D_ratio"), "error"] == pytest.approx(np.sqrt(4 / 3))
 
 
 def test_errors_cover_the_truth_at_their_rate_when_runs_understate_the_seed_scatter():
