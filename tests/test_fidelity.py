@@ -235,6 +235,14 @@ def test_every_leg_compares_two_known_settings():
     assert len({F.run_dir(F.ROOT, s, 1) for s in F.SETTINGS}) == len(F.SETTINGS)  # one run dir per setting
 
 
+def test_scatter_groups_follow_the_wheel_radius():
+    F = _fidelity_script()
+    assert set(F.SCATTER_GROUPS) == set(F.SETTINGS)
+    for setting in F.SETTINGS:
+        radius = F.scene_for(setting, 1).config["geometry"]["wheel_radius"]
+        assert F.SCATTER_GROUPS[setting] == f"R_i {radius} d", setting
+
+
 def test_every_setting_is_a_valid_band_scene_that_changes_what_it_names():
     F = _fidelity_script()
     base = F.scene_for("band", 1).config
