@@ -56,6 +56,7 @@ band area fraction 0.87: grains.area_fraction=0.87
 band area fraction 0.84: grains.area_fraction=0.84
 band area fraction 0.845: grains.area_fraction=0.845
 band tooth gap 0: walls.tooth_gap=0.0
+band tooth gap 0, area fraction 0.837: walls.tooth_gap=0.0,grains.area_fraction=0.837
 """
 SETTINGS = {name.strip(): sets.strip() for name, sets in
             (line.split(":", 1) for line in _SETTINGS_TABLE.strip().splitlines())}
@@ -77,6 +78,7 @@ area fraction 0.86 -> 0.87 (calibration): band | band area fraction 0.87
 area fraction 0.86 -> 0.84 (calibration): band | band area fraction 0.84
 area fraction 0.86 -> 0.845 (calibration): band | band area fraction 0.845
 tooth gap 0.9 -> 0 d (calibration): band | band tooth gap 0
+tooth gap 0.9 -> 0 d at band's pressure (area fraction 0.837): band | band tooth gap 0, area fraction 0.837
 """
 # the seed scatter that floors a setting's error is pooled over the settings of one wheel radius (a smaller wheel
 # has fewer grains per bin and scatters more: R_i 20 d's two seeds differ ~10x more in D_rr/gamma-dot per bin than
@@ -87,7 +89,9 @@ LEGS = {leg.strip(): tuple(s.strip() for s in pair.split("|")) for leg, pair in
         (line.split(": ", 1) for line in _LEGS_TABLE.strip().splitlines())}
 SEEDS = {"band": [2004, 777, 31, 4242, 1234], "default": [2004, 777],  # band's 5th: D_rt's verdict is undecided
          "band production x2": [2004, 31],  # 31: a band seed whose run directory (its state) is at hand
-         "band area fraction 0.85": [2004, 777, 31, 4242]}  # fits the profile as band does; D_tt verdict differs
+         "band area fraction 0.85": [2004, 777, 31, 4242],  # fits the profile as band does; D_tt verdict differs
+         # touching teeth leave no notches, so 0.86 packs denser (P 121-123); 0.837 is meant to give band's P
+         "band tooth gap 0, area fraction 0.837": [2004]}
 # settings that differ from another only after the shear (same prepare and shear decks): a finished run of the
 # other setting with the same seed gives them its prepare and shear stages, copied when the decks are
 # byte-identical (LAMMPS on the same ranks repeats a run to the bit), so only the production runs
