@@ -31,7 +31,7 @@ import pandas as pd
 
 from inputs.rundir import RunDir
 from inputs.scene import Scene, load_config, parse_set
-from postproc.fidelity import HEADLINES, convergence, seed_scatter, summarise
+from postproc.fidelity import HEADLINES, convergence, scatter_group, seed_scatter, summarise
 from postproc.fidelity_runs import deck_digest, run_deck_digest, run_rows
 from postproc.provenance import head_commit
 
@@ -464,7 +464,7 @@ def main(argv=None) -> int:
     write_csv(per_run, args.results / "fidelity_runs.csv", header)
     write_csv(summary, args.results / "fidelity.csv", header)
     write_csv(conv, args.results / "fidelity_convergence.csv", header)
-    group = heads["setting"].map(lambda st: SCATTER_GROUPS.get(st, st)).rename("group")  # seed_scatter's rule
+    group = heads["setting"].map(lambda st: scatter_group(st, SCATTER_GROUPS)).rename("group")
     scatter = seed_scatter(heads, SCATTER_GROUPS).join(
         heads.groupby([group, heads["quantity"]])["se"].median().rename("median_run_se"))
     scatter["sd_over_run_se"] = scatter["sd"] / scatter["median_run_se"]

@@ -149,6 +149,24 @@ def paper_verdict(h: Headline, mean: float, error: float) -> str:
     return "undecided"
 
 
+def scatter_group(setting: str, groups: dict[str, str] | None = None) -> str:
+    """The scatter group of a setting (seed_scatter's and summarise's rule).
+
+    Parameters
+    ----------
+    setting : str
+        A setting's name.
+    groups : dict, optional
+        {setting: scatter group}.
+
+    Returns
+    -------
+    str
+        groups[setting]; the setting itself when it is not in groups; "all" when groups is None.
+    """
+    return "all" if groups is None else groups.get(setting, setting)
+
+
 def seed_scatter(runs: pd.DataFrame, groups: dict[str, str] | None = None) -> pd.DataFrame:
     """Per scatter group and quantity: the seed-to-seed standard deviation pooled over the group's settings.
 
@@ -169,7 +187,7 @@ def seed_scatter(runs: pd.DataFrame, groups: dict[str, str] | None = None) -> pd
         two seeds are absent.
     """
     ok = runs.dropna(subset=["value"])
-    group = ok["setting"].map(lambda st: "all" if groups is None else groups.get(st, st)).rename("group")
+    group = ok["setting"].map(lambda st: scatter_group(st, groups)).rename("group")
     g = ok.groupby([group, ok["quantity"], ok["setting"]])["value"]
     per = pd.DataFrame({"n": g.size(), "var": g.var(ddof=1)})
     per = per[per["n"] >= 2]
@@ -233,7 +251,7 @@ def summarise(runs: pd.DataFrame, diagnostics: pd.DataFrame | None = None,
     rows = []
     for (setting, key), g in runs.groupby(["setting", "quantity"], sort=False):
         h = BY_KEY[key]
-        sd = scatter.get(("all" if groups is None else groups.get(setting, setting), key), np.nan)
+        sd = scatter.get((scatter_group(setting, groups), key), np.nan)
         mean, err, source = _pool(g["value"].to_numpy(float), g["se"].to_numpy(float), sd)
         rows.append(dict(quantity=key, paper=h.paper, setting=setting, mean=mean, error=err,
                          n_seeds=int(np.isfinite(g["value"].to_numpy(float)).sum()),
