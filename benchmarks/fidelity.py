@@ -87,7 +87,8 @@ SCATTER_GROUPS = {name: next((f"R_i {x.split('=')[1]} d" for x in sets.split(","
                              "R_i 44.6 d") for name, sets in SETTINGS.items()}
 LEGS = {leg.strip(): tuple(s.strip() for s in pair.split("|")) for leg, pair in
         (line.split(": ", 1) for line in _LEGS_TABLE.strip().splitlines())}
-SEEDS = {"band": [2004, 777, 31, 4242, 1234], "default": [2004, 777],  # band's 5th: D_rt's verdict is undecided
+SEEDS = {"band": [2004, 777, 31, 4242, 1234, 99, 5150, 8128], "default": [2004, 777],
+         # band's 6th to 8th: D_rt's sign is undecided at 5 (a 2-sigma sign at the pooled scatter needs ~10)
          "band production x2": [2004, 31],  # 31: a band seed whose run directory (its state) is at hand
          "band area fraction 0.85": [2004, 777, 31, 4242],  # fits the profile as band does; D_tt verdict differs
          # touching teeth leave no notches, so 0.86 packs denser (P 121-123); 0.837 is meant to give band's P
