@@ -2,7 +2,8 @@
 
 Compares the angle phi_min of the least diffusion (phi_min.csv) and the sign of D_rt (diffusivity.csv) with the
 strong network's orientation (postproc.forces.orientation_vs_r) and with the paper's random walk
-(postproc.models), pooling r bins by inverse-variance weighting.
+(postproc.models), pooling r bins by inverse-variance weighting, the pooled error scaled up by the bins' Birge
+ratio when they scatter beyond their own errors.
 
 Units: r in mean grain diameters d from the wheel surface; angles in degrees from r-hat toward theta-hat;
 diffusivities in d^2/s on the paper's clock; intervals are 95% (standard errors from their half-widths / 1.96).
@@ -55,6 +56,11 @@ def walk_reference(profile_csv: str | None = None, r0_range=(0.0, 10.0), n_walke
 
 
 def _wmean(x, se):
+    """Inverse-variance mean of the bins x (errors se) and its error, scaled up by the Birge ratio
+    sqrt(chi^2 / (k - 1)) when the k bins scatter about the mean beyond their errors (the Particle Data Group's
+    scale factor; never scaled down): a bin's own CI counts the time noise of its contacts or grains only, not the
+    frozen structure of one packing, which sets bins apart by more (chain angles of neighbouring 1 d bins differ by
+    5-10 deg against CIs of 1 deg)."""
     x, se = np.asarray(x, float), np.asarray(se, float)
     ok = np.isfinite(x) & np.isfinite(se) & (se > 0)
     if not ok.any():
@@ -63,7 +69,9 @@ def _wmean(x, se):
             return np.nan, np.nan
         return float(x[ok].mean()), np.nan
     w = 1 / se[ok] ** 2
-    return float((w * x[ok]).sum() / w.sum()), float(1 / np.sqrt(w.sum()))
+    m = float((w * x[ok]).sum() / w.sum())
+    birge = np.sqrt((w * (x[ok] - m) ** 2).sum() / (ok.sum() - 1)) if ok.sum() >= 2 else 1.0
+    return m, float(max(1.0, birge) / np.sqrt(w.sum()))
 
 
 
@@ -118,7 +126,8 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
     """Is diffusion suppressed along the strong chains (paper Figs. 14-16, 18)?
 
     Bins with r_lo >= r_min (and r_hi <= r_max; the report and `couette forces` pass annulus_gap) are pooled by
-    inverse-variance weighting (SE from the 95% CIs). phi_min and D_rt are pooled over the diffusive bins only
+    inverse-variance weighting (SE from the 95% CIs), the pooled SE multiplied by the Birge ratio
+    sqrt(chi^2 / (k - 1)) when it exceeds 1 (bins that disagree beyond their errors widen the pooled CI). phi_min and D_rt are pooled over the diffusive bins only
     (postproc.tables.diffusive_band from r_min: out to the first bin whose MSD exponent over the fit window is below
     0.8; beyond it the slope tensor is a cage's shape) when the diffusivity table has the exponents alpha_rr and
     alpha_tt, over every bin otherwise; the chain angle chain_deg over every bin, and the chain angle compared with
