@@ -313,10 +313,15 @@ def carry_over(heads: pd.DataFrame, diags: pd.DataFrame, table: Path | None) -> 
     old = old[[(s, int(n)) not in here for s, n in zip(old["setting"], old["seed"])]]
     if old.empty:
         return heads, diags
-    stale = _stale_estimates(old)
+    stale = _tabled_before(old, ESTIMATOR_CHANGED)
     if stale.any():
         print(f"fidelity: {int(stale.sum())} carried rows dropped: "
               f"{sorted(set(old.loc[stale, 'quantity']))} changed estimator since their table (ESTIMATOR_CHANGED)")
+    no_error = _tabled_before(old, ERROR_CHANGED) & ~stale
+    if no_error.any():
+        old = old.assign(se=old["se"].where(~no_error))
+        print(f"fidelity: {int(no_error.sum())} carried rows keep their value, not their error: "
+              f"{sorted(set(old.loc[no_error, 'quantity']))} changed error since their table (ERROR_CHANGED)")
     old_heads = old.loc[~stale, list(HEAD_COLUMNS)]
     old_diags = old.drop(columns=["quantity", "value", "se"]).drop_duplicates(["setting", "seed"])
     print(f"fidelity: {len(old_diags)} runs carried over from {table} (no run directory here)")
@@ -330,11 +335,18 @@ ESTIMATOR_CHANGED = {"chain_angle": "cac6552",  # pooled inside the annulus (the
                      "phi_min_far": "5e1be5b", "D_rt_far": "5e1be5b"}  # over the diffusive bins only (tables.diffusive_band)
 
 
-def _stale_estimates(old: pd.DataFrame) -> pd.Series:
-    """Per row of an earlier per-run table: whether its quantity's estimator changed after its table_commit
-    (git merge-base --is-ancestor table_commit <the change's parent>; an unknown commit counts as stale)."""
+# headline -> the commit that changed how its run's own error (not its value) is measured; a carried row of it
+# tabulated before that commit keeps its value and loses its error (NaN: the setting's error is then the pooled
+# seed scatter's floor, postproc.fidelity)
+ERROR_CHANGED = {"chain_angle": "50740ca"}  # the bins' Birge ratio scales the pooled error (chain_diffusion)
+
+
+def _tabled_before(old: pd.DataFrame, changes: dict[str, str]) -> pd.Series:
+    """Per row of an earlier per-run table: whether its quantity changed (changes: quantity -> commit) after its
+    table_commit (git merge-base --is-ancestor table_commit <the change's parent>; an unknown commit counts as
+    before)."""
     stale = pd.Series(False, index=old.index)
-    for quantity, change in ESTIMATOR_CHANGED.items():
+    for quantity, change in changes.items():
         rows = old["quantity"] == quantity
         for commit in set(old.loc[rows, "table_commit"].fillna("")):
             before = not commit or subprocess.run(

@@ -403,6 +403,27 @@ def test_carried_rows_of_a_changed_estimator_are_dropped(tmp_path):
     assert sorted(zip(h["seed"], h["quantity"])) == [(1, "D_ratio"), (2, "chain_angle")]
 
 
+def test_carried_rows_of_a_changed_error_keep_their_value_and_lose_their_error(tmp_path):
+    import subprocess
+
+    F = _fidelity_script()
+    change = F.ERROR_CHANGED["chain_angle"]
+    if subprocess.run(["git", "rev-parse", "--verify", "--quiet", f"{change}^"], cwd=F.ROOT,
+                      capture_output=True).returncode:
+        pytest.skip("the clone lacks the error change's history")
+    rev = lambda ref: subprocess.run(["git", "rev-parse", "--short", ref], cwd=F.ROOT, capture_output=True,  # noqa: E731
+                                     text=True).stdout.strip()
+    old = pd.DataFrame(dict(setting="band", seed=[1, 1, 2], quantity=["chain_angle", "D_ratio", "chain_angle"],
+                            value=[43.0, 4.0, 41.0], se=0.1, table_commit=[rev(f"{change}^"), rev(f"{change}^"),
+                                                                          rev("HEAD")]))
+    table = tmp_path / "fidelity_runs.csv"
+    table.write_text("# commit abc\n" + old.to_csv(index=False))
+    h, _ = F.carry_over(pd.DataFrame(), pd.DataFrame(), table)
+    got = {(s, q): (v, e) for s, q, v, e in zip(h["seed"], h["quantity"], h["value"], h["se"])}
+    assert got[(1, "chain_angle")][0] == 43.0 and np.isnan(got[(1, "chain_angle")][1])  # tabled before: no error
+    assert got[(1, "D_ratio")] == (4.0, 0.1) and got[(2, "chain_angle")] == (41.0, 0.1)
+
+
 def test_every_headline_label_is_a_row_the_report_writes():
     """run_headlines finds a headline by the report's row label; a renamed row would turn its column silently NaN.
     The golden report (tests/golden) has every row but the chain angle (its synthetic run has no contacts)."""
