@@ -329,7 +329,7 @@ def test_the_pooled_chain_angles_ci_covers_the_mean_when_bins_scatter_beyond_the
     """One packing's frozen structure sets each 1 d bin's chain angle apart from the run's mean by a few degrees,
     far beyond the bin's own CI (its contacts' time noise). 20 bins at 40 deg + N(0, 6 deg) offsets, each with a
     0.5 deg CI: the inverse-variance CI alone (+-0.22 deg) covers 40 deg in ~7% of draws; scaled by the Birge ratio
-    it covers it at about its 95% rate. Bins that agree within their errors keep the unscaled CI."""
+    it covers it in 94.5% (at its 95% rate). Bins that agree within their errors keep the unscaled CI."""
     rng = np.random.default_rng(5)
     r = np.arange(0.0, 22.0)
     pm = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, phi_min_deg=10.0, phi_min_lo=8.0, phi_min_hi=12.0))
