@@ -381,18 +381,21 @@ def test_digests_and_commits_that_look_like_numbers_survive_the_table_round_trip
     assert list(back["table_commit"]) == ["1234567", "1e23456", "abc1234"]
 
 
-def test_carried_rows_of_a_changed_estimator_are_dropped(tmp_path):
+def _short_rev(F, ref: str) -> str:
+    """`git rev-parse --short ref` in the project's clone; skips the test when the clone lacks ref's parent."""
     import subprocess
 
+    if subprocess.run(["git", "rev-parse", "--verify", "--quiet", f"{ref}^"], cwd=F.ROOT,
+                      capture_output=True).returncode:
+        pytest.skip(f"the clone lacks the history of {ref}")
+    return subprocess.run(["git", "rev-parse", "--short", ref], cwd=F.ROOT, capture_output=True,
+                          text=True).stdout.strip()
+
+
+def test_carried_rows_of_a_changed_estimator_are_dropped(tmp_path):
     F = _fidelity_script()
     change = F.ESTIMATOR_CHANGED["chain_angle"]
-    if subprocess.run(["git", "rev-parse", "--verify", "--quiet", f"{change}^"], cwd=F.ROOT,
-                      capture_output=True).returncode:
-        pytest.skip("the clone lacks the estimator change's history")
-    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=F.ROOT, capture_output=True,
-                          text=True).stdout.strip()
-    before = subprocess.run(["git", "rev-parse", "--short", f"{change}^"], cwd=F.ROOT, capture_output=True,
-                            text=True).stdout.strip()
+    before, head = _short_rev(F, f"{change}^"), _short_rev(F, "HEAD")
     old = pd.DataFrame(dict(setting="band", seed=[1, 1, 2, 3], quantity=["chain_angle", "D_ratio", "chain_angle",
                                                                          "chain_angle"],
                             value=[27.0, 4.0, 43.0, 30.0], se=0.1, table_commit=[before, before, head, "0000000"]))
@@ -404,18 +407,11 @@ def test_carried_rows_of_a_changed_estimator_are_dropped(tmp_path):
 
 
 def test_carried_rows_of_a_changed_error_keep_their_value_and_lose_their_error(tmp_path):
-    import subprocess
-
     F = _fidelity_script()
     change = F.ERROR_CHANGED["chain_angle"]
-    if subprocess.run(["git", "rev-parse", "--verify", "--quiet", f"{change}^"], cwd=F.ROOT,
-                      capture_output=True).returncode:
-        pytest.skip("the clone lacks the error change's history")
-    rev = lambda ref: subprocess.run(["git", "rev-parse", "--short", ref], cwd=F.ROOT, capture_output=True,  # noqa: E731
-                                     text=True).stdout.strip()
+    before, head = _short_rev(F, f"{change}^"), _short_rev(F, "HEAD")
     old = pd.DataFrame(dict(setting="band", seed=[1, 1, 2], quantity=["chain_angle", "D_ratio", "chain_angle"],
-                            value=[43.0, 4.0, 41.0], se=0.1, table_commit=[rev(f"{change}^"), rev(f"{change}^"),
-                                                                          rev("HEAD")]))
+                            value=[43.0, 4.0, 41.0], se=0.1, table_commit=[before, before, head]))
     table = tmp_path / "fidelity_runs.csv"
     table.write_text("# commit abc\n" + old.to_csv(index=False))
     h, _ = F.carry_over(pd.DataFrame(), pd.DataFrame(), table)
