@@ -317,7 +317,7 @@ def carry_over(heads: pd.DataFrame, diags: pd.DataFrame, table: Path | None) -> 
     if stale.any():
         print(f"fidelity: {int(stale.sum())} carried rows dropped: "
               f"{sorted(set(old.loc[stale, 'quantity']))} changed estimator since their table (ESTIMATOR_CHANGED)")
-    no_error = _tabled_before(old, ERROR_CHANGED) & ~stale
+    no_error = _tabled_before(old, ERROR_CHANGED) & ~stale & old["se"].notna()  # once: a re-carried row has none
     if no_error.any():
         old = old.assign(se=old["se"].where(~no_error))
         print(f"fidelity: {int(no_error.sum())} carried rows keep their value, not their error: "

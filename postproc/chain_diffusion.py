@@ -2,8 +2,8 @@
 
 Compares the angle phi_min of the least diffusion (phi_min.csv) and the sign of D_rt (diffusivity.csv) with the
 strong network's orientation (postproc.forces.orientation_vs_r) and with the paper's random walk
-(postproc.models), pooling r bins by inverse-variance weighting, the pooled error scaled up by the bins' Birge
-ratio when they scatter beyond their own errors.
+(postproc.models), pooling r bins by inverse-variance weighting, the chain angle's pooled error scaled up by the
+bins' Birge ratio when they scatter beyond their own errors.
 
 Units: r in mean grain diameters d from the wheel surface; angles in degrees from r-hat toward theta-hat;
 diffusivities in d^2/s on the paper's clock; intervals are 95% (standard errors from their half-widths / 1.96).
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from scipy.stats import t as t_dist
 
 from .tables import Z95, annulus_gap, diffusive_band, rows_of_bins, se_from_ci  # noqa: F401 (annulus_gap: callers)
 
@@ -55,12 +56,16 @@ def walk_reference(profile_csv: str | None = None, r0_range=(0.0, 10.0), n_walke
 
 
 
-def _wmean(x, se):
-    """Inverse-variance mean of the bins x (errors se) and its error, scaled up by the Birge ratio
-    sqrt(chi^2 / (k - 1)) when the k bins scatter about the mean beyond their errors (the Particle Data Group's
-    scale factor; never scaled down): a bin's own CI counts the time noise of its contacts or grains only, not the
-    frozen structure of one packing, which sets bins apart by more (chain angles of neighbouring 1 d bins differ by
-    5-10 deg against CIs of 1 deg)."""
+def _wmean(x, se, spread: bool = False):
+    """Inverse-variance mean of the bins x (errors se) and its standard error.
+
+    With spread, the error is scaled up by the Birge ratio sqrt(chi^2 / (k - 1)) when the k bins scatter about the
+    mean beyond their errors (PDG-style scale factor, never below 1; no cut on large errors) and by
+    t_{0.975, k-1} / 1.96, so that the 95% CI built from it (_ci95) is a Student-t one. For the chain angle: a bin's
+    CI (a bootstrap over snapshots) counts the time noise only, while one packing's frozen strong network sets
+    neighbouring 1 d bins up to ~11 deg apart against CIs of +-0.4-1.2 deg. Without spread (phi_min, D_rt, the
+    walk: profiles whose bins differ because r does) the error is the inverse-variance one.
+    """
     x, se = np.asarray(x, float), np.asarray(se, float)
     ok = np.isfinite(x) & np.isfinite(se) & (se > 0)
     if not ok.any():
@@ -70,9 +75,12 @@ def _wmean(x, se):
         return float(x[ok].mean()), np.nan
     w = 1 / se[ok] ** 2
     m = float((w * x[ok]).sum() / w.sum())
-    birge = np.sqrt((w * (x[ok] - m) ** 2).sum() / (ok.sum() - 1)) if ok.sum() >= 2 else 1.0
-    return m, float(max(1.0, birge) / np.sqrt(w.sum()))
-
+    k = int(ok.sum())
+    err = float(1 / np.sqrt(w.sum()))
+    birge = np.sqrt((w * (x[ok] - m) ** 2).sum() / (k - 1)) if k >= 2 else 1.0
+    if spread and birge > 1.0:
+        err *= birge * t_dist.ppf(0.975, k - 1) / Z95
+    return m, err
 
 
 def _ci95(m, s):
@@ -126,8 +134,9 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
     """Is diffusion suppressed along the strong chains (paper Figs. 14-16, 18)?
 
     Bins with r_lo >= r_min (and r_hi <= r_max; the report and `couette forces` pass annulus_gap) are pooled by
-    inverse-variance weighting (SE from the 95% CIs), the pooled SE multiplied by the Birge ratio
-    sqrt(chi^2 / (k - 1)) when it exceeds 1 (bins that disagree beyond their errors widen the pooled CI). phi_min and D_rt are pooled over the diffusive bins only
+    inverse-variance weighting (SE from the 95% CIs); the chain angles' pooled CI is widened by the bins' spread
+    (_wmean: Birge ratio and Student t) when they disagree beyond their errors. phi_min and D_rt are pooled over
+    the diffusive bins only
     (postproc.tables.diffusive_band from r_min: out to the first bin whose MSD exponent over the fit window is below
     0.8; beyond it the slope tensor is a cage's shape) when the diffusivity table has the exponents alpha_rr and
     alpha_tt, over every bin otherwise; the chain angle chain_deg over every bin, and the chain angle compared with
@@ -170,9 +179,9 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
     cr = chains_r[np.isfinite(chains_r["phi_deg"])]
     ch, ch_lo, ch_hi = _chain_at(cr, pm)
     p_mean, p_se = _wmean(pm["phi_min_deg"], se_from_ci(pm["phi_min_lo"], pm["phi_min_hi"]))
-    cb_mean, cb_se = _wmean(ch, se_from_ci(ch_lo, ch_hi))
+    cb_mean, cb_se = _wmean(ch, se_from_ci(ch_lo, ch_hi), spread=True)
     ca, ca_lo, ca_hi = _chain_at(cr, pm_all)
-    c_mean, c_se = _wmean(ca, se_from_ci(ca_lo, ca_hi))
+    c_mean, c_se = _wmean(ca, se_from_ci(ca_lo, ca_hi), spread=True)
     d_mean, d_se = _wmean(df["D_rt"], se_from_ci(df["D_rt_lo"], df["D_rt_hi"]))
     out = dict(r_min=r_min, r_max=r_max, n_bins=int(len(pm)), chain_band_deg=cb_mean,
                chain_band_ci=_ci95(cb_mean, cb_se),

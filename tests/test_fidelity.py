@@ -410,14 +410,17 @@ def test_carried_rows_of_a_changed_error_keep_their_value_and_lose_their_error(t
     F = _fidelity_script()
     change = F.ERROR_CHANGED["chain_angle"]
     before, head = _short_rev(F, f"{change}^"), _short_rev(F, "HEAD")
-    old = pd.DataFrame(dict(setting="band", seed=[1, 1, 2], quantity=["chain_angle", "D_ratio", "chain_angle"],
-                            value=[43.0, 4.0, 41.0], se=0.1, table_commit=[before, before, head]))
+    at = _short_rev(F, change)
+    old = pd.DataFrame(dict(setting="band", seed=[1, 1, 2, 3], quantity=["chain_angle", "D_ratio", "chain_angle",
+                                                                         "chain_angle"],
+                            value=[43.0, 4.0, 41.0, 42.0], se=0.1, table_commit=[before, before, head, at]))
     table = tmp_path / "fidelity_runs.csv"
     table.write_text("# commit abc\n" + old.to_csv(index=False))
     h, _ = F.carry_over(pd.DataFrame(), pd.DataFrame(), table)
     got = {(s, q): (v, e) for s, q, v, e in zip(h["seed"], h["quantity"], h["value"], h["se"])}
     assert got[(1, "chain_angle")][0] == 43.0 and np.isnan(got[(1, "chain_angle")][1])  # tabled before: no error
     assert got[(1, "D_ratio")] == (4.0, 0.1) and got[(2, "chain_angle")] == (41.0, 0.1)
+    assert got[(3, "chain_angle")] == (42.0, 0.1)  # tabled at the change itself: measured with it
 
 
 def test_every_headline_label_is_a_row_the_report_writes():

@@ -328,21 +328,26 @@ def test_the_classic_pair_styles_tangential_forces_give_the_wheels_torque_too(tm
 def test_the_pooled_chain_angles_ci_covers_the_mean_when_bins_scatter_beyond_their_errors():
     """One packing's frozen structure sets each 1 d bin's chain angle apart from the run's mean by a few degrees,
     far beyond the bin's own CI (its contacts' time noise). 20 bins at 40 deg + N(0, 6 deg) offsets, each with a
-    0.5 deg CI: the inverse-variance CI alone (+-0.22 deg) covers 40 deg in ~7% of draws; scaled by the Birge ratio
-    it covers it in 94.5% (at its 95% rate). Bins that agree within their errors keep the unscaled CI."""
+    0.5 deg CI: the inverse-variance CI alone (+-0.11 deg) covers 40 deg in ~7% of draws; scaled by the Birge ratio
+    and Student t it covers it at its 95% rate. Bins that agree within their errors keep the unscaled CI, a bin
+    without an error does not count, and phi_min and D_rt (profiles in r) are not scaled."""
     rng = np.random.default_rng(5)
     r = np.arange(0.0, 22.0)
     pm = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, phi_min_deg=10.0, phi_min_lo=8.0, phi_min_hi=12.0))
-    df = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, D_rt=-1e-3, D_rt_lo=-1.2e-3, D_rt_hi=-0.8e-3))
+    drt = np.where(r < 5, -3e-3, -1e-4)  # a profile: far apart against errors of 1e-4
+    df = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, D_rt=drt, D_rt_lo=drt - 1.96e-4, D_rt_hi=drt + 1.96e-4))
     covered, widths = [], []
     for _ in range(400):
         chain = 40.0 + rng.normal(0.0, 6.0, r.size) + rng.normal(0.0, 0.5 / 1.96, r.size)
         ch = pd.DataFrame(dict(r_mid=r + 0.5, phi_deg=chain, phi_lo=chain - 0.5, phi_hi=chain + 0.5))
-        lo, hi = chain_diffusion.chain_diffusion_verdict(pm, ch, df, r_max=22.0)["chain_ci"]
-        covered.append(lo <= 40.0 <= hi)
-        widths.append(hi - lo)
-    assert 0.90 <= np.mean(covered) <= 0.99
-    assert np.median(widths) == pytest.approx(2 * 1.96 * 6.0 / np.sqrt(20), rel=0.15)
+        v = chain_diffusion.chain_diffusion_verdict(pm, ch, df, r_max=22.0)
+        covered.append(v["chain_ci"][0] <= 40.0 <= v["chain_ci"][1])
+        widths.append(v["chain_ci"][1] - v["chain_ci"][0])
+    assert 0.92 <= np.mean(covered) <= 0.98
+    assert np.median(widths) == pytest.approx(2 * 2.093 * 6.0 / np.sqrt(20), rel=0.15)  # t_{0.975, 19} = 2.093
+    assert np.diff(v["D_rt_ci"])[0] == pytest.approx(2 * 1.96e-4 / np.sqrt(20))  # D_rt: inverse variance only
     ch = pd.DataFrame(dict(r_mid=r + 0.5, phi_deg=40.0, phi_lo=39.5, phi_hi=40.5))  # bins that agree exactly
+    ch.loc[5, "phi_deg"] = 70.0
+    ch.loc[5, ["phi_lo", "phi_hi"]] = np.nan  # no error: left out of the pool and of k
     lo, hi = chain_diffusion.chain_diffusion_verdict(pm, ch, df, r_max=22.0)["chain_ci"]
-    assert hi - lo == pytest.approx(2 * 0.5 / np.sqrt(20))
+    assert hi - lo == pytest.approx(2 * 0.5 / np.sqrt(19)) and (lo + hi) / 2 == pytest.approx(40.0)
