@@ -183,7 +183,25 @@ def make_run(d: Path, setting: str, seed: int, runs: Path | None = None) -> None
         _couette("run", str(d), "--quiet", "--resume-if-stopped", log=log)
     if not (d / "analysis" / "diffusivity.csv").is_file():
         _couette("analyze", "--config", str(d / "run.yaml"), "--out", str(d / "analysis"), log=log)
+    _report(d, log)
+
+
+def _report(d: Path, log: Path) -> None:
+    """`couette report` of one run into d/report (the profile figure only)."""
     _couette("report", str(d), "--out", str(d / "report"), "--no-walk", "--no-events", "--figures", "VvsR", log=log)
+
+
+def changed_since(report: Path) -> list[str]:
+    """The quantities whose estimator or error changed (ESTIMATOR_CHANGED, ERROR_CHANGED) in a commit made after
+    the report file was written (its mtime against the commit's committer time; an unknown commit counts as
+    later), so that a run directory's old report is made again before it is tabulated."""
+    changes = {**ESTIMATOR_CHANGED, **ERROR_CHANGED}
+    out = []
+    for quantity, change in changes.items():
+        t = subprocess.run(["git", "show", "-s", "--format=%ct", change], cwd=ROOT, capture_output=True, text=True)
+        if t.returncode or report.stat().st_mtime < float(t.stdout.strip() or "inf"):
+            out.append(quantity)
+    return sorted(set(out))
 
 
 def _same_state_decks(scene: Scene, src: Path) -> bool:
@@ -281,6 +299,10 @@ def collect(runs: Path, todo: list[tuple[str, int]]) -> tuple[pd.DataFrame, pd.D
     for setting, seed in todo:
         d = run_dir(runs, setting, seed)
         if finished(d):
+            later = changed_since(d / "report" / "numbers.csv")
+            if later:
+                print(f"fidelity: {d.name}'s report predates the change of {later}: making it again", flush=True)
+                _report(d, d.parent / f"{d.name}.log")
             h, g = run_rows(d, setting, seed)
             heads.append(h)
             diags.append(g)
@@ -338,7 +360,7 @@ ESTIMATOR_CHANGED = {"chain_angle": "cac6552",  # pooled inside the annulus (the
 # headline -> the commit that changed how its run's own error (not its value) is measured; a carried row of it
 # tabulated before that commit keeps its value and loses its error (NaN: the setting's error is then the pooled
 # seed scatter's floor, postproc.fidelity)
-ERROR_CHANGED = {"chain_angle": "50740ca"}  # the bins' Birge ratio scales the pooled error (chain_diffusion)
+ERROR_CHANGED = {"chain_angle": "90f2403"}  # the bins' Birge ratio scales the pooled error (chain_diffusion)
 
 
 def _tabled_before(old: pd.DataFrame, changes: dict[str, str]) -> pd.Series:

@@ -465,3 +465,19 @@ def test_every_headline_figures_title_and_labels_stay_inside_the_figure():
     lo, hi = fig.axes[0].get_xlim()
     assert 5e-5 <= hi <= 1e-4 and lo == -hi
     plt.close(fig)
+
+
+def test_a_run_directorys_report_older_than_an_estimator_change_is_made_again(tmp_path, monkeypatch):
+    """collect would read a report written before ERROR_CHANGED's commit as if measured at HEAD."""
+    import os
+
+    F = _fidelity_script()
+    _short_rev(F, F.ERROR_CHANGED["chain_angle"])
+    report = tmp_path / "numbers.csv"
+    report.write_text("quantity\n")
+    assert F.changed_since(report) == []  # written now: after every change
+    os.utime(report, (0, 0))  # written in 1970
+    assert "chain_angle" in F.changed_since(report) and "D_rt_far" in F.changed_since(report)
+    report.touch()
+    monkeypatch.setattr(F, "ERROR_CHANGED", {"D_ratio": "0000000"})  # a commit this clone does not know
+    assert F.changed_since(report) == ["D_ratio"]
