@@ -20,8 +20,9 @@ Verdicts against the paper:
 
 Errors: a setting's error is the error of its mean over seeds, floored at the seed scatter pooled over the
 settings of its scatter group (by default all; e.g. those of one geometry) with two or more seeds
-(:func:`seed_scatter`: s_pooled^2 = sum (n_i - 1) s_i^2 / sum (n_i - 1)), as s_pooled / sqrt(n). A run's own error (its CI) counts its time noise only, and one packing differs from another by
-more than that (benchmarks/results/fidelity_seed_scatter.csv: sd against the runs' median own error), so a
+(:func:`seed_scatter`: s_pooled^2 = sum (n_i - 1) s_i^2 / sum (n_i - 1)), as s_pooled / sqrt(n). A run's own
+error (its CI) counts its time noise (the chain angle's also its bins' spread), and one packing differs from
+another by more than that (benchmarks/results/fidelity_seed_scatter.csv: sd against the runs' median own error), so a
 one-seed setting's error is the pooled scatter, and a two-seed setting's scatter (one degree of freedom) is not
 trusted below it. Column error_from says which: "seeds", "pooled seed scatter" or "run" (no setting of the group has two
 seeds).

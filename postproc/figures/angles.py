@@ -89,7 +89,7 @@ def phi_min_profile(run, chain_angle=None, *, ax) -> None:
         lo, hi = chain_angle.get("lo", np.nan), chain_angle.get("hi", np.nan)
         ax.axhline(chain_angle["phi"], color="tab:orange", lw=2, label=f"simulated chain angle {chain_angle['phi']:.3g}°")
         if np.isfinite(lo) and np.isfinite(hi):
-            ax.axhspan(lo, hi, color="tab:orange", alpha=0.15)
+            ax.axhspan(lo, hi, color="tab:orange", alpha=0.15, label="its 95% CI (with the bins' spread)")
     ax.axhline(0, color="k", lw=0.8)
     band = run.diff[diffusive_band(run.diff, run.meta, 3.0)] if run.diff is not None else None
     if band is not None and len(band):  # the bins the far-field φ_min averages; beyond them the MSDs are caged

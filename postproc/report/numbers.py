@@ -305,7 +305,8 @@ def _angle_rows(runs: list) -> list:
                       "Fig. 13; contacts.dump", f"strong-network fabric over {s['n_blocks']} snapshots; "
                                                 "interval: ±1 std over time (paper: fluctuates strongly)"))
         R.append(_row("force-chain angle pooled over r ≥ 2 d", P.text("chain_angle"), v["chain_deg"], *v["chain_ci"], "deg",
-                      "Fig. 13, 15; contacts.dump", "postproc.chain_diffusion.chain_diffusion_verdict"))
+                      "Fig. 13, 15; contacts.dump", "inverse-variance pool of the r bins; CI widened by their spread "
+                      "(Birge ratio, Student t; postproc.chain_diffusion)"))
         R.append(_row("φ_min pooled over the diffusive bins r ≥ 2 d vs chain angle", P.text("phi_min_vs_chain"), v["phi_min_deg"],
                       *v["phi_min_ci"], "deg", "Fig. 15", f"verdict: {v['verdict']}; φ_min > 0: {v['phi_min_positive']}, "
                                                          f"at chain angle: {v['phi_min_at_chain']}, D_rθ < 0: {v['drt_negative']}"))
