@@ -29,9 +29,11 @@ from . import greenkubo as pgk
 from . import msd as pmsd
 from . import profile as pprof
 from . import streaming
-from .correlate import grain_groups
+from .correlate import sector_groups
 from .threads import thread_limit
 from .tracks import Tracks
+
+N_GROUPS = 32  # azimuthal sectors of grains that carry the bootstraps (correlate.sector_groups)
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,7 @@ class AnalysisParameters:
     max_lag : int or None
         Longest MSD lag, frames (default: max(100 s, 2 fit_window[1]) / frame_dt).
     n_boot, seed : int
-        Bootstrap resamples over grains for the 95% CIs; the random seed (bootstrap, grain groups).
+        Bootstrap resamples over azimuthal sectors of grains for the 95% CIs; the seed of the resampling.
     threads : int or None
         Threads of the kernel and the grain blocks, >= 1 (default: postproc.threads; the numbers do not change).
     """
@@ -250,22 +252,20 @@ class VelocityProfile(_Analysis):
 
 class _Correlations(_Analysis):
     """Shared by PolarMSD and GreenKubo: a run VelocityProfile of the same source and the bootstrap groups of all
-    grains, so that per-chunk sums add up to the sums over every grain."""
+    grains (their azimuthal sectors), so that per-chunk sums add up to the sums over every grain."""
 
-    def __init__(self, tracks, params: AnalysisParameters | None = None, profile: VelocityProfile | None = None,
-                 **kw):
+    def __init__(self, tracks, params: AnalysisParameters | None = None, profile: VelocityProfile | None = None, **kw):
         super().__init__(tracks, params, **kw)
         self.profile = profile if profile is not None else VelocityProfile(self.source, self.params).run()
 
     def _start(self):
-        self._groups = grain_groups(self.source.n_grains, 32, self.params.seed)
-        self._n_groups = int(self._groups.max()) + 1 if self._groups.size else 1
+        self._groups = np.zeros(self.source.n_grains, dtype=np.int64)  # each chunk's sectors (sector_groups)
         self._sums = None
 
-    def _kw(self, grains: slice) -> dict:
-        r = self.profile.results
-        return dict(edges=r.edges, profile=r.profile, flow_removal=self.params.flow_removal, seed=self.params.seed,
-                    groups=self._groups[grains], n_groups=self._n_groups, threads=self.params.threads)
+    def _kw(self, grains: slice, tracks) -> dict:
+        r, self._groups[grains] = self.profile.results, sector_groups(tracks.theta, N_GROUPS)
+        return dict(edges=r.edges, profile=r.profile, flow_removal=self.params.flow_removal,
+                    groups=self._groups[grains], n_groups=N_GROUPS, threads=self.params.threads)
 
 
 class PolarMSD(_Correlations):
@@ -297,7 +297,7 @@ class PolarMSD(_Correlations):
 
     def _add(self, tracks, grains, cache):
         pc = _polar(cache, tracks, self.profile.results.profile, self.params.flow_removal, self.params.threads)
-        part = pmsd.compute_msd(tracks, max_lag=self._max_lag, keep_lag=self._keep, pc=pc, **self._kw(grains))
+        part = pmsd.compute_msd(tracks, max_lag=self._max_lag, keep_lag=self._keep, pc=pc, **self._kw(grains, tracks))
         self._sums = _add_sums(self._sums, part)
 
     def _finish(self):
@@ -335,7 +335,7 @@ class GreenKubo(_Correlations):
         # Green-Kubo removes the flow per step ("current") unless there is none
         mode = "none" if self.params.flow_removal == "none" else "current"
         pc = _polar(cache, tracks, self.profile.results.profile, mode, self.params.threads)
-        part = pgk.compute_vacf(tracks, max_lag=self._keep, keep_lag=self._keep, pc=pc, **self._kw(grains))
+        part = pgk.compute_vacf(tracks, max_lag=self._keep, keep_lag=self._keep, pc=pc, **self._kw(grains, tracks))
         self._sums = _add_sums(self._sums, part)
 
     def _finish(self):

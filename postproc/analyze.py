@@ -180,7 +180,7 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
     n_boot : int
         Bootstrap resamples for the CIs.
     seed : int
-        Random seed (bootstrap, grain groups).
+        Random seed of the bootstrap.
     chunk_bytes : float or None
         Working memory per grain chunk, bytes (default the source's, streaming.DEFAULT_CHUNK_BYTES).
     threads : int or None

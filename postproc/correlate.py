@@ -4,8 +4,8 @@ For each radial bin b and lag tau it sums, over grains g and origins t whose bin
 sum_k coef_k * L_ik[t, g] * R_jk[t + tau, g] for lists of left/right fields (FFT correlations,
 Wiener-Khinchin, float64 accumulators; masks make gaps exact). Used by postproc.msd (MSD sums) and
 postproc.greenkubo (velocity correlations). Units are those of the fields given; lags in frames.
-Grains are processed in random groups (grain_groups, also the bootstrap's resampling units), several groups at
-once on threads, each in chunks so that one group's working memory stays near mem_bytes.
+Grains are processed in groups (sector_groups: azimuthal sectors, also the bootstrap's resampling units),
+several groups at once on threads, each in chunks so that one group's working memory stays near mem_bytes.
 """
 from __future__ import annotations
 
@@ -16,28 +16,33 @@ from .threads import MAX_DEFAULT_THREADS, default_threads  # noqa: F401  (re-exp
 from .threads import resolve as resolve_threads
 
 
-def grain_groups(n_grains: int, n_groups: int, seed: int) -> np.ndarray:
-    """Random assignment of grains to n_groups groups of near-equal size (the bootstrap's resampling units).
+def sector_groups(theta: np.ndarray, n_groups: int) -> np.ndarray:
+    """Grains in contiguous azimuthal sectors of their first known angle (the bootstrap's resampling units).
+
+    Neighbouring grains move together (collective motion), so resampling random grain groups treats correlated
+    grains as independent and gives CIs 2-3x too narrow on a band run; a sector holds a patch of neighbours, and
+    sectors far apart are nearly independent. A grain's group depends on its own track only, so chunks of grains
+    (postproc.streaming) get the groups the whole trajectory would.
 
     Parameters
     ----------
-    n_grains : int
-        Number of grains.
+    theta : numpy.ndarray
+        (n_frames, n_grains) angles in rad (NaN where unknown), or (n_grains,) first angles.
     n_groups : int
-        Number of groups (at most n_grains, at least 1).
-    seed : int
-        Seed of numpy's default_rng.
+        Number of sectors over 2 pi (>= 1).
 
     Returns
     -------
     numpy.ndarray
-        (n_grains,) int64, the group of each grain in 0..n_groups-1.
+        (n_grains,) int64, the sector of each grain in 0..n_groups-1 (0 for a grain never seen).
     """
-    n_groups = max(1, min(n_groups, n_grains))
-    perm = np.random.default_rng(seed).permutation(n_grains)
-    g = np.empty(n_grains, dtype=np.int64)
-    g[perm] = np.arange(n_grains) % n_groups
-    return g
+    th = np.asarray(theta, dtype=np.float64)
+    if th.ndim == 2:
+        seen = np.isfinite(th)
+        first = np.argmax(seen, axis=0)
+        th = np.where(seen.any(0), th[first, np.arange(th.shape[1])], 0.0)
+    n = max(1, int(n_groups))
+    return np.minimum((np.mod(np.nan_to_num(th), 2 * np.pi) / (2 * np.pi) * n).astype(np.int64), n - 1)
 
 
 class Field:

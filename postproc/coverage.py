@@ -78,7 +78,7 @@ def trial(seed: int, ou_tau: float | None = None, n_grains: int = 5000, n_frames
     Parameters
     ----------
     seed : int
-        Seed of the walk, the grain groups and the bootstrap.
+        Seed of the walk and the bootstrap.
     ou_tau : float, optional
         Velocity correlation time of an OU walk, in s; None for white steps.
     n_grains : int
@@ -113,7 +113,7 @@ def trial(seed: int, ou_tau: float | None = None, n_grains: int = 5000, n_frames
     edges = pprof.bin_edges(tr.r, 1.0)
     prof = pprof.velocity_profile(tr, edges=edges)
     keep = int(np.ceil(fit_window[1] / frame_dt)) + 1
-    res = pmsd.compute_msd(tr, edges=edges, profile=prof, max_lag=keep, keep_lag=keep, seed=seed)
+    res = pmsd.compute_msd(tr, edges=edges, profile=prof, max_lag=keep, keep_lag=keep)
     samples = pdiff.bootstrap_tensors(res, fit_window, n_boot, seed)
     diff = pdiff.diffusivity_table(res, fit_window, prof, samples=samples)
     ok = (edges[:-1] >= r_window[0] - 1e-9) & (edges[1:] <= r_window[1] + 1e-9)
@@ -136,7 +136,7 @@ def trial(seed: int, ou_tau: float | None = None, n_grains: int = 5000, n_frames
                          quantity="phi_min_exact", bin=int(b), est=phi["phi_min_exact_deg"].iloc[b],
                          lo=phi["phi_min_exact_lo"].iloc[b], hi=phi["phi_min_exact_hi"].iloc[b], truth=phi_true))
     L = int(np.ceil(max(w[1] for w in gk_windows) / frame_dt)) + 1
-    vac = pgk.compute_vacf(tr, edges=edges, profile=prof, max_lag=L, keep_lag=L, seed=seed)
+    vac = pgk.compute_vacf(tr, edges=edges, profile=prof, max_lag=L, keep_lag=L)
     for w in gk_windows:
         add("gk", w, pgk.green_kubo_table(vac, w, prof, n_boot, seed), ("rr", "tt", "rt"))
     return pd.DataFrame(rows)

@@ -145,7 +145,7 @@ def _tensor_from_moments(res: MSDResult, mom: dict, fit_window) -> np.ndarray:
 
 
 def bootstrap_tensors(res: MSDResult, fit_window=(5.0, 30.0), n_boot: int = 200, seed: int = 0) -> np.ndarray:
-    """Bootstrap over grains: diffusion tensors from resampling the random grain groups with replacement.
+    """Bootstrap over grains: diffusion tensors from resampling the grain groups (azimuthal sectors) with replacement.
 
     Each resample draws the groups with multinomial weights and refits the slopes. Bins present in fewer than 2
     groups give NaN.
@@ -322,7 +322,7 @@ def add_shear_ratios(tab: pd.DataFrame, min_rel_shear: float = 1e-3) -> pd.DataF
 def diffusivity_bootstrap(tracks: Tracks, fit_window=(5.0, 30.0), bin_width: float = 1.0,
                           flow_removal: str = "current", n_boot: int = 200, seed: int = 0, ci: float = 0.95,
                           profile: pd.DataFrame | None = None, **msd_kw) -> pd.DataFrame:
-    """D tensor per bin with bootstrap-over-grains CIs, straight from Tracks (see diffusivity_table).
+    """D tensor per bin with CIs from a bootstrap over azimuthal sectors of grains, straight from Tracks.
 
     Parameters
     ----------
@@ -337,7 +337,7 @@ def diffusivity_bootstrap(tracks: Tracks, fit_window=(5.0, 30.0), bin_width: flo
     n_boot : int
         Number of bootstrap resamples.
     seed : int
-        Seed of the grain groups and the bootstrap.
+        Seed of the bootstrap.
     ci : float
         Confidence level of the CIs (0.95 = 95%).
     profile : pandas.DataFrame, optional
@@ -356,8 +356,7 @@ def diffusivity_bootstrap(tracks: Tracks, fit_window=(5.0, 30.0), bin_width: flo
     if profile is None:
         profile = velocity_profile(tracks, edges=edges)
     keep = int(np.ceil(check_fit_window(fit_window)[1] / tracks.frame_dt)) + 1
-    res = compute_msd(tracks, edges=edges, flow_removal=flow_removal, profile=profile, keep_lag=keep,
-                      seed=seed, **msd_kw)
+    res = compute_msd(tracks, edges=edges, flow_removal=flow_removal, profile=profile, keep_lag=keep, **msd_kw)
     return diffusivity_table(res, fit_window, profile, n_boot, seed, ci)
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .correlate import Field, binned_correlations, grain_groups
+from .correlate import Field, binned_correlations, sector_groups
 from .diffusion import DIFF_COLUMNS, _ci, _shear, resample_sums
 from .msd import check_flow_removal, origin_bins, polar_coordinates
 from .profile import bin_edges, digitize, velocity_profile
@@ -116,7 +116,7 @@ class VACFResult:
 
 def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
                  profile: pd.DataFrame | None = None, flow_removal: str = "current", max_lag: int | None = None,
-                 keep_lag: int | None = None, n_groups: int = 32, seed: int = 0, mem_bytes: float = 4e8,
+                 keep_lag: int | None = None, n_groups: int = 32, mem_bytes: float = 4e8,
                  pc: dict | None = None, groups: np.ndarray | None = None, threads: int | None = None) -> VACFResult:
     """Velocity auto/cross-correlations per bin over grains and origins (FFT, float64), see module docstring.
 
@@ -136,16 +136,14 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
     keep_lag : int or None
         Lags kept per grain group for the bootstrap, frames (default up to 185 s).
     n_groups : int
-        Random grain groups that carry the bootstrap.
-    seed : int
-        Seed of the grain groups.
+        Azimuthal sectors of grains that carry the bootstrap (correlate.sector_groups).
     mem_bytes, threads : float, int or None
         Kernel memory (bytes); threads of the kernel and grain blocks (default: postproc.threads; same sums).
     pc : dict or None
         polar_coordinates of tracks with flow removal "current" ("none" when flow_removal is "none"), if
         already computed.
     groups : numpy.ndarray or None
-        (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default random from seed).
+        (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default its sector, sector_groups).
 
     Returns
     -------
@@ -186,10 +184,8 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
         keep_lag = int(np.ceil(185.0 / tracks.frame_dt)) + 1
     keep_lag = int(min(max(keep_lag, 1), max_lag))
     if groups is None:
-        groups = grain_groups(tracks.n_grains, n_groups, seed)
-        ng = int(groups.max()) + 1
-    else:
-        ng = int(n_groups)
+        groups = sector_groups(tracks.theta, n_groups)
+    ng = max(1, int(n_groups))
     total, per_group, visits = binned_correlations(bins, [vr, vt, m], [vr, vt, m], _VACF_ACC, nb, max_lag, keep_lag,
                                                    groups, ng, mem_bytes, threads=threads)
     return VACFResult(edges=np.asarray(edges, float), frame_dt=tracks.frame_dt, sums=total, group_sums=per_group,
@@ -333,7 +329,7 @@ def green_kubo(tracks: Tracks, window=(85.0, 185.0), bin_width: float = 1.0, flo
     n_boot : int
         Bootstrap resamples.
     seed : int
-        Seed of the grain groups and the bootstrap.
+        Seed of the bootstrap.
     **kw : dict
         Further arguments of compute_vacf.
 
@@ -345,5 +341,5 @@ def green_kubo(tracks: Tracks, window=(85.0, 185.0), bin_width: float = 1.0, flo
     edges = bin_edges(tracks.r, bin_width)
     profile = velocity_profile(tracks, edges=edges)
     keep = int(np.ceil(window[1] / tracks.frame_dt)) + 1
-    res = compute_vacf(tracks, edges=edges, profile=profile, flow_removal=flow_removal, keep_lag=keep, seed=seed, **kw)
+    res = compute_vacf(tracks, edges=edges, profile=profile, flow_removal=flow_removal, keep_lag=keep, **kw)
     return green_kubo_table(res, window, profile, n_boot, seed)

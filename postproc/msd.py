@@ -15,7 +15,7 @@ Both removals are exact for solid-body rotation.
 
 Sums over time origins use FFT correlations (Wiener-Khinchin) with float64 accumulators, with
 masks so that gaps (NaN) in tracks are handled exactly; the sums equal the brute-force ones to
-round-off. Grains are processed in random groups (also used for bootstrap over grains) and
+round-off. Grains are processed in groups (their azimuthal sectors, the bootstrap's resampling units) and
 chunked so that memory stays bounded.
 """
 from __future__ import annotations
@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from .cartesian import msd_cartesian  # noqa: F401  (re-exported: it lives with the cartesian frame)
-from .correlate import Field, binned_correlations, grain_groups
+from .correlate import Field, binned_correlations, sector_groups
 from .grain_blocks import grain_block_slices, map_grain_blocks
 from .profile import bin_edges, digitize, fill_gaps, omega_interpolator, velocity_profile, wrap_angle
 from .tracks import Tracks, cumsum_frames
@@ -179,7 +179,7 @@ class MSDResult:
     sums : numpy.ndarray
         (n_bins, n_acc, n_lags) accumulator sums over all grains (pairs, d, d^2).
     group_sums : numpy.ndarray
-        (n_groups, n_bins, n_acc, keep_lag + 1) the same per random grain group.
+        (n_groups, n_bins, n_acc, keep_lag + 1) the same per grain group (azimuthal sector).
     n : numpy.ndarray
         (n_bins,) distinct grains with an origin in each bin.
     flow_removal : str
@@ -308,7 +308,7 @@ def _msd_fields(pc: dict, profile, edges: np.ndarray, flow_removal: str, means: 
 def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
                 flow_removal: str = "current", profile: pd.DataFrame | None = None,
                 max_lag: int | None = None, keep_lag: int | None = None, bin_by: str = "origin",
-                n_groups: int = 32, seed: int = 0, mem_bytes: float = 4e8, block: int | None = None,
+                n_groups: int = 32, mem_bytes: float = 4e8, block: int | None = None,
                 means: bool = False, pc: dict | None = None, groups: np.ndarray | None = None,
                 threads: int | None = None) -> MSDResult:
     """MSDs <dr^2>, <(R dtheta)^2>, <dr R dtheta> (d^2) per bin of initial r, over grains and time origins.
@@ -325,8 +325,8 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
         velocity_profile table (computed on the same edges if None).
     max_lag, keep_lag : int or None
         Longest lag (default n_frames - 1) and lags kept per grain group for the bootstrap (default 30 s), frames.
-    n_groups, seed : int
-        Number of random grain groups that carry the bootstrap, and the seed that draws them.
+    n_groups : int
+        Number of azimuthal sectors of grains that carry the bootstrap (correlate.sector_groups).
     mem_bytes, block : float, int or None
         Working memory of the correlation kernel (bytes) and its FFT origin-block length (frames, default
         max(max_lag, 64)).
@@ -335,7 +335,7 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     pc : dict or None
         polar_coordinates(tracks, profile, flow_removal) when already computed (shared with Green-Kubo).
     groups : numpy.ndarray or None
-        (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default a random assignment from seed), for
+        (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default its sector, sector_groups), for
         results over grain chunks that add up (postproc.streaming).
     threads : int or None
         Grain groups summed at once by the correlation kernel, and grain blocks of the polar coordinates and bins
@@ -366,10 +366,8 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     bins = _msd_bins(tracks, pc, edges, bin_by, threads)
     left, right, accs, omega_bin = _msd_fields(pc, profile, edges, flow_removal, means)
     if groups is None:
-        groups = grain_groups(tracks.n_grains, n_groups, seed)
-        ng = int(groups.max()) + 1 if groups.size else 1
-    else:
-        ng = int(n_groups)
+        groups = sector_groups(tracks.theta, n_groups)
+    ng = max(1, int(n_groups))
     total, per_group, visits = binned_correlations(bins, left, right, accs, len(edges) - 1, max_lag, keep_lag,
                                                    groups, ng, mem_bytes, block, threads=threads)
     return MSDResult(edges=edges, lags=np.arange(max_lag + 1), frame_dt=tracks.frame_dt, sums=total,

@@ -1,7 +1,7 @@
 """postproc.correlate.binned_correlations: exact binned sums, the same on one thread or several."""
 import numpy as np
 
-from postproc.correlate import binned_correlations, grain_groups
+from postproc.correlate import binned_correlations, sector_groups
 
 
 def _case(seed=3, T=90, G=37, n_bins=4):
@@ -20,7 +20,7 @@ def _brute(bins, left, right, lag, b):
 
 def test_sums_are_exact_and_independent_of_threads():
     bins, x, y = _case()
-    groups = grain_groups(bins.shape[1], 5, seed=1)
+    groups = np.random.default_rng(1).permutation(bins.shape[1]) % 5
     accs = [[(1.0, 0, 0)], [(2.0, 0, 1), (-1.0, 1, 0)]]  # <x x'>, 2 <x y'> - <y x'>
     out = [binned_correlations(bins, [x, y], [x, y], accs, 4, 30, 12, groups, 5, block=32, threads=n)
            for n in (1, 3)]
@@ -41,7 +41,7 @@ def test_gap_free_tail_sums_are_exact_and_independent_of_threads():
     bins, x, _ = _case(seed=5)
     bins = np.where(bins < 0, 0, bins)  # no excluded origin: a right field of ones takes the tail-sum path
     ones = np.ones_like(x)
-    groups = grain_groups(bins.shape[1], 4, seed=2)
+    groups = np.random.default_rng(2).permutation(bins.shape[1]) % 4
     accs = [[(1.0, 0, 1)], [(1.0, 0, 0)]]  # sum of x(t) over origins with t + tau < T; <x x'>
     out = [binned_correlations(bins, [x, ones], [x, ones], accs, 4, 25, 25, groups, 4, block=32, threads=n)
            for n in (1, 2)]
@@ -61,7 +61,16 @@ def test_threads_must_be_a_positive_integer():
     import pytest
 
     bins, x, y = _case(T=20, G=5)
-    groups = grain_groups(5, 2, seed=1)
+    groups = np.arange(5) % 2
     for bad in (0, -1, 1.5, True):
         with pytest.raises(ValueError, match="threads"):
             binned_correlations(bins, [x], [x], [[(1.0, 0, 0)]], 4, 5, 5, groups, 2, threads=bad)
+
+
+def test_sector_groups_are_contiguous_sectors_of_the_first_known_angle():
+    theta = np.array([[np.nan, 0.1, 2 * np.pi - 1e-9, np.nan],
+                      [7.0, 0.2, 0.0, np.nan],
+                      [7.1, -3.0, 0.0, np.nan]])  # grain 0 first seen at frame 1 (7 rad = 0.72 rad); grain 3 never
+    assert sector_groups(theta, 4).tolist() == [0, 0, 3, 0]
+    assert sector_groups(np.array([np.pi / 2 + 1e-9, -np.pi / 2 + 1e-9, np.pi]), 4).tolist() == [1, 3, 2]
+    assert sector_groups(np.array([1.0, 5.0]), 1).tolist() == [0, 0]
