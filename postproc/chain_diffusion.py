@@ -136,11 +136,10 @@ def chain_diffusion_verdict(phi_min: pd.DataFrame, chains_r: pd.DataFrame, diffu
     Bins with r_lo >= r_min (and r_hi <= r_max; the report and `couette forces` pass annulus_gap) are pooled by
     inverse-variance weighting (SE from the 95% CIs); the chain angles' pooled CI is widened by the bins' spread
     (_wmean: Birge ratio and Student t) when they disagree beyond their errors. phi_min and D_rt are pooled over
-    the diffusive bins only
-    (postproc.tables.diffusive_band from r_min: out to the first bin whose MSD exponent over the fit window is below
-    0.8; beyond it the slope tensor is a cage's shape) when the diffusivity table has the exponents alpha_rr and
-    alpha_tt, over every bin otherwise; the chain angle chain_deg over every bin, and the chain angle compared with
-    phi_min (chain_band_deg) over phi_min's bins.
+    the diffusive bins only (postproc.tables.diffusive_band from r_min: out to the first bin whose MSD exponent
+    over the fit window is below 0.8; beyond it the slope tensor is a cage's shape) when the diffusivity table has
+    alpha_rr and alpha_tt, over every bin otherwise; the chain angle chain_deg over every bin, and the chain angle
+    compared with phi_min (chain_band_deg) over phi_min's bins.
 
     Parameters
     ----------
