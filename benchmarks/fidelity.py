@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shlex
 import shutil
 import subprocess
@@ -182,8 +183,13 @@ def make_run(d: Path, setting: str, seed: int, runs: Path | None = None) -> None
     if not (d / "traj.dcd").is_file():
         _couette("run", str(d), "--quiet", "--resume-if-stopped", log=log)
     if not (d / "analysis" / "diffusivity.csv").is_file():
-        _couette("analyze", "--config", str(d / "run.yaml"), "--out", str(d / "analysis"), log=log)
+        _analyze(d, log)
     _report(d, log)
+
+
+def _analyze(d: Path, log: Path) -> None:
+    """`couette analyze` of one run into d/analysis."""
+    _couette("analyze", "--config", str(d / "run.yaml"), "--out", str(d / "analysis"), log=log)
 
 
 def _report(d: Path, log: Path) -> None:
@@ -191,17 +197,21 @@ def _report(d: Path, log: Path) -> None:
     _couette("report", str(d), "--out", str(d / "report"), "--no-walk", "--no-events", "--figures", "VvsR", log=log)
 
 
-def changed_since(report: Path) -> list[str]:
-    """The quantities whose estimator or error changed (ESTIMATOR_CHANGED, ERROR_CHANGED) in a commit made after
-    the report file was written (its mtime against the commit's committer time; an unknown commit counts as
-    later), so that a run directory's old report is made again before it is tabulated."""
-    changes = {**ESTIMATOR_CHANGED, **ERROR_CHANGED}
-    out = []
-    for quantity, change in changes.items():
-        t = subprocess.run(["git", "show", "-s", "--format=%ct", change], cwd=ROOT, capture_output=True, text=True)
-        if t.returncode or report.stat().st_mtime < float(t.stdout.strip() or "inf"):
-            out.append(quantity)
-    return sorted(set(out))
+def made_at(d: Path, stage: str) -> str:
+    """The commit that made a run's analysis (analysis/analysis.json's "commit") or report (report/report.md's
+    "(commit ...)"); "" when it has no stamp (made before stamps were written)."""
+    if stage == "analysis":
+        f = d / "analysis" / "analysis.json"
+        return str(json.loads(f.read_text()).get("commit", "")) if f.is_file() else ""
+    f = d / "report" / "report.md"
+    m = re.search(r"\(commit ([0-9a-f]{4,40})\)", f.read_text()) if f.is_file() else None
+    return m.group(1) if m else ""
+
+
+def changed_since(commit: str) -> list[str]:
+    """The quantities whose estimator or error changed (ESTIMATOR_CHANGED, ERROR_CHANGED) after `commit`; every
+    one for "" or a commit this clone does not know, so that an unstamped analysis or report is made again."""
+    return sorted({q for q, change in {**ESTIMATOR_CHANGED, **ERROR_CHANGED}.items() if _before(commit, change)})
 
 
 def _same_state_decks(scene: Scene, src: Path) -> bool:
@@ -299,10 +309,14 @@ def collect(runs: Path, todo: list[tuple[str, int]]) -> tuple[pd.DataFrame, pd.D
     for setting, seed in todo:
         d = run_dir(runs, setting, seed)
         if finished(d):
-            later = changed_since(d / "report" / "numbers.csv")
+            log = d.parent / f"{d.name}.log"
+            if changed_since(made_at(d, "analysis")):  # its CIs may have changed too
+                print(f"fidelity: {d.name}'s analysis predates an estimator change: making it again", flush=True)
+                _analyze(d, log)
+            later = changed_since(made_at(d, "report"))
             if later:
                 print(f"fidelity: {d.name}'s report predates the change of {later}: making it again", flush=True)
-                _report(d, d.parent / f"{d.name}.log")
+                _report(d, log)
             h, g = run_rows(d, setting, seed)
             heads.append(h)
             diags.append(g)
@@ -360,7 +374,9 @@ ESTIMATOR_CHANGED = {"chain_angle": "cac6552",  # pooled inside the annulus (the
 # headline -> the commit that changed how its run's own error (not its value) is measured; a carried row of it
 # tabulated before that commit keeps its value and loses its error (NaN: the setting's error is then the pooled
 # seed scatter's floor, postproc.fidelity)
-ERROR_CHANGED = {"chain_angle": "90f2403"}  # the bins' Birge ratio scales the pooled error (chain_diffusion)
+ERROR_CHANGED = {"chain_angle": "90f2403",  # the bins' Birge ratio scales the pooled error (chain_diffusion)
+                 # the per-bin CIs from a bootstrap over azimuthal sectors of grains (correlate.sector_groups)
+                 **{q: "4972173" for q in ("D_rr_binmean", "D_tt_binmean", "D_rt_far", "phi_min_far")}}
 
 
 def _tabled_before(old: pd.DataFrame, changes: dict[str, str]) -> pd.Series:
@@ -371,11 +387,15 @@ def _tabled_before(old: pd.DataFrame, changes: dict[str, str]) -> pd.Series:
     for quantity, change in changes.items():
         rows = old["quantity"] == quantity
         for commit in set(old.loc[rows, "table_commit"].fillna("")):
-            before = not commit or subprocess.run(
-                ["git", "merge-base", "--is-ancestor", commit, f"{change}^"], cwd=ROOT,
-                capture_output=True).returncode != 1  # 0: an ancestor (stale); 128: unknown commit (stale)
-            stale |= rows & (old["table_commit"].fillna("") == commit) & before
+            stale |= rows & (old["table_commit"].fillna("") == commit) & _before(commit, change)
     return stale
+
+
+def _before(commit: str, change: str) -> bool:
+    """Whether `commit` comes before `change` (an ancestor of its parent, git merge-base --is-ancestor); True for ""
+    or a commit this clone does not know."""
+    return not commit or subprocess.run(["git", "merge-base", "--is-ancestor", commit, f"{change}^"], cwd=ROOT,
+                                        capture_output=True).returncode != 1  # 0: an ancestor; 128: unknown
 
 
 def _in_order(df: pd.DataFrame) -> pd.DataFrame:

@@ -1,4 +1,6 @@
 """The fidelity table builder on small synthetic run tables with known verdicts."""
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -467,17 +469,18 @@ def test_every_headline_figures_title_and_labels_stay_inside_the_figure():
     plt.close(fig)
 
 
-def test_a_run_directorys_report_older_than_an_estimator_change_is_made_again(tmp_path, monkeypatch):
-    """collect would read a report written before ERROR_CHANGED's commit as if measured at HEAD."""
-    import os
-
+def test_a_run_directorys_analysis_or_report_made_before_a_change_is_made_again(tmp_path, monkeypatch):
+    """collect would read an analysis or report made before an ERROR_CHANGED commit as if measured at HEAD."""
     F = _fidelity_script()
-    _short_rev(F, F.ERROR_CHANGED["chain_angle"])
-    report = tmp_path / "numbers.csv"
-    report.write_text("quantity\n")
-    assert F.changed_since(report) == []  # written now: after every change
-    os.utime(report, (0, 0))  # written in 1970
-    assert "chain_angle" in F.changed_since(report) and "D_rt_far" in F.changed_since(report)
-    report.touch()
-    monkeypatch.setattr(F, "ERROR_CHANGED", {"D_ratio": "0000000"})  # a commit this clone does not know
-    assert F.changed_since(report) == ["D_ratio"]
+    change = F.ERROR_CHANGED["chain_angle"]
+    before, head = _short_rev(F, f"{change}^"), _short_rev(F, "HEAD")
+    (tmp_path / "analysis").mkdir()
+    (tmp_path / "report").mkdir()
+    assert F.made_at(tmp_path, "analysis") == "" == F.made_at(tmp_path, "report")  # no stamp: made again
+    assert "chain_angle" in F.changed_since("") and "D_rt_far" in F.changed_since("")
+    (tmp_path / "analysis" / "analysis.json").write_text(json.dumps(dict(commit=before)))
+    (tmp_path / "report" / "report.md").write_text(f"Generated 2026-12-25 by `couette report` (commit {head}) from")
+    assert F.made_at(tmp_path, "analysis") == before and F.made_at(tmp_path, "report") == head
+    assert "chain_angle" in F.changed_since(before) and F.changed_since(head) == []
+    monkeypatch.setattr(F, "ERROR_CHANGED", {"D_ratio": "0000000"})  # a change this clone does not know
+    assert F.changed_since(head) == ["D_ratio"]
