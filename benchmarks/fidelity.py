@@ -310,12 +310,14 @@ def collect(runs: Path, todo: list[tuple[str, int]]) -> tuple[pd.DataFrame, pd.D
         d = run_dir(runs, setting, seed)
         if finished(d):
             log = d.parent / f"{d.name}.log"
-            if changed_since(made_at(d, "analysis")):  # its CIs may have changed too
+            analysed = bool(changed_since(made_at(d, "analysis")))  # its CIs may have changed too
+            if analysed:
                 print(f"fidelity: {d.name}'s analysis predates an estimator change: making it again", flush=True)
                 _analyze(d, log)
             later = changed_since(made_at(d, "report"))
-            if later:
-                print(f"fidelity: {d.name}'s report predates the change of {later}: making it again", flush=True)
+            if later or analysed:  # a report reads the analysis: made again after it
+                print(f"fidelity: {d.name}'s report predates the change of {later or 'its analysis'}: making it "
+                      "again", flush=True)
                 _report(d, log)
             h, g = run_rows(d, setting, seed)
             heads.append(h)
@@ -375,7 +377,7 @@ ESTIMATOR_CHANGED = {"chain_angle": "cac6552",  # pooled inside the annulus (the
 # tabulated before that commit keeps its value and loses its error (NaN: the setting's error is then the pooled
 # seed scatter's floor, postproc.fidelity)
 ERROR_CHANGED = {"chain_angle": "90f2403",  # the bins' Birge ratio scales the pooled error (chain_diffusion)
-                 # the per-bin CIs from a bootstrap over azimuthal sectors of grains (correlate.sector_groups)
+                 # the per-bin CIs from a bootstrap over azimuthal sectors of grains (bootstrap.sector_groups)
                  **{q: "4972173" for q in ("D_rr_binmean", "D_tt_binmean", "D_rt_far", "phi_min_far")}}
 
 
@@ -392,10 +394,11 @@ def _tabled_before(old: pd.DataFrame, changes: dict[str, str]) -> pd.Series:
 
 
 def _before(commit: str, change: str) -> bool:
-    """Whether `commit` comes before `change` (an ancestor of its parent, git merge-base --is-ancestor); True for ""
-    or a commit this clone does not know."""
-    return not commit or subprocess.run(["git", "merge-base", "--is-ancestor", commit, f"{change}^"], cwd=ROOT,
-                                        capture_output=True).returncode != 1  # 0: an ancestor; 128: unknown
+    """Whether `commit` lacks `change` (change is not an ancestor of it, git merge-base --is-ancestor, so a side
+    branch forked before the change lacks it too); True for "", a "-dirty" stamp or a commit this clone does not
+    know."""
+    return not commit or subprocess.run(["git", "merge-base", "--is-ancestor", change, commit], cwd=ROOT,
+                                        capture_output=True).returncode != 0  # 1: lacks it; 128: unknown
 
 
 def _in_order(df: pd.DataFrame) -> pd.DataFrame:

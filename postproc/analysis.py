@@ -29,7 +29,7 @@ from . import greenkubo as pgk
 from . import msd as pmsd
 from . import profile as pprof
 from . import streaming
-from .correlate import sector_groups
+from .bootstrap import sector_groups
 from .threads import thread_limit
 from .tracks import Tracks
 

@@ -33,7 +33,7 @@ from .analysis import (
     run_together,
     shear_fits,
 )
-from .provenance import head_commit
+from .provenance import code_commit
 from .streaming import DCDSource
 from .threads import default_threads, thread_limit
 
@@ -220,7 +220,7 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
                            wheel_radius=src.wheel_radius, bin_width=bin_width, fit_window=list(fit_window),
                            gk_window=list(gk_window), flow_removal=flow_removal, n_boot=n_boot, seed=seed,
                            n_chunks=len(src.slices()), threads=threads or default_threads(), timings_s=timings,
-                           source=src.meta.get("source"), commit=head_commit()), fh, indent=1, default=str)
+                           source=src.meta.get("source"), commit=code_commit()), fh, indent=1, default=str)
         return tables
 
 

@@ -4,7 +4,7 @@ For each radial bin b and lag tau it sums, over grains g and origins t whose bin
 sum_k coef_k * L_ik[t, g] * R_jk[t + tau, g] for lists of left/right fields (FFT correlations,
 Wiener-Khinchin, float64 accumulators; masks make gaps exact). Used by postproc.msd (MSD sums) and
 postproc.greenkubo (velocity correlations). Units are those of the fields given; lags in frames.
-Grains are processed in groups (sector_groups: azimuthal sectors, also the bootstrap's resampling units),
+Grains are processed in groups (postproc.bootstrap.sector_groups: azimuthal sectors, the bootstrap's units),
 several groups at once on threads, each in chunks so that one group's working memory stays near mem_bytes.
 """
 from __future__ import annotations
@@ -14,35 +14,6 @@ import scipy.fft as sfft
 
 from .threads import MAX_DEFAULT_THREADS, default_threads  # noqa: F401  (re-exported)
 from .threads import resolve as resolve_threads
-
-
-def sector_groups(theta: np.ndarray, n_groups: int) -> np.ndarray:
-    """Grains in contiguous azimuthal sectors of their first known angle (the bootstrap's resampling units).
-
-    Neighbouring grains move together (collective motion), so resampling random grain groups treats correlated
-    grains as independent and gives CIs 2-3x too narrow on a band run; a sector holds a patch of neighbours, and
-    sectors far apart are nearly independent. A grain's group depends on its own track only, so chunks of grains
-    (postproc.streaming) get the groups the whole trajectory would.
-
-    Parameters
-    ----------
-    theta : numpy.ndarray
-        (n_frames, n_grains) angles in rad (NaN where unknown), or (n_grains,) first angles.
-    n_groups : int
-        Number of sectors over 2 pi (>= 1).
-
-    Returns
-    -------
-    numpy.ndarray
-        (n_grains,) int64, the sector of each grain in 0..n_groups-1 (0 for a grain never seen).
-    """
-    th = np.asarray(theta, dtype=np.float64)
-    if th.ndim == 2:
-        seen = np.isfinite(th)
-        first = np.argmax(seen, axis=0)
-        th = np.where(seen.any(0), th[first, np.arange(th.shape[1])], 0.0)
-    n = max(1, int(n_groups))
-    return np.minimum((np.mod(np.nan_to_num(th), 2 * np.pi) / (2 * np.pi) * n).astype(np.int64), n - 1)
 
 
 class Field:

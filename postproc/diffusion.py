@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .bootstrap import group_weights, resample_sums
 from .msd import MSDResult, compute_msd
 from .tracks import Tracks
 
@@ -178,8 +179,7 @@ def bootstrap_tensors(res: MSDResult, fit_window=(5.0, 30.0), n_boot: int = 200,
     if res.t[L - 1] < check_fit_window(fit_window)[1] - 1e-9 and res.t[-1] > res.t[L - 1]:
         raise ValueError(f"fit_window end {fit_window[1]} s exceeds the lags kept for the bootstrap "
                          f"({res.t[L - 1]} s); recompute the MSD with a larger keep_lag")
-    rng = np.random.default_rng(seed)
-    k = rng.multinomial(G, np.full(G, 1.0 / G), size=n_boot).astype(np.float64)
+    k = group_weights(res.group_sums, n_boot, seed)
     out = np.empty((n_boot, len(res.n), 3))
     present = (res.group_sums[:, :, 0, 1:].sum(-1) > 0).sum(0) if L > 1 else np.zeros(len(res.n))
     step = max(1, int(2e8 // max(res.group_sums[0].nbytes, 1)))
@@ -188,25 +188,6 @@ def bootstrap_tensors(res: MSDResult, fit_window=(5.0, 30.0), n_boot: int = 200,
         out[b0:b0 + step] = _tensor_from_moments(res, res.moments(S), fit_window)
     out[:, present < 2, :] = np.nan
     return out
-
-
-def resample_sums(weights: np.ndarray, group_sums: np.ndarray) -> np.ndarray:
-    """Bootstrap sums: the weighted sum of the group sums for each resample, one BLAS product.
-
-    Parameters
-    ----------
-    weights : numpy.ndarray
-        (n_boot, G) multiplicity of each group in each resample.
-    group_sums : numpy.ndarray
-        (G, ...) per-group sums (any units).
-
-    Returns
-    -------
-    numpy.ndarray
-        (n_boot, ...) resampled sums, in the units of group_sums.
-    """
-    G = group_sums.shape[0]
-    return (weights @ group_sums.reshape(G, -1)).reshape((weights.shape[0],) + group_sums.shape[1:])
 
 
 def nan_quantiles(samples: np.ndarray, qs) -> list:

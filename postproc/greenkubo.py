@@ -18,8 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .correlate import Field, binned_correlations, sector_groups
-from .diffusion import DIFF_COLUMNS, _ci, _shear, resample_sums
+from .bootstrap import group_weights, resample_sums, sector_groups
+from .correlate import Field, binned_correlations
+from .diffusion import DIFF_COLUMNS, _ci, _shear
 from .msd import check_flow_removal, origin_bins, polar_coordinates
 from .profile import bin_edges, digitize, velocity_profile
 from .tracks import Tracks
@@ -294,8 +295,7 @@ def green_kubo_table(res: VACFResult, window=(85.0, 185.0), profile: pd.DataFram
     Lg = res.group_sums.shape[-1]
     lo = hi = np.full_like(D, np.nan)
     if n_boot > 0 and G >= 2 and res.t[Lg - 1] >= w[1] - 1e-9:
-        rng = np.random.default_rng(seed)
-        k = rng.multinomial(G, np.full(G, 1.0 / G), size=n_boot).astype(np.float64)
+        k = group_weights(res.group_sums, n_boot, seed)
         samples = np.concatenate([gk_tensor(res, w, resample_sums(k[i:i + 50], res.group_sums))
                                   for i in range(0, n_boot, 50)])
         present = (res.group_sums[:, :, 0, :].sum(-1) > 0).sum(0)

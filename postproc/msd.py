@@ -25,8 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from .bootstrap import sector_groups
 from .cartesian import msd_cartesian  # noqa: F401  (re-exported: it lives with the cartesian frame)
-from .correlate import Field, binned_correlations, sector_groups
+from .correlate import Field, binned_correlations
 from .grain_blocks import grain_block_slices, map_grain_blocks
 from .profile import bin_edges, digitize, fill_gaps, omega_interpolator, velocity_profile, wrap_angle
 from .tracks import Tracks, cumsum_frames

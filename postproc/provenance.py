@@ -25,6 +25,30 @@ def head_commit(root: Path = ROOT) -> str:
     return proc.stdout.strip() if proc.returncode == 0 else ""
 
 
+def code_commit(root: Path = ROOT) -> str:
+    """The commit of the package's code, "-dirty" when postproc/ or inputs/ has uncommitted changes.
+
+    The stamp an analysis or a report records of the code that made it.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        A directory inside the repository (default: this package's checkout).
+
+    Returns
+    -------
+    str
+        head_commit(root), "-dirty" appended when `git status --porcelain -- postproc inputs` lists a file; "" outside
+        a git checkout.
+    """
+    head = head_commit(root)
+    if not head:
+        return ""
+    st = subprocess.run(["git", "status", "--porcelain", "--", "postproc", "inputs"], cwd=root, capture_output=True,
+                        text=True)
+    return head + ("-dirty" if st.returncode or st.stdout.strip() else "")
+
+
 def command_line(script: str, argv) -> str:
     """The command that made a table, as a user types it from the repository's root.
 

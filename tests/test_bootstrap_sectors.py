@@ -2,15 +2,16 @@
 
 Synthetic walkers with an exactly known tensor, each grain's step the sum of its own white noise (D_own) and its
 patch's (D_patch; 64 patches, contiguous in the initial angle): D = D_own + D_patch. Random grain groups mix
-every patch into every group, so their bootstrap misses the patch noise; sectors resample whole patches. Over
-these 12 seeds (bins 1-7 d, D_rr and D_tt) the 95% CIs cover D in 85% (sectors; 95% over 40 further seeds) and 46%
-(random groups) of cases.
+every patch into every group, so their bootstrap misses the patch noise; sectors resample patches (whole ones,
+or halves where a patch straddles a sector edge, as here). Over these 12 seeds (bins 1-7 d, D_rr and D_tt) the 95%
+CIs cover D in 81% (sectors; 91% over 40 further seeds) and 41% (random groups) of cases. No flow: the limit of
+sectors where shear mixes grains (postproc.bootstrap) is not tested here.
 """
 import numpy as np
 
 from postproc import diffusion as pdiff
 from postproc import msd as pmsd
-from postproc.correlate import sector_groups
+from postproc.bootstrap import sector_groups
 from postproc.tracks import Tracks
 
 D_OWN, D_PATCH, DT, R_I = 0.01, 0.03, 0.5, 40.0
@@ -19,7 +20,7 @@ D_OWN, D_PATCH, DT, R_I = 0.01, 0.03, 0.5, 40.0
 def _patch_walk(seed, n_grains=3000, n_frames=81, n_patches=64):
     rng = np.random.default_rng(seed)
     r0, th0 = rng.uniform(0.0, 8.0, n_grains), rng.uniform(-np.pi, np.pi, n_grains)
-    patch = sector_groups(th0, n_patches)
+    patch = sector_groups(th0 + np.pi / n_patches, n_patches)  # patches straddle the 32 sectors' edges
     own = rng.normal(0.0, np.sqrt(2 * D_OWN * DT), (n_frames - 1, n_grains, 2))
     shared = rng.normal(0.0, np.sqrt(2 * D_PATCH * DT), (n_frames - 1, n_patches, 2))[:, patch]
     step = np.concatenate([np.zeros((1, n_grains, 2)), own + shared]).cumsum(0)
@@ -46,5 +47,5 @@ def _coverage(groups_of):
 def test_sector_bootstrap_covers_a_tensor_with_collective_noise_where_random_groups_do_not():
     sectors = _coverage(lambda tr: sector_groups(tr.theta, 32))
     random_groups = _coverage(lambda tr: np.random.default_rng(0).permutation(tr.n_grains) % 32)
-    assert sectors >= 0.8, sectors
-    assert random_groups <= 0.65, random_groups
+    assert sectors >= 0.75, sectors
+    assert random_groups <= 0.6, random_groups

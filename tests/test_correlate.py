@@ -1,7 +1,8 @@
 """postproc.correlate.binned_correlations: exact binned sums, the same on one thread or several."""
 import numpy as np
 
-from postproc.correlate import binned_correlations, sector_groups
+from postproc.bootstrap import sector_groups
+from postproc.correlate import binned_correlations
 
 
 def _case(seed=3, T=90, G=37, n_bins=4):

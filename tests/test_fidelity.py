@@ -482,5 +482,6 @@ def test_a_run_directorys_analysis_or_report_made_before_a_change_is_made_again(
     (tmp_path / "report" / "report.md").write_text(f"Generated 2026-12-25 by `couette report` (commit {head}) from")
     assert F.made_at(tmp_path, "analysis") == before and F.made_at(tmp_path, "report") == head
     assert "chain_angle" in F.changed_since(before) and F.changed_since(head) == []
+    assert "chain_angle" in F.changed_since(head + "-dirty")  # made by uncommitted code: made again
     monkeypatch.setattr(F, "ERROR_CHANGED", {"D_ratio": "0000000"})  # a change this clone does not know
     assert F.changed_since(head) == ["D_ratio"]

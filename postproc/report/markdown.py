@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..figures import FIGURES
-from ..provenance import head_commit
+from ..provenance import code_commit
 from .numbers import NUMBERS_COLUMNS
 
 
@@ -177,7 +177,7 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
         The report.md written.
     """
     L = ["# couette: simulated dense granular shear vs Utter & Behringer, PRE 69, 031308 (2004)", ""]
-    L.append(f"Generated {time.strftime('%Y-%m-%d %H:%M:%S')} by `couette report` (commit {head_commit() or 'unknown'}) "
+    L.append(f"Generated {time.strftime('%Y-%m-%d %H:%M:%S')} by `couette report` (commit {code_commit() or 'unknown'}) "
              f"from {len(runs)} run(s). "
              "Units: r = R − R_i in mean grain diameters d from the wheel surface, t in seconds of the paper's clock, "
              "D in d²/s, γ̇ in 1/s, angles in degrees from r̂ toward θ̂ (the wheel's motion). "
