@@ -49,3 +49,16 @@ def test_sector_bootstrap_covers_a_tensor_with_collective_noise_where_random_gro
     random_groups = _coverage(lambda tr: np.random.default_rng(0).permutation(tr.n_grains) % 32)
     assert sectors >= 0.75, sectors
     assert random_groups <= 0.6, random_groups
+
+
+def test_only_groups_that_hold_grains_are_drawn():
+    """A selection of part of the ring leaves most sectors empty: drawing them too made the resample's size random
+    (and NaN where every drawn group was empty)."""
+    from postproc.bootstrap import group_weights
+
+    sums = np.zeros((6, 2, 3))
+    sums[[0, 2, 5]] = 1.0
+    k = group_weights(sums, 500, 0)
+    assert (k[:, [1, 3, 4]] == 0).all() and (k.sum(1) == 3).all()
+    assert set(np.unique(k[:, 0])) == {0.0, 1.0, 2.0, 3.0}
+    assert (group_weights(np.zeros((4, 2)), 3, 0) == 0).all()
