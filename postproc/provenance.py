@@ -28,18 +28,17 @@ def head_commit(root: Path = ROOT) -> str:
 def code_commit(root: Path = ROOT) -> str:
     """The commit of the package's code, "-dirty" when postproc/ or inputs/ has uncommitted changes.
 
-    The stamp an analysis or a report records of the code that made it.
+    The stamp an analysis or a report records of the code that made it (benchmarks/fidelity.py reads it back).
 
     Parameters
     ----------
     root : pathlib.Path
-        A directory inside the repository (default: this package's checkout).
+        As for head_commit.
 
     Returns
     -------
     str
-        head_commit(root), "-dirty" appended when `git status --porcelain -- postproc inputs` lists a file; "" outside
-        a git checkout.
+        head_commit(root) and "-dirty" when `git status --porcelain -- postproc inputs` lists a file ("" outside git).
     """
     head = head_commit(root)
     if not head:
