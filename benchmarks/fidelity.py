@@ -382,9 +382,8 @@ ERROR_CHANGED = {"chain_angle": "90f2403",  # the bins' Birge ratio scales the p
 
 
 def _tabled_before(old: pd.DataFrame, changes: dict[str, str]) -> pd.Series:
-    """Per row of an earlier per-run table: whether its quantity changed (changes: quantity -> commit) after its
-    table_commit (git merge-base --is-ancestor table_commit <the change's parent>; an unknown commit counts as
-    before)."""
+    """Per row of an earlier per-run table: whether its table_commit lacks its quantity's change (changes: quantity
+    -> commit; _before)."""
     stale = pd.Series(False, index=old.index)
     for quantity, change in changes.items():
         rows = old["quantity"] == quantity

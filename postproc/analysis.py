@@ -33,7 +33,7 @@ from .bootstrap import sector_groups
 from .threads import thread_limit
 from .tracks import Tracks
 
-N_GROUPS = 32  # azimuthal sectors of grains that carry the bootstraps (correlate.sector_groups)
+N_GROUPS = 32  # azimuthal sectors of grains that carry the bootstraps (bootstrap.sector_groups)
 
 
 @dataclass(frozen=True)

@@ -137,7 +137,7 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
     keep_lag : int or None
         Lags kept per grain group for the bootstrap, frames (default up to 185 s).
     n_groups : int
-        Azimuthal sectors of grains that carry the bootstrap (correlate.sector_groups).
+        Azimuthal sectors of grains that carry the bootstrap (bootstrap.sector_groups).
     mem_bytes, threads : float, int or None
         Kernel memory (bytes); threads of the kernel and grain blocks (default: postproc.threads; same sums).
     pc : dict or None

@@ -327,7 +327,7 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     max_lag, keep_lag : int or None
         Longest lag (default n_frames - 1) and lags kept per grain group for the bootstrap (default 30 s), frames.
     n_groups : int
-        Number of azimuthal sectors of grains that carry the bootstrap (correlate.sector_groups).
+        Number of azimuthal sectors of grains that carry the bootstrap (bootstrap.sector_groups).
     mem_bytes, block : float, int or None
         Working memory of the correlation kernel (bytes) and its FFT origin-block length (frames, default
         max(max_lag, 64)).
