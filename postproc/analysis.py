@@ -29,11 +29,10 @@ from . import greenkubo as pgk
 from . import msd as pmsd
 from . import profile as pprof
 from . import streaming
-from .bootstrap import sector_groups
 from .threads import thread_limit
 from .tracks import Tracks
 
-N_GROUPS = 32  # azimuthal sectors of grains that carry the bootstraps (bootstrap.sector_groups)
+N_GROUPS = 32  # azimuthal sectors that carry the bootstraps (bootstrap.comoving_sectors)
 
 
 @dataclass(frozen=True)
@@ -251,21 +250,19 @@ class VelocityProfile(_Analysis):
 
 
 class _Correlations(_Analysis):
-    """Shared by PolarMSD and GreenKubo: a run VelocityProfile of the same source and the bootstrap groups of all
-    grains (their azimuthal sectors), so that per-chunk sums add up to the sums over every grain."""
+    """Shared by PolarMSD and GreenKubo: a run VelocityProfile of the source, per-chunk sums that add up over chunks."""
 
     def __init__(self, tracks, params: AnalysisParameters | None = None, profile: VelocityProfile | None = None, **kw):
         super().__init__(tracks, params, **kw)
         self.profile = profile if profile is not None else VelocityProfile(self.source, self.params).run()
 
     def _start(self):
-        self._groups = np.zeros(self.source.n_grains, dtype=np.int64)  # each chunk's sectors (sector_groups)
         self._sums = None
 
-    def _kw(self, grains: slice, tracks) -> dict:
-        r, self._groups[grains] = self.profile.results, sector_groups(tracks.theta, N_GROUPS)
-        return dict(edges=r.edges, profile=r.profile, flow_removal=self.params.flow_removal,
-                    groups=self._groups[grains], n_groups=N_GROUPS, threads=self.params.threads)
+    def _kw(self) -> dict:  # the bootstrap units: each chunk's comoving sectors, made by compute_msd / compute_vacf
+        r = self.profile.results
+        return dict(edges=r.edges, profile=r.profile, flow_removal=self.params.flow_removal, n_groups=N_GROUPS,
+                    threads=self.params.threads)
 
 
 class PolarMSD(_Correlations):
@@ -297,12 +294,11 @@ class PolarMSD(_Correlations):
 
     def _add(self, tracks, grains, cache):
         pc = _polar(cache, tracks, self.profile.results.profile, self.params.flow_removal, self.params.threads)
-        part = pmsd.compute_msd(tracks, max_lag=self._max_lag, keep_lag=self._keep, pc=pc, **self._kw(grains, tracks))
+        part = pmsd.compute_msd(tracks, max_lag=self._max_lag, keep_lag=self._keep, pc=pc, **self._kw())
         self._sums = _add_sums(self._sums, part)
 
     def _finish(self):
         p, res, prof = self.params, self._sums, self.profile.results.profile
-        res.meta["groups"] = self._groups
         samples = pdiff.bootstrap_tensors(res, p.fit_window, p.n_boot, p.seed)
         diff = pdiff.diffusivity_table(res, p.fit_window, prof, samples=samples)
         self.results.update(msd_result=res, msd=res.table(), samples=samples, diffusivity=diff,
@@ -335,7 +331,7 @@ class GreenKubo(_Correlations):
         # Green-Kubo removes the flow per step ("current") unless there is none
         mode = "none" if self.params.flow_removal == "none" else "current"
         pc = _polar(cache, tracks, self.profile.results.profile, mode, self.params.threads)
-        part = pgk.compute_vacf(tracks, max_lag=self._keep, keep_lag=self._keep, pc=pc, **self._kw(grains, tracks))
+        part = pgk.compute_vacf(tracks, max_lag=self._keep, keep_lag=self._keep, pc=pc, **self._kw())
         self._sums = _add_sums(self._sums, part)
 
     def _finish(self):

@@ -1,12 +1,16 @@
-"""The bootstrap over grains: its resampling units (azimuthal sectors of grains) and resamples of their sums.
+"""The bootstrap over grains: its resampling units (azimuthal sectors at each time origin) and resamples of sums.
 
-Neighbouring grains move together, so the units are patches of neighbours, not random grains: sector_groups puts
-each grain in the azimuthal sector of its first known angle. Sums per group (postproc.correlate) are then
-resampled with replacement (group_weights, resample_sums) by postproc.diffusion and postproc.greenkubo.
+Neighbouring grains move together, so the units are patches of neighbours, not random grains: comoving_sectors
+puts each (time origin, grain) pair in the azimuthal sector where the grain is at that origin, in the frame that
+turns with its bin's mean flow. A unit then holds the grains that are neighbours at that origin, even where shear
+has mixed them since (near the wheel), and a grain's successive, overlapping lag windows stay in one unit while
+it rides with its bin's flow. Sums per unit (postproc.correlate) are then resampled with replacement
+(group_weights, resample_sums) by postproc.diffusion and postproc.greenkubo.
 
-Limit: a grain's sector is fixed by its first angle, so where shear and radial wander mix grains (within ~5 d of
-the wheel, over a few hundred seconds) a sector's grains stop being neighbours and the CIs there are still too
-narrow; sectors (~9 d at the wheel of `band`) are also shorter than the streamwise correlated strips.
+Limits: a patch that drifts across a sector edge within a lag (shear within a bin, fluctuations) is split
+between two units; sectors (~9 d at the wheel of `band`) are shorter than the streamwise correlated strips;
+neighbouring bins' sectors turn apart, so the units do not hold correlations between bins. Origins at one place
+but far apart in time share a unit, although they are nearly independent (conservative).
 
 Units: angles in rad.
 """
@@ -15,34 +19,63 @@ from __future__ import annotations
 import numpy as np
 
 
-def sector_groups(theta: np.ndarray, n_groups: int) -> np.ndarray:
-    """Grains in contiguous azimuthal sectors of their first known angle (the bootstrap's resampling units).
+def origin_sectors(theta: np.ndarray, n_groups: int) -> np.ndarray:
+    """Contiguous azimuthal sectors of angles: the bootstrap's resampling units (see comoving_sectors).
 
     Neighbouring grains move together (collective motion), so resampling random grain groups treats correlated
-    grains as independent (in `band tooth gap 0` its per-bin MSD CIs are 1.3-3x narrower than the sectors'); a
-    sector holds a patch of neighbours, and sectors far apart are nearly independent. A grain's group depends on its own track only, so chunks of grains
-    (postproc.streaming) get the groups the whole trajectory would.
+    grains as independent (in `band tooth gap 0` its per-bin MSD CIs are 1.3-3x narrower than sectors'); a sector
+    holds a patch of neighbours, and sectors far apart are nearly independent. A unit depends on its own grain's
+    track only, so chunks of grains (postproc.streaming) get the units the whole trajectory would.
 
     Parameters
     ----------
     theta : numpy.ndarray
-        (n_frames, n_grains) angles in rad (NaN where unknown), or (n_grains,) first angles.
+        Angles in rad, any shape (e.g. (n_frames, n_grains)); NaN where unknown.
     n_groups : int
         Number of sectors over 2 pi (>= 1).
 
     Returns
     -------
     numpy.ndarray
-        (n_grains,) int64, the sector of each grain in 0..n_groups-1 (0 for a grain never seen).
+        int64 of theta's shape, the sector in 0..n_groups-1 (0 where the angle is unknown).
     """
-    th = np.asarray(theta)
-    if th.ndim == 2:
-        seen = np.isfinite(th)
-        first = np.argmax(seen, axis=0) if th.shape[0] else np.zeros(th.shape[1], dtype=np.int64)
-        th = np.where(seen.any(0), th[first, np.arange(th.shape[1])] if th.shape[0] else 0.0, 0.0)
-    th = th.astype(np.float64)
     n = max(1, int(n_groups))
-    return np.minimum((np.mod(np.nan_to_num(th), 2 * np.pi) / (2 * np.pi) * n).astype(np.int64), n - 1)
+    th = np.nan_to_num(np.asarray(theta, dtype=np.float64))
+    out = (np.mod(th, 2 * np.pi) * (n / (2 * np.pi))).astype(np.int64)
+    return np.minimum(out, n - 1, out=out)
+
+
+def comoving_sectors(theta: np.ndarray, bins: np.ndarray, omega_bin: np.ndarray, frame_dt: float,
+                     n_groups: int) -> np.ndarray:
+    """The bootstrap's unit of each (origin, grain): its sector at the origin in the frame turning with its bin's flow.
+
+    The sector of theta - omega_bin[bin] t (origin_sectors), t = frame index x frame_dt.
+
+    Parameters
+    ----------
+    theta : numpy.ndarray
+        (T, G) angles in rad (NaN where unknown).
+    bins : numpy.ndarray
+        (T, G) int bin of each origin (-1: excluded; such origins get some sector, unused).
+    omega_bin : numpy.ndarray
+        (n_bins,) mean angular velocity of each bin, rad/s (NaN taken as 0).
+    frame_dt : float
+        Time between frames, s.
+    n_groups : int
+        Number of sectors over 2 pi (>= 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        (T, G) int64 sectors in 0..n_groups-1.
+    """
+    w = np.nan_to_num(np.asarray(omega_bin, dtype=np.float64))
+    if w.size == 0:
+        return origin_sectors(theta, n_groups)
+    turned = w[np.clip(bins, 0, w.size - 1)]
+    turned *= (np.arange(np.shape(theta)[0]) * float(frame_dt))[:, None]
+    np.subtract(theta, turned, out=turned)
+    return origin_sectors(turned, n_groups)
 
 
 def group_weights(group_sums: np.ndarray, n_boot: int, seed: int) -> np.ndarray:

@@ -4,8 +4,10 @@ For each radial bin b and lag tau it sums, over grains g and origins t whose bin
 sum_k coef_k * L_ik[t, g] * R_jk[t + tau, g] for lists of left/right fields (FFT correlations,
 Wiener-Khinchin, float64 accumulators; masks make gaps exact). Used by postproc.msd (MSD sums) and
 postproc.greenkubo (velocity correlations). Units are those of the fields given; lags in frames.
-Grains are processed in groups (postproc.bootstrap.sector_groups: azimuthal sectors, the bootstrap's units),
-several groups at once on threads, each in chunks so that one group's working memory stays near mem_bytes.
+Grains are processed in groups, several groups at once on threads, each in chunks so that one group's working
+memory stays near mem_bytes; the sums are also kept per group, the bootstrap's resampling units: per grain, or
+per (origin, grain) pair (postproc.bootstrap.origin_sectors: the azimuthal sector at each origin), in which case
+the pair's unit is folded into its bin.
 """
 from __future__ import annotations
 
@@ -88,9 +90,10 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     keep_lag : int
         Longest lag kept per grain group, frames.
     groups : numpy.ndarray
-        (G,) int, the group of each grain in 0..n_groups-1.
+        (G,) int, the group of each grain in 0..n_groups-1, or (T, G) int, the group of each (origin, grain)
+        pair (the origin's bin then becomes bin * n_groups + group, and the grains are split among the threads).
     n_groups : int
-        Number of grain groups.
+        Number of groups.
     mem_bytes : float
         Working memory per batch of grains, bytes.
     block : int or None
@@ -125,6 +128,9 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     """
     import scipy.sparse as sps
 
+    if np.ndim(groups) == 2:
+        return _origin_grouped(bins, left, right, accumulators, n_bins, max_lag, keep_lag, groups, n_groups,
+                               mem_bytes, block, threads)
     T, G = bins.shape
     L = int(max_lag)
     keep = int(keep_lag)
@@ -318,3 +324,28 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     per_group[:, :, acc_ids] += sfft.irfft(spec, n=nfft, axis=-1, workers=threads)[..., :keep + 1].transpose(0, 2, 1, 3)
     total[:, acc_ids] += sfft.irfft(spec.sum(0), n=nfft, axis=-1, workers=threads)[..., :L + 1].transpose(1, 0, 2)
     return total, per_group, visits
+
+
+def _origin_grouped(bins, left, right, accumulators, n_bins, max_lag, keep_lag, groups, n_groups, mem_bytes,
+                    block, threads):
+    """binned_correlations with a group per (origin, grain): the group folded into the bin (bin * n_groups + group).
+
+    The grains are split into MAX_DEFAULT_THREADS fixed parts (grain k to part k mod parts), summed on up to
+    `threads` threads and added in order, so the sums are the same whatever the thread count.
+    """
+    og = np.asarray(groups, dtype=np.int64)
+    if og.shape != bins.shape:
+        raise ValueError(f"groups per origin must have the bins' shape {bins.shape}, got {og.shape}")
+    ng = max(1, int(n_groups))
+    if og.size and (og.min() < 0 or og.max() >= ng):
+        raise ValueError(f"groups per origin must lie in 0..{ng - 1}")
+    T, G = bins.shape
+    folded = np.where(bins >= 0, bins * ng + og, -1)
+    parts = MAX_DEFAULT_THREADS
+    total, per, _ = binned_correlations(folded, left, right, accumulators, n_bins * ng, max_lag, keep_lag,
+                                        np.arange(G) % parts, parts, mem_bytes, block, threads=threads)
+    n_acc = len(accumulators)
+    total = total.reshape(n_bins, ng, n_acc, -1).sum(1)
+    per_group = per.sum(0).reshape(n_bins, ng, n_acc, -1).transpose(1, 0, 2, 3)
+    visits = np.array([(bins == b).any(0).sum() for b in range(n_bins)], dtype=np.int64)
+    return total, np.ascontiguousarray(per_group), visits

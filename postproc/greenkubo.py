@@ -18,10 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .bootstrap import group_weights, resample_sums, sector_groups
+from .bootstrap import comoving_sectors, group_weights, resample_sums
 from .correlate import Field, binned_correlations
 from .diffusion import DIFF_COLUMNS, _ci, _shear
-from .msd import check_flow_removal, origin_bins, polar_coordinates
+from .msd import bin_omega, check_flow_removal, origin_bins, polar_coordinates
 from .profile import bin_edges, digitize, velocity_profile
 from .tracks import Tracks
 
@@ -42,7 +42,7 @@ class VACFResult:
     sums : numpy.ndarray
         (n_bins, 5, n_lags) sums over all grains: N (pairs), rr, tt, rt, tr (d^2/s^2).
     group_sums : numpy.ndarray
-        (n_groups, n_bins, 5, keep_lag + 1) the same per grain group.
+        (n_groups, n_bins, 5, keep_lag + 1) the same per bootstrap unit (azimuthal sector at the origin).
     n : numpy.ndarray
         (n_bins,) distinct grains with an origin in each bin.
     flow_removal : str
@@ -137,14 +137,16 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
     keep_lag : int or None
         Lags kept per grain group for the bootstrap, frames (default up to 185 s).
     n_groups : int
-        Azimuthal sectors of grains that carry the bootstrap (bootstrap.sector_groups).
+        Azimuthal sectors that carry the bootstrap (bootstrap.comoving_sectors).
     mem_bytes, threads : float, int or None
         Kernel memory (bytes); threads of the kernel and grain blocks (default: postproc.threads; same sums).
     pc : dict or None
         polar_coordinates of tracks with flow removal "current" ("none" when flow_removal is "none"), if
         already computed.
     groups : numpy.ndarray or None
-        (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default its sector, sector_groups).
+        Bootstrap unit in 0..n_groups-1 of each grain (n_grains,) or of each (step start, grain) pair
+        (n_frames - 1, n_grains) (default: the sector at the step's start in the frame turning with its bin,
+        bootstrap.comoving_sectors).
 
     Returns
     -------
@@ -185,7 +187,7 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
         keep_lag = int(np.ceil(185.0 / tracks.frame_dt)) + 1
     keep_lag = int(min(max(keep_lag, 1), max_lag))
     if groups is None:
-        groups = sector_groups(tracks.theta, n_groups)
+        groups = comoving_sectors(tracks.theta[:-1], bins, bin_omega(profile, edges), tracks.frame_dt, n_groups)
     ng = max(1, int(n_groups))
     total, per_group, visits = binned_correlations(bins, [vr, vt, m], [vr, vt, m], _VACF_ACC, nb, max_lag, keep_lag,
                                                    groups, ng, mem_bytes, threads=threads)

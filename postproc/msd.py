@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .bootstrap import sector_groups
+from .bootstrap import comoving_sectors
 from .cartesian import msd_cartesian  # noqa: F401  (re-exported: it lives with the cartesian frame)
 from .correlate import Field, binned_correlations
 from .grain_blocks import grain_block_slices, map_grain_blocks
@@ -180,7 +180,7 @@ class MSDResult:
     sums : numpy.ndarray
         (n_bins, n_acc, n_lags) accumulator sums over all grains (pairs, d, d^2).
     group_sums : numpy.ndarray
-        (n_groups, n_bins, n_acc, keep_lag + 1) the same per grain group (azimuthal sector).
+        (n_groups, n_bins, n_acc, keep_lag + 1) the same per bootstrap unit (azimuthal sector at the origin).
     n : numpy.ndarray
         (n_bins,) distinct grains with an origin in each bin.
     flow_removal : str
@@ -190,7 +190,7 @@ class MSDResult:
     wheel_radius : float
         R_i, d.
     meta : dict
-        bin_by and the grain groups.
+        bin_by.
     has_means : bool
         Whether the mean displacements (sums of dr, ds) were accumulated.
     """
@@ -301,9 +301,32 @@ def _msd_fields(pc: dict, profile, edges: np.ndarray, flow_removal: str, means: 
         R = Field(np.multiply, pc["R"], m)
         left = left + [R, Field(np.multiply, R, R), Field(np.multiply, R, s), Field(np.multiply, R, r)]
         accs = accs + _MSD_ACC_INITIAL
-        node = np.where(np.isfinite(profile["r_mean"]), profile["r_mean"], 0.5 * (edges[1:] + edges[:-1]))
-        omega_bin = omega_interpolator(profile)(node.to_numpy() if hasattr(node, "to_numpy") else node)
+        omega_bin = bin_omega(profile, edges)
     return left, right, accs, omega_bin
+
+
+def bin_omega(profile: pd.DataFrame | None, edges: np.ndarray) -> np.ndarray:
+    """Mean angular velocity of each bin: the profile's omega(r) at the bin's mean r (its centre if empty).
+
+    Parameters
+    ----------
+    profile : pandas.DataFrame or None
+        velocity_profile table on these edges (omega in rad/s, r_mean in d); None gives zeros.
+    edges : numpy.ndarray
+        Bin edges, d.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_bins,) rad/s.
+    """
+    edges = np.asarray(edges, dtype=np.float64)
+    if profile is None:
+        return np.zeros(len(edges) - 1)
+    centre = 0.5 * (edges[1:] + edges[:-1])
+    r_mean = profile["r_mean"].to_numpy(np.float64)
+    node = np.where(np.isfinite(r_mean), r_mean, centre) if len(r_mean) == len(centre) else centre
+    return omega_interpolator(profile)(node)
 
 
 def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,
@@ -327,7 +350,7 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     max_lag, keep_lag : int or None
         Longest lag (default n_frames - 1) and lags kept per grain group for the bootstrap (default 30 s), frames.
     n_groups : int
-        Number of azimuthal sectors of grains that carry the bootstrap (bootstrap.sector_groups).
+        Number of azimuthal sectors that carry the bootstrap (bootstrap.comoving_sectors).
     mem_bytes, block : float, int or None
         Working memory of the correlation kernel (bytes) and its FFT origin-block length (frames, default
         max(max_lag, 64)).
@@ -336,8 +359,9 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     pc : dict or None
         polar_coordinates(tracks, profile, flow_removal) when already computed (shared with Green-Kubo).
     groups : numpy.ndarray or None
-        (n_grains,) bootstrap group of each grain in 0..n_groups-1 (default its sector, sector_groups), for
-        results over grain chunks that add up (postproc.streaming).
+        Bootstrap unit in 0..n_groups-1 of each grain (n_grains,) or of each (origin, grain) pair
+        (n_frames, n_grains) (default: the sector at the origin in the frame turning with the origin's bin,
+        bootstrap.comoving_sectors).
     threads : int or None
         Grain groups summed at once by the correlation kernel, and grain blocks of the polar coordinates and bins
         (default: postproc.threads.default_threads()); the sums do not depend on it.
@@ -367,13 +391,13 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     bins = _msd_bins(tracks, pc, edges, bin_by, threads)
     left, right, accs, omega_bin = _msd_fields(pc, profile, edges, flow_removal, means)
     if groups is None:
-        groups = sector_groups(tracks.theta, n_groups)
+        groups = comoving_sectors(tracks.theta, bins, bin_omega(profile, edges), tracks.frame_dt, n_groups)
     ng = max(1, int(n_groups))
     total, per_group, visits = binned_correlations(bins, left, right, accs, len(edges) - 1, max_lag, keep_lag,
                                                    groups, ng, mem_bytes, block, threads=threads)
     return MSDResult(edges=edges, lags=np.arange(max_lag + 1), frame_dt=tracks.frame_dt, sums=total,
                      group_sums=per_group, n=visits, flow_removal=flow_removal, omega_bin=omega_bin,
-                     wheel_radius=tracks.wheel_radius, meta=dict(bin_by=bin_by, groups=groups), has_means=means)
+                     wheel_radius=tracks.wheel_radius, meta=dict(bin_by=bin_by), has_means=means)
 
 
 def msd(tracks: Tracks, bin_width: float = 1.0, flow_removal: str = "current", **kw) -> pd.DataFrame:

@@ -1,17 +1,25 @@
-"""The MSD bootstrap's resampling units: azimuthal sectors of grains, which hold neighbours that move together.
+"""The MSD bootstrap's resampling units: azimuthal sectors at each time origin, holding neighbours that move together.
 
 Synthetic walkers with an exactly known tensor, each grain's step the sum of its own white noise (D_own) and its
-patch's (D_patch; 64 patches, contiguous in the initial angle): D = D_own + D_patch. Random grain groups mix
-every patch into every group, so their bootstrap misses the patch noise; sectors resample patches (whole ones,
-or halves where a patch straddles a sector edge, as here). Over these 12 seeds (bins 1-7 d, D_rr and D_tt) the 95%
-CIs cover D in 81% (sectors; 91% over 40 further seeds) and 41% (random groups) of cases. No flow: the limit of
-sectors where shear mixes grains (postproc.bootstrap) is not tested here.
+patch's (D_patch): D = D_own + D_patch. Random grain groups mix every patch into every group, so their bootstrap
+misses the patch noise; sectors resample patches (whole ones, or halves where a patch straddles a sector edge, as
+here).
+
+- No flow, 64 patches fixed in the initial angle: over these 12 seeds (bins 1-7 d, D_rr and D_tt) the 95% CIs
+  cover D in 81% (sectors; 91% over 40 further seeds) and 41% (random groups) of cases.
+- A linear shear flow (V0 = 0.5 d/s at the wheel, 0 at 8 d) whose grains share the noise of the lab-fixed cell
+  (32 sectors x 1 d rings, straddling the sectors and the bins) they are in at each step: shear and radial
+  wander mix the grains of a first-angle sector over the 400 s. The sector at each origin in the frame turning
+  with the bin's flow (the default, postproc.bootstrap.comoving_sectors) covers D in 89% of cases over seeds
+  0-11, the sector of each grain's first angle in 72%; over the 8 seeds here 80% against 72%, with CIs 1.46x
+  wider.
 """
 import numpy as np
+import pandas as pd
 
 from postproc import diffusion as pdiff
 from postproc import msd as pmsd
-from postproc.bootstrap import sector_groups
+from postproc.bootstrap import origin_sectors
 from postproc.tracks import Tracks
 
 D_OWN, D_PATCH, DT, R_I = 0.01, 0.03, 0.5, 40.0
@@ -20,7 +28,7 @@ D_OWN, D_PATCH, DT, R_I = 0.01, 0.03, 0.5, 40.0
 def _patch_walk(seed, n_grains=3000, n_frames=81, n_patches=64):
     rng = np.random.default_rng(seed)
     r0, th0 = rng.uniform(0.0, 8.0, n_grains), rng.uniform(-np.pi, np.pi, n_grains)
-    patch = sector_groups(th0 + np.pi / n_patches, n_patches)  # patches straddle the 32 sectors' edges
+    patch = origin_sectors(th0 + np.pi / n_patches, n_patches)  # patches straddle the 32 sectors' edges
     own = rng.normal(0.0, np.sqrt(2 * D_OWN * DT), (n_frames - 1, n_grains, 2))
     shared = rng.normal(0.0, np.sqrt(2 * D_PATCH * DT), (n_frames - 1, n_patches, 2))[:, patch]
     step = np.concatenate([np.zeros((1, n_grains, 2)), own + shared]).cumsum(0)
@@ -30,25 +38,56 @@ def _patch_walk(seed, n_grains=3000, n_frames=81, n_patches=64):
                   diameter=np.ones(n_grains))
 
 
-def _coverage(groups_of):
+def _sheared_cell_walk(seed, v0=0.5, d_own=0.002, d_cell=0.038, n_grains=3000, n_frames=801, n_cells=32):
+    """Walkers in the flow omega(r) = v0 / R_I (1 - r / 8 d) whose steps share the noise of their lab cell (n_cells
+    sectors x 1 d rings, straddling the sectors and the bins); the profile table that removes the flow exactly
+    (omega linear in r)."""
+    rng = np.random.default_rng(seed)
+    omega = lambda r: v0 / R_I * (1 - r / 8.0)
+    r, th = np.empty((n_frames, n_grains)), np.empty((n_frames, n_grains))
+    r[0], th[0] = rng.uniform(0.0, 8.0, n_grains), rng.uniform(-np.pi, np.pi, n_grains)
+    for t in range(n_frames - 1):  # each step's cell depends on where the grains are: a loop over frames only
+        cell = origin_sectors(th[t] + np.pi / n_cells, n_cells) * 12 + np.clip(np.floor(r[t] + 2.5), 0, 11).astype(int)
+        step = (rng.normal(0.0, np.sqrt(2 * d_own * DT), (n_grains, 2))
+                + rng.normal(0.0, np.sqrt(2 * d_cell * DT), (12 * n_cells, 2))[cell])
+        r[t + 1] = r[t] + step[:, 0]
+        mid = 0.5 * (r[t] + r[t + 1])  # the radius at which polar_coordinates removes the flow
+        th[t + 1] = th[t] + omega(mid) * DT + step[:, 1] / (R_I + mid)
+    profile = pd.DataFrame(dict(r_mean=[-50.0, 50.0], omega=[omega(-50.0), omega(50.0)]))
+    tr = Tracks(r=r, theta=th, wheel_radius=R_I, frame_dt=DT, ids=np.arange(1, n_grains + 1),
+                diameter=np.ones(n_grains))
+    return tr, profile, d_own + d_cell
+
+
+def _coverage(groups_of, walk=None, seeds=12, widths=None):
     hits = []
-    for seed in range(12):
-        tr = _patch_walk(seed)
+    for seed in range(seeds):
+        tr, profile, D = walk(seed) if walk else (_patch_walk(seed), None, D_OWN + D_PATCH)
         edges = np.arange(0.0, 9.0)
-        res = pmsd.compute_msd(tr, edges=edges, flow_removal="none", max_lag=21, keep_lag=21,
-                               groups=groups_of(tr), n_groups=32)
+        res = pmsd.compute_msd(tr, edges=edges, flow_removal="current" if walk else "none", profile=profile,
+                               max_lag=21, keep_lag=21, groups=groups_of(tr), n_groups=32)
         tab = pdiff.diffusivity_table(res, (2.0, 10.0), samples=pdiff.bootstrap_tensors(res, (2.0, 10.0), 100, seed))
         sel = (tab["r_lo"] >= 1) & (tab["r_hi"] <= 7)  # away from the ends, where walkers leave the range
         for c in ("rr", "tt"):
-            hits += list((tab.loc[sel, f"D_{c}_lo"] <= D_OWN + D_PATCH) & (D_OWN + D_PATCH <= tab.loc[sel, f"D_{c}_hi"]))
+            hits += list((tab.loc[sel, f"D_{c}_lo"] <= D) & (D <= tab.loc[sel, f"D_{c}_hi"]))
+            if widths is not None:
+                widths += list(tab.loc[sel, f"D_{c}_hi"] - tab.loc[sel, f"D_{c}_lo"])
     return float(np.mean(hits))
 
 
 def test_sector_bootstrap_covers_a_tensor_with_collective_noise_where_random_groups_do_not():
-    sectors = _coverage(lambda tr: sector_groups(tr.theta, 32))
+    sectors = _coverage(lambda tr: None)  # the default: the sector at each origin
     random_groups = _coverage(lambda tr: np.random.default_rng(0).permutation(tr.n_grains) % 32)
     assert sectors >= 0.75, sectors
     assert random_groups <= 0.6, random_groups
+
+
+def test_sectors_at_each_origin_cover_where_shear_has_mixed_the_first_angles_sectors():
+    w_origin, w_first = [], []
+    at_origin = _coverage(lambda tr: None, _sheared_cell_walk, seeds=8, widths=w_origin)
+    at_first = _coverage(lambda tr: origin_sectors(tr.theta[0], 32), _sheared_cell_walk, seeds=8, widths=w_first)
+    assert np.mean(w_origin) >= 1.2 * np.mean(w_first), (np.mean(w_origin), np.mean(w_first))
+    assert at_origin >= 0.75 and at_origin > at_first, (at_origin, at_first)
 
 
 def test_only_groups_that_hold_grains_are_drawn():

@@ -1,7 +1,7 @@
 """postproc.correlate.binned_correlations: exact binned sums, the same on one thread or several."""
 import numpy as np
 
-from postproc.bootstrap import sector_groups
+from postproc.bootstrap import origin_sectors
 from postproc.correlate import binned_correlations
 
 
@@ -68,10 +68,35 @@ def test_threads_must_be_a_positive_integer():
             binned_correlations(bins, [x], [x], [[(1.0, 0, 0)]], 4, 5, 5, groups, 2, threads=bad)
 
 
-def test_sector_groups_are_contiguous_sectors_of_the_first_known_angle():
-    theta = np.array([[np.nan, 0.1, 2 * np.pi - 1e-9, np.nan],
-                      [7.0, 0.2, 0.0, np.nan],
-                      [7.1, -3.0, 0.0, np.nan]])  # grain 0 first seen at frame 1 (7 rad = 0.72 rad); grain 3 never
-    assert sector_groups(theta, 4).tolist() == [0, 0, 3, 0]
-    assert sector_groups(np.array([np.pi / 2 + 1e-9, -np.pi / 2 + 1e-9, np.pi]), 4).tolist() == [1, 3, 2]
-    assert sector_groups(np.array([1.0, 5.0]), 1).tolist() == [0, 0]
+def test_origin_sectors_are_contiguous_sectors_of_the_angle_at_each_origin():
+    theta = np.array([[np.nan, 0.1, 2 * np.pi - 1e-9],
+                      [7.0, -0.2, 0.0],
+                      [-3.0, np.pi / 2 + 1e-9, 4.0]])  # 7 rad = 0.72 rad; -3 rad = 3.28 rad; unknown: sector 0
+    assert origin_sectors(theta, 4).tolist() == [[0, 0, 3], [0, 3, 0], [2, 1, 2]]
+    assert (origin_sectors(theta, 1) == 0).all()
+
+
+def test_groups_per_origin_give_the_sums_of_each_groups_origins_alone():
+    """A (T, G) group per origin: each group's sums are those of its own origins alone (the others excluded), the
+    totals and visits those of the plain kernel, and the numbers bit for bit the same on 1 or 3 threads."""
+    bins, x, y = _case(seed=7)
+    og = np.random.default_rng(4).integers(0, 3, bins.shape)
+    accs = [[(1.0, 0, 0)], [(2.0, 0, 1), (-1.0, 1, 0)]]
+    out = [binned_correlations(bins, [x, y], [x, y], accs, 4, 30, 12, og, 3, block=32, threads=n) for n in (1, 3)]
+    for a, b in zip(*out):
+        assert np.array_equal(a, b)
+    total, per_group, visits = out[0]
+    plain = binned_correlations(bins, [x, y], [x, y], accs, 4, 30, 12, np.zeros(bins.shape[1], int), 1, block=32)
+    np.testing.assert_allclose(total, plain[0], rtol=1e-10, atol=1e-9)
+    assert np.array_equal(visits, plain[2])
+    assert per_group.shape == (3, 4, 2, 13)
+    for k in range(3):
+        alone = binned_correlations(np.where(og == k, bins, -1), [x, y], [x, y], accs, 4, 30, 12,
+                                    np.zeros(bins.shape[1], int), 1, block=32)[0]
+        np.testing.assert_allclose(per_group[k], alone[..., :13], rtol=1e-10, atol=1e-9)
+    import pytest
+
+    with pytest.raises(ValueError, match="shape"):
+        binned_correlations(bins, [x], [x], [[(1.0, 0, 0)]], 4, 5, 5, og[1:], 3)
+    with pytest.raises(ValueError, match="0..2"):
+        binned_correlations(bins, [x], [x], [[(1.0, 0, 0)]], 4, 5, 5, og + 1, 3)

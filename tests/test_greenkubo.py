@@ -35,7 +35,7 @@ def test_uncorrelated_steps_green_kubo_equals_msd_slope_not_twice():
                                v_profile=lambda r: 0.005 * (r + 40.0))
     edges, prof = one_bin(tr)
     vac = gk.compute_vacf(tr, edges=edges, profile=prof)
-    g = gk.green_kubo_table(vac, window=(2.0, 20.0), profile=prof, n_boot=50).iloc[0]
+    g = gk.green_kubo_table(vac, window=(2.0, 20.0), profile=prof, n_boot=200).iloc[0]  # 50: the 2.5% point is ~1 draw
     msd = pm.compute_msd(tr, edges=edges, profile=prof)
     m = pdiff.diffusivity_table(msd, (5.0, 30.0), prof, n_boot=0).iloc[0]
     for c, i, j in (("rr", 0, 0), ("tt", 1, 1), ("rt", 0, 1)):
