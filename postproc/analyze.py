@@ -33,6 +33,7 @@ from .analysis import (
     run_together,
     shear_fits,
 )
+from .bootstrap import samples_table
 from .provenance import code_commit
 from .streaming import DCDSource
 from .threads import default_threads, thread_limit
@@ -211,6 +212,7 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
         from .guards import flag_tables  # noqa: PLC0415
 
         flag_tables(tables)  # thin bins and negative D: a flag column and a warning, never a silent table
+        tables["diffusivity_boot"] = samples_table(msd.results.diffusivity, msd.results.samples)  # joint resamples
         t = time.perf_counter()
         for name, df in tables.items():
             df.to_csv(os.path.join(out, f"{name}.csv"), index=False)

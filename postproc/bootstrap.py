@@ -17,6 +17,7 @@ Units: angles in rad.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 
 def origin_sectors(theta: np.ndarray, n_groups: int) -> np.ndarray:
@@ -123,3 +124,28 @@ def resample_sums(weights: np.ndarray, group_sums: np.ndarray) -> np.ndarray:
     """
     G = group_sums.shape[0]
     return (weights @ group_sums.reshape(G, -1)).reshape((weights.shape[0],) + group_sums.shape[1:])
+
+
+def samples_table(diff: pd.DataFrame, samples: np.ndarray) -> pd.DataFrame:
+    """diffusivity_boot.csv: the joint bootstrap tensors of every bin, one row per (resample, bin).
+
+    A resample draws the units once for all bins, so the rows of one resample keep the bins' correlations: a mean
+    over bins takes its CI from the resampled means (postproc.report.bin_means).
+
+    Parameters
+    ----------
+    diff : pandas.DataFrame
+        The diffusivity table the samples belong to (r_lo, r_hi in d, one row per bin).
+    samples : numpy.ndarray
+        (n_boot, n_bins, 3) D_rr, D_tt, D_rt in d^2/s (postproc.diffusion.bootstrap_tensors).
+
+    Returns
+    -------
+    pandas.DataFrame
+        resample, r_lo, r_hi (d), D_rr, D_tt, D_rt (d^2/s).
+    """
+    S = np.asarray(samples, dtype=np.float64)
+    nb, k = S.shape[0], len(diff)
+    return pd.DataFrame(dict(resample=np.repeat(np.arange(nb), k), r_lo=np.tile(diff["r_lo"].to_numpy(), nb),
+                             r_hi=np.tile(diff["r_hi"].to_numpy(), nb), D_rr=S[..., 0].ravel(),
+                             D_tt=S[..., 1].ravel(), D_rt=S[..., 2].ravel()))

@@ -21,8 +21,8 @@ import pandas as pd
 from .bootstrap import comoving_sectors, group_weights, resample_sums
 from .correlate import Field, binned_correlations
 from .diffusion import DIFF_COLUMNS, _ci, _shear
-from .msd import bin_omega, check_flow_removal, origin_bins, polar_coordinates
-from .profile import bin_edges, digitize, velocity_profile
+from .msd import check_flow_removal, origin_bins, polar_coordinates
+from .profile import bin_edges, bin_omega, digitize, velocity_profile
 from .tracks import Tracks
 
 # left fields: 0 w*v_r, 1 w*v_t, 2 w ; right: 0 v_r, 1 v_t, 2 m

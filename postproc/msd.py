@@ -29,7 +29,7 @@ from .bootstrap import comoving_sectors
 from .cartesian import msd_cartesian  # noqa: F401  (re-exported: it lives with the cartesian frame)
 from .correlate import Field, binned_correlations
 from .grain_blocks import grain_block_slices, map_grain_blocks
-from .profile import bin_edges, digitize, fill_gaps, omega_interpolator, velocity_profile, wrap_angle
+from .profile import bin_edges, bin_omega, digitize, fill_gaps, omega_interpolator, velocity_profile, wrap_angle
 from .tracks import Tracks, cumsum_frames
 
 FLOW_REMOVAL = ("current", "initial", "none")
@@ -303,30 +303,6 @@ def _msd_fields(pc: dict, profile, edges: np.ndarray, flow_removal: str, means: 
         accs = accs + _MSD_ACC_INITIAL
         omega_bin = bin_omega(profile, edges)
     return left, right, accs, omega_bin
-
-
-def bin_omega(profile: pd.DataFrame | None, edges: np.ndarray) -> np.ndarray:
-    """Mean angular velocity of each bin: the profile's omega(r) at the bin's mean r (its centre if empty).
-
-    Parameters
-    ----------
-    profile : pandas.DataFrame or None
-        velocity_profile table on these edges (omega in rad/s, r_mean in d); None gives zeros.
-    edges : numpy.ndarray
-        Bin edges, d.
-
-    Returns
-    -------
-    numpy.ndarray
-        (n_bins,) rad/s.
-    """
-    edges = np.asarray(edges, dtype=np.float64)
-    if profile is None:
-        return np.zeros(len(edges) - 1)
-    centre = 0.5 * (edges[1:] + edges[:-1])
-    r_mean = profile["r_mean"].to_numpy(np.float64)
-    node = np.where(np.isfinite(r_mean), r_mean, centre) if len(r_mean) == len(centre) else centre
-    return omega_interpolator(profile)(node)
 
 
 def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None = None,

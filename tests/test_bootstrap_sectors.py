@@ -101,3 +101,27 @@ def test_only_groups_that_hold_grains_are_drawn():
     assert (k[:, [1, 3, 4]] == 0).all() and (k.sum(1) == 3).all()
     assert set(np.unique(k[:, 0])) == {0.0, 1.0, 2.0, 3.0}
     assert (group_weights(np.zeros((4, 2)), 3, 0) == 0).all()
+
+
+def test_a_mean_over_bins_takes_its_ci_from_the_joint_resamples():
+    """The patches span every bin, so the bins' D are correlated: the per-bin CIs combined as independent cover the
+    mean over bins 1-7 d in 40% of cases (24 seeds), the joint resamples (diffusivity_boot.csv) in 85%, 2.2x wider."""
+    from postproc.bootstrap import samples_table
+    from postproc.report.bin_means import mean_with_ci, resampled
+
+    hits, widths = {"joint": [], "independent": []}, {"joint": [], "independent": []}
+    for seed in range(12):
+        tr = _patch_walk(seed)
+        res = pmsd.compute_msd(tr, edges=np.arange(0.0, 9.0), flow_removal="none", max_lag=21, keep_lag=21,
+                               n_groups=32)
+        S = pdiff.bootstrap_tensors(res, (2.0, 10.0), 200, seed)
+        tab = pdiff.diffusivity_table(res, (2.0, 10.0), samples=S)
+        boot = samples_table(tab, S)
+        sel = (tab["r_lo"] >= 1) & (tab["r_hi"] <= 7)
+        for c in ("D_rr", "D_tt"):
+            for how, samples in (("joint", resampled(boot, tab, c)), ("independent", None)):
+                m, lo, hi = mean_with_ci(tab, c, sel, samples)
+                hits[how].append(lo <= D_OWN + D_PATCH <= hi)
+                widths[how].append(hi - lo)
+    assert np.mean(hits["joint"]) >= 0.75 and np.mean(hits["independent"]) <= 0.6, hits
+    assert np.mean(widths["joint"]) >= 1.5 * np.mean(widths["independent"]), widths

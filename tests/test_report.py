@@ -187,7 +187,7 @@ def test_bin_mean_of_d_over_rate_weights_every_band_bin_alike():
 
     fits = pdiff.fit_shear_scaling(d)
     fits.insert(0, "method", "msd")
-    rows = pd.DataFrame(_shear_rows([SimpleNamespace(diff=d, shear_fits=fits)])).set_index("quantity")
+    rows = pd.DataFrame(_shear_rows([SimpleNamespace(diff=d, shear_fits=fits, boot=None)])).set_index("quantity")
     band = (r_lo >= 2) & (r_lo + 0.5 < 7.5)  # bins 2-3 ... 6-7
     assert rows.loc["D_rr/γ̇, mean over bins 2 ≤ r < 7.5 d", "simulated_value"] == pytest.approx(k_rr[band].mean())
     assert rows.loc["D_θθ/γ̇, mean over bins 2 ≤ r < 7.5 d", "simulated_value"] == pytest.approx(0.25)
@@ -211,7 +211,7 @@ def test_far_field_means_leave_out_the_grains_in_the_notches():
     drt = np.where(r >= 7, 1e-3, -1e-6)
     diff = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, D_rt=drt, D_rt_lo=drt - 1e-7, D_rt_hi=drt + 1e-7, D_rr=1e-4,
                              alpha_rr=1.0, alpha_tt=1.0))
-    run = SimpleNamespace(phi_min=pm, diff=diff, gk=None, chains=None,
+    run = SimpleNamespace(phi_min=pm, diff=diff, gk=None, chains=None, boot=None,
                           meta=dict(wheel_radius=8.0, ring_radius=15.0, diameter=1.0))
     rows = {row["quantity"]: row["simulated_value"] for row in N._angle_rows([run]) + N._drt_rows([run])}
     assert rows["φ_min next to the wheel (0<r<1 d)"] == -30.0
@@ -241,7 +241,7 @@ def test_far_field_means_stop_at_the_first_caged_bin():
     diff = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, D_rt=drt, D_rt_lo=drt - 1e-7, D_rt_hi=drt + 1e-7, D_rr=1e-4,
                              alpha_rr=alpha, alpha_tt=np.where(r == 6, 0.7, alpha)))
     gk = pd.DataFrame(dict(r_lo=r + 1e-12, r_hi=r + 1, D_rt=2 * drt, D_rt_lo=2 * drt - 1e-7, D_rt_hi=2 * drt + 1e-7))
-    run = SimpleNamespace(phi_min=pm, diff=diff, gk=gk, chains=None,
+    run = SimpleNamespace(phi_min=pm, diff=diff, gk=gk, chains=None, boot=None,
                           meta=dict(wheel_radius=8.0, ring_radius=22.0, diameter=1.0))
     rows = {row["quantity"]: row for row in N._angle_rows([run]) + N._drt_rows([run])}
     phi_row = rows["φ_min away from the wheel (mean over the diffusive bins r ≥ 3 d)"]

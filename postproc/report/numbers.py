@@ -9,7 +9,8 @@ import pandas as pd
 from .. import diffusion as pdiff
 from .. import paper as P
 from ..profile import fit_profile
-from ..tables import Z95, band_rows, diffusive_band, in_flow, resolvable, rows_of_bins, se_from_ci
+from ..tables import Z95, band_rows, diffusive_band, in_flow, resolvable, rows_of_bins
+from .bin_means import mean_with_ci, resampled
 
 NUMBERS_COLUMNS = ["quantity", "paper_value", "simulated_value", "ci_lo", "ci_hi", "units", "where", "note"]
 
@@ -44,21 +45,11 @@ def _profile_fit_ci(profile, V0, n_boot=200, seed=0):
 BAND_R_MAX = 7.5  # d: the paper's exponential fit to v_theta(r) (Fig. 2) covers r < 7.5 d
 
 
-DIFFUSIVE_NOTE = ("mean over bins from r = 3 d out to the first whose MSD exponent over the fit window is < 0.8 "
+DIFFUSIVE_BAND = ("mean over bins from r = 3 d out to the first whose MSD exponent over the fit window is < 0.8 "
                   "(tables.diffusive_band; beyond it the grains are caged, as the paper's unresolved far field); "
-                  "CI from the per-bin CIs; NaN: the bin at 3 d is caged already")
-
-
-def _mean_with_ci(df, col, sel):
-    """Mean of df[col] over sel with the CI from the per-bin 95% CIs (independent bins)."""
-    x = df.loc[sel, col].to_numpy(float)
-    se = se_from_ci(df.loc[sel, f"{col}_lo"], df.loc[sel, f"{col}_hi"])
-    ok = np.isfinite(x)
-    if not ok.any():
-        return np.nan, np.nan, np.nan
-    m = float(x[ok].mean())
-    s = float(np.sqrt(np.nansum(se[ok] ** 2)) / ok.sum())
-    return m, m - Z95 * s, m + Z95 * s
+                  "NaN: the bin at 3 d is caged already")
+DIFFUSIVE_NOTE = DIFFUSIVE_BAND + "; CI from the bootstrap's joint resamples of the bins (report.bin_means)"
+DIFFUSIVE_NOTE_GK = DIFFUSIVE_BAND + "; CI from the per-bin CIs combined as independent"
 
 
 def _k(fits, comp, method="msd"):
@@ -205,9 +196,11 @@ def _shear_rows(runs: list) -> list:
     for comp, paper, name in (("tt", P.text("k_tt_1mHz"), "D_θθ/γ̇, mean over bins 2 ≤ r < 7.5 d"),
                               ("rr", P.text("k_rr_1mHz"), "D_rr/γ̇, mean over bins 2 ≤ r < 7.5 d")):
         per = pd.DataFrame({k: d[f"D_{comp}{s}"] / d["shear_rate"] for k, s in (("x", ""), ("x_lo", "_lo"), ("x_hi", "_hi"))})
-        R.append(_row(name, paper, *_mean_with_ci(per, "x", band), "d²", "Figs. 8, 9B; diffusivity.csv",
+        per["r_lo"] = d["r_lo"]
+        R.append(_row(name, paper, *mean_with_ci(per, "x", band, resampled(main.boot, d, f"D_{comp}/shear")), "d²",
+                      "Figs. 8, 9B; diffusivity.csv",
                       f"{int(band.sum())} bins, each D/γ̇ weighted alike (the through-0 slope weights the large γ̇ "
-                      "near the wheel); CI from the per-bin bootstrap CIs, γ̇ taken as exact"))
+                      "near the wheel); CI from the bootstrap's joint resamples of the bins, γ̇ taken as exact"))
     allrows = pd.concat([r_.diff for r_ in runs], ignore_index=True)
     pf = pdiff.fit_shear_scaling(allrows)
     pf.insert(0, "method", "msd")
@@ -234,14 +227,15 @@ def _drt_rows(runs: list) -> list:
     R.append(_row("|D_rθ| / D_rr", P.text("D_rt_over_D_rr"), float(ratio), units="", where="Fig. 10; diffusivity.csv",
                   note="median over r ≥ 2 d"))
     band = d.loc[diffusive_band(d, main.meta, 3.0), "r_lo"]  # r >= 3 d out to the first caged bin
-    m_, lo_, hi_ = _mean_with_ci(d, "D_rt", rows_of_bins(d, band))
+    m_, lo_, hi_ = mean_with_ci(d, "D_rt", rows_of_bins(d, band), resampled(main.boot, d, "D_rt"))
     R.append(_row("D_rθ away from the wheel (diffusive bins r ≥ 3 d, MSD)", P.text("D_rt_sign"), m_, lo_, hi_, "d²/s",
                   "Fig. 10; diffusivity.csv", DIFFUSIVE_NOTE))
     gk = main.gk
     if gk is not None:
-        m_, lo_, hi_ = _mean_with_ci(gk, "D_rt", rows_of_bins(gk, band))
+        m_, lo_, hi_ = mean_with_ci(gk, "D_rt", rows_of_bins(gk, band))
         R.append(_row("D_rθ away from the wheel (diffusive bins r ≥ 3 d, cross-correlation)", P.text("D_rt_sign"), m_,
-                      lo_, hi_, "d²/s", "Fig. 18; diffusivity_gk.csv", DIFFUSIVE_NOTE))
+                      lo_, hi_, "d²/s", "Fig. 18; diffusivity_gk.csv",
+                      DIFFUSIVE_NOTE_GK))
     return R
 
 
@@ -266,7 +260,7 @@ def _walk_rows(runs: list) -> list:
                           P.text("walk_near") if region == "r < 2 d" else P.text("walk_far"),
                           float(dev.median()) if len(dev) else np.nan, where="Fig. 12; walk/diffusivity.csv"))
         for mode, tab in w["diff_rt"].items():
-            m_, lo_, hi_ = _mean_with_ci(tab, "D_rt", tab["r_lo"] >= 0)
+            m_, lo_, hi_ = mean_with_ci(tab, "D_rt", tab["r_lo"] >= 0)
             R.append(_row(f"walk D_rθ (flow removal '{mode}')", P.text("walk_D_rt_sign"), m_, lo_, hi_, "d²/s",
                           "Fig. 18; walk/", "mean over bins; CI from the walk's MC errors; θ̂ along the wheel's "
                           "motion, so the shear coupling makes ⟨Δr Δs⟩ < 0 with 'initial' removal (paper's sign: §VI)"))
@@ -291,9 +285,10 @@ def _angle_rows(runs: list) -> list:
         R.append(_row(f"φ_min next to the wheel ({first['r_lo']:g}<r<{first['r_hi']:g} d)", P.text("phi_min_near"),
                       first["phi_min_deg"], first["phi_min_lo"], first["phi_min_hi"], "deg", "Fig. 15; phi_min.csv",
                       "parabola fit ±30°; CI bootstrap over grains"))
-        m_, lo_, hi_ = _mean_with_ci(pm.rename(columns={"phi_min_deg": "phi"}).assign(
+        m_, lo_, hi_ = mean_with_ci(pm.rename(columns={"phi_min_deg": "phi"}).assign(
             phi_lo=pm["phi_min_lo"], phi_hi=pm["phi_min_hi"]), "phi",
-            rows_of_bins(pm, main.diff.loc[diffusive_band(main.diff, main.meta, 3.0), "r_lo"]))
+            rows_of_bins(pm, main.diff.loc[diffusive_band(main.diff, main.meta, 3.0), "r_lo"]),
+            resampled(main.boot, main.diff, "phi_min"))
         R.append(_row("φ_min away from the wheel (mean over the diffusive bins r ≥ 3 d)", P.text("phi_min_far"),
                       m_, lo_, hi_, "deg", "Fig. 15, 16; phi_min.csv", DIFFUSIVE_NOTE))
     ch = main.chains or {}

@@ -14,7 +14,7 @@ from inputs.rundir import RUN_YAML, RunDir
 from .. import paper as P
 
 TABLES = ("profile", "profile_fit", "msd", "diffusivity", "diffusivity_gk", "vacf", "angles", "phi_min",
-          "shear_fits")
+          "shear_fits", "diffusivity_boot")
 
 
 @dataclass
@@ -68,6 +68,7 @@ class RunData:
     angles = property(lambda s: s.tables.get("angles"))
     phi_min = property(lambda s: s.tables.get("phi_min"))
     shear_fits = property(lambda s: s.tables.get("shear_fits"))
+    boot = property(lambda s: s.tables.get("diffusivity_boot"))  # the joint bootstrap tensors (None before they were written)
 
     @property
     def V0(self) -> float:

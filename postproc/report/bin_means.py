@@ -1,0 +1,101 @@
+"""Means over a band of r bins with 95% CIs, for the report's numbers table.
+
+Neighbouring bins share grains and collective motion, so their errors are correlated; the analysis's bootstrap
+draws its units once for all bins (diffusivity_boot.csv), and a mean's CI is then the percentile interval of the
+mean over each joint resample. Without those resamples (an analysis made before they were written, the walk's
+tables, Green-Kubo) the per-bin CIs are combined as independent.
+
+Units: r_lo in d; D in d^2/s, D/shear rate in d^2, phi_min in degrees.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .. import angles as pang
+from ..tables import Z95, se_from_ci
+
+MIN_RESAMPLES = 20  # joint resamples in which every selected bin is defined, below which the CI falls back
+
+
+def _key(r_lo) -> np.ndarray:
+    return np.round(np.asarray(r_lo, dtype=np.float64), 9)
+
+
+def resampled(boot: pd.DataFrame | None, diff: pd.DataFrame, quantity: str) -> pd.DataFrame | None:
+    """A per-bin quantity in each joint bootstrap resample: bins (by r_lo) x resamples.
+
+    Parameters
+    ----------
+    boot : pandas.DataFrame or None
+        diffusivity_boot.csv (postproc.bootstrap.samples_table); None gives None.
+    diff : pandas.DataFrame
+        diffusivity.csv of the same analysis (r_lo in d, D_* in d^2/s, shear_rate in 1/s).
+    quantity : str
+        "D_rr", "D_tt", "D_rt" (d^2/s); "D_rr/shear", "D_tt/shear" (d^2: over diff's shear rate, taken as exact);
+        "phi_min" (deg: the paper's parabola, postproc.angles, unwrapped around diff's own phi_min).
+
+    Returns
+    -------
+    pandas.DataFrame or None
+        Index r_lo rounded to 1e-9 d, one column per resample.
+    """
+    if boot is None or not len(boot):
+        return None
+    comp = {"D_rr": "D_rr", "D_tt": "D_tt", "D_rt": "D_rt", "D_rr/shear": "D_rr", "D_tt/shear": "D_tt"}
+    if quantity != "phi_min" and quantity not in comp:
+        raise ValueError(f"resampled: quantity must be one of {sorted(comp) + ['phi_min']}, got {quantity!r}")
+    b = boot.assign(key=_key(boot["r_lo"]))
+    if quantity == "phi_min":
+        wide = {c: b.pivot(index="key", columns="resample", values=c) for c in ("D_rr", "D_tt", "D_rt")}
+        S = np.stack([wide[c].to_numpy() for c in ("D_rr", "D_tt", "D_rt")], -1).transpose(1, 0, 2)  # (boot, bins, 3)
+        phis = pang.PHI_GRID
+        sp = pang.phi_min_parabola(phis, pang.d_phiphi(S[..., 0], S[..., 1], S[..., 2], phis), 30.0)
+        d = diff.set_index(_key(diff["r_lo"])).reindex(wide["D_rr"].index)
+        own = pang.phi_min_parabola(phis, pang.d_phiphi(d["D_rr"], d["D_tt"], d["D_rt"], phis), 30.0)
+        sp = own[None, :] + pang.wrap180(sp - own[None, :])
+        return pd.DataFrame(sp.T, index=wide["D_rr"].index)
+    wide = b.pivot(index="key", columns="resample", values=comp[quantity])
+    if quantity.endswith("/shear"):
+        g = diff.set_index(_key(diff["r_lo"]))["shear_rate"].reindex(wide.index).to_numpy(np.float64)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            wide = wide.div(np.where(g > 0, g, np.nan), axis=0)
+    return wide
+
+
+def mean_with_ci(df: pd.DataFrame, col: str, sel, samples: pd.DataFrame | None = None) -> tuple:
+    """Mean of df[col] over the selected bins and its 95% CI.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Per-bin table with r_lo (d), col and its CI columns col_lo, col_hi.
+    col : str
+        The column averaged.
+    sel : array_like of bool
+        The bins averaged (rows of df).
+    samples : pandas.DataFrame or None
+        resampled(...) of the same quantity: the CI is the percentile interval of the mean over the joint
+        resamples in which every selected bin is defined (at least MIN_RESAMPLES); otherwise (or None) it is
+        +-Z95 of the per-bin standard errors combined as independent.
+
+    Returns
+    -------
+    tuple of float
+        (mean, ci_lo, ci_hi), in col's units; NaN when no selected bin has a value.
+    """
+    rows = df.loc[sel]
+    x = rows[col].to_numpy(np.float64)
+    ok = np.isfinite(x)
+    if not ok.any():
+        return np.nan, np.nan, np.nan
+    m = float(x[ok].mean())
+    if samples is not None:
+        S = samples.reindex(_key(rows["r_lo"].to_numpy()[ok])).to_numpy(np.float64)  # (bins, resamples)
+        full = np.isfinite(S).all(0)
+        if full.sum() >= MIN_RESAMPLES:
+            lo, hi = np.quantile(S[:, full].mean(0), [0.025, 0.975])
+            return m, float(lo), float(hi)
+    se = np.asarray(se_from_ci(rows[f"{col}_lo"], rows[f"{col}_hi"]), dtype=np.float64)
+    s = float(np.sqrt(np.nansum(se[ok] ** 2)) / ok.sum())
+    return m, m - Z95 * s, m + Z95 * s

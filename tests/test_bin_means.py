@@ -1,0 +1,57 @@
+"""postproc.report.bin_means: a mean over r bins with its CI from joint bootstrap resamples, or from independent bins."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from postproc import angles as pang
+from postproc.bootstrap import samples_table
+from postproc.report.bin_means import MIN_RESAMPLES, mean_with_ci, resampled
+from postproc.tables import Z95
+
+
+def _diff(n_bins=4):
+    r = np.arange(n_bins, dtype=float)
+    return pd.DataFrame(dict(r_lo=r, r_hi=r + 1, n=50, D_rr=0.01 * (1 + r), D_tt=0.03 * (1 + r), D_rt=-0.004 * (1 + r),
+                             shear_rate=0.1 / (1 + r)))
+
+
+def test_perfectly_correlated_bins_keep_the_whole_width_independent_ones_shrink_it():
+    d = _diff()
+    rng = np.random.default_rng(0)
+    common = rng.normal(0.0, 0.002, 400)  # every bin moves together in each resample
+    S = np.stack([d[c].to_numpy()[None, :] + common[:, None] * (1 + np.arange(4))[None, :]
+                  for c in ("D_rr", "D_tt", "D_rt")], -1)
+    boot = samples_table(d, S)
+    assert len(boot) == 400 * 4 and set(boot.columns) == {"resample", "r_lo", "r_hi", "D_rr", "D_tt", "D_rt"}
+    q_lo, q_hi = np.quantile(S[..., 0].mean(1), [0.025, 0.975])
+    d["D_rr_lo"], d["D_rr_hi"] = np.quantile(S[..., 0], [0.025, 0.975], axis=0)
+    sel = np.ones(4, bool)
+    m, lo, hi = mean_with_ci(d, "D_rr", sel, resampled(boot, d, "D_rr"))
+    assert m == pytest.approx(d["D_rr"].mean()) and (lo, hi) == pytest.approx((q_lo, q_hi))
+    m2, lo2, hi2 = mean_with_ci(d, "D_rr", sel)  # independent: sqrt(sum se^2) / k
+    se = (d["D_rr_hi"] - d["D_rr_lo"]) / (2 * Z95)
+    assert hi2 - m2 == pytest.approx(Z95 * np.sqrt((se ** 2).sum()) / 4)
+    assert (hi - lo) > 1.7 * (hi2 - lo2)  # 4 perfectly correlated bins: about 2x (sqrt 4)
+
+
+def test_shear_ratio_phi_min_and_fallbacks():
+    d = _diff()
+    rng = np.random.default_rng(1)
+    S = np.stack([d[c].to_numpy()[None, :] * (1 + 0.05 * rng.standard_normal((300, 4))) for c in ("D_rr", "D_tt", "D_rt")], -1)
+    boot = samples_table(d, S)
+    k = resampled(boot, d, "D_tt/shear")
+    np.testing.assert_allclose(k.to_numpy(), (S[..., 1] / d["shear_rate"].to_numpy()[None, :]).T)
+    phi = resampled(boot, d, "phi_min")
+    own = pang.phi_min_parabola(pang.PHI_GRID, pang.d_phiphi(d["D_rr"], d["D_tt"], d["D_rt"], pang.PHI_GRID), 30.0)
+    assert (np.abs(phi.to_numpy() - own[:, None]) <= 90).all()  # unwrapped around the point estimate
+    assert np.abs(np.median(phi.to_numpy(), 1) - own).max() < 5
+    with pytest.raises(ValueError, match="quantity"):
+        resampled(boot, d, "D_xx")
+    assert resampled(None, d, "D_rr") is None
+    d["D_rr_lo"], d["D_rr_hi"] = d["D_rr"] * 0.9, d["D_rr"] * 1.1
+    few = boot[boot["resample"] < MIN_RESAMPLES - 1]  # too few joint resamples: the independent CI
+    sel = np.ones(4, bool)
+    assert mean_with_ci(d, "D_rr", sel, resampled(few, d, "D_rr")) == pytest.approx(mean_with_ci(d, "D_rr", sel))
+    d.loc[1, "D_rr"] = np.nan  # an undefined bin is left out of the mean
+    assert mean_with_ci(d, "D_rr", sel)[0] == pytest.approx(d["D_rr"].mean())
+    assert np.isnan(mean_with_ci(d, "D_rr", np.zeros(4, bool))[0])
