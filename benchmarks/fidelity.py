@@ -377,8 +377,9 @@ ESTIMATOR_CHANGED = {"chain_angle": "cac6552",  # pooled inside the annulus (the
 # tabulated before that commit keeps its value and loses its error (NaN: the setting's error is then the pooled
 # seed scatter's floor, postproc.fidelity)
 ERROR_CHANGED = {"chain_angle": "90f2403",  # the bins' Birge ratio scales the pooled error (chain_diffusion)
-                 # the per-bin CIs from a bootstrap over azimuthal sectors of grains (bootstrap.sector_groups)
-                 **{q: "4972173" for q in ("D_rr_binmean", "D_tt_binmean", "D_rt_far", "phi_min_far")}}
+                 # the bootstrap's units: comoving sectors at each origin (b0a5427, bootstrap.comoving_sectors; after
+                 # sectors of each grain's first angle, 4972173); means over bins from joint resamples (1f6ee75)
+                 **{q: "1f6ee75" for q in ("D_rr_binmean", "D_tt_binmean", "D_rt_far", "phi_min_far")}}
 
 
 def _tabled_before(old: pd.DataFrame, changes: dict[str, str]) -> pd.Series:
