@@ -37,10 +37,11 @@ import pandas as pd
 
 from postproc import io as pio
 from postproc.binning import bin_edges
-from postproc.diffusion import diffusivity_table, fit_shear_scaling
+from postproc.diffusion import diffusivity_table
 from postproc.msd import compute_msd, polar_coordinates
 from postproc.profile import velocity_profile
 from postproc.provenance import head_commit
+from postproc.shear_scaling import fit_shear_scaling
 from postproc.tables import annulus_gap
 
 ROOT = Path(__file__).resolve().parents[1]

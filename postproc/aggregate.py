@@ -14,8 +14,8 @@ import pandas as pd
 
 from inputs.rundir import RunDir
 
-from .diffusion import fit_shear_scaling
 from .paper import K_ALL
+from .shear_scaling import fit_shear_scaling
 
 PAPER_K = K_ALL  # paper Fig. 9: D = k γ̇ over all runs (d²)
 

@@ -29,6 +29,7 @@ from . import greenkubo as pgk
 from . import msd as pmsd
 from . import profile as pprof
 from . import streaming
+from .shear_scaling import fit_shear_scaling
 from .threads import thread_limit
 from .tracks import Tracks
 
@@ -302,7 +303,7 @@ class PolarMSD(_Correlations):
         samples = pdiff.bootstrap_tensors(res, p.fit_window, p.n_boot, p.seed)
         diff = pdiff.diffusivity_table(res, p.fit_window, prof, samples=samples)
         self.results.update(msd_result=res, msd=res.table(), samples=samples, diffusivity=diff,
-                            shear_fits=pdiff.fit_shear_scaling(diff))
+                            shear_fits=fit_shear_scaling(diff, samples=samples))
 
 
 class GreenKubo(_Correlations):
@@ -337,7 +338,7 @@ class GreenKubo(_Correlations):
     def _finish(self):
         p, vac = self.params, self._sums
         gk = pgk.green_kubo_table(vac, p.gk_window, self.profile.results.profile, p.n_boot, p.seed)
-        self.results.update(vacf_result=vac, vacf=vac.table(), diffusivity=gk, shear_fits=pdiff.fit_shear_scaling(gk))
+        self.results.update(vacf_result=vac, vacf=vac.table(), diffusivity=gk, shear_fits=fit_shear_scaling(gk))
 
 
 class DiffusionAngles:
@@ -387,7 +388,7 @@ def shear_fits(msd: PolarMSD, gk: GreenKubo) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        method, then the columns of diffusion.fit_shear_scaling (k in d^2, ...).
+        method, then the columns of shear_scaling.fit_shear_scaling (k in d^2, ...).
     """
     a = msd.results.shear_fits.copy()
     a.insert(0, "method", "msd")

@@ -149,3 +149,25 @@ def samples_table(diff: pd.DataFrame, samples: np.ndarray) -> pd.DataFrame:
     return pd.DataFrame(dict(resample=np.repeat(np.arange(nb), k), r_lo=np.tile(diff["r_lo"].to_numpy(), nb),
                              r_hi=np.tile(diff["r_hi"].to_numpy(), nb), D_rr=S[..., 0].ravel(),
                              D_tt=S[..., 1].ravel(), D_rt=S[..., 2].ravel()))
+
+
+def samples_from_table(boot: pd.DataFrame, diff: pd.DataFrame) -> np.ndarray:
+    """The joint bootstrap tensors of a diffusivity_boot.csv (samples_table), aligned with diff's rows.
+
+    Parameters
+    ----------
+    boot : pandas.DataFrame
+        resample, r_lo (d), D_rr, D_tt, D_rt (d^2/s), as samples_table writes it.
+    diff : pandas.DataFrame
+        The diffusivity table whose bins (r_lo, d) the rows follow.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_boot, len(diff), 3) D_rr, D_tt, D_rt in d^2/s (NaN for a bin the table does not hold).
+    """
+    key = np.round(boot["r_lo"].to_numpy(np.float64), 9)
+    rows = pd.Index(np.round(diff["r_lo"].to_numpy(np.float64), 9))
+    wide = [boot.assign(key=key).pivot(index="key", columns="resample", values=c).reindex(rows).to_numpy(np.float64).T
+            for c in ("D_rr", "D_tt", "D_rt")]
+    return np.stack(wide, -1)

@@ -339,39 +339,3 @@ def diffusivity_bootstrap(tracks: Tracks, fit_window=(5.0, 30.0), bin_width: flo
     keep = int(np.ceil(check_fit_window(fit_window)[1] / tracks.frame_dt)) + 1
     res = compute_msd(tracks, edges=edges, flow_removal=flow_removal, profile=profile, keep_lag=keep, **msd_kw)
     return diffusivity_table(res, fit_window, profile, n_boot, seed, ci)
-
-
-def fit_shear_scaling(diff: pd.DataFrame, r_min: float = 2.0, shear_col: str = "shear_rate") -> pd.DataFrame:
-    """D = k * shear_rate through the origin, per component (paper: D_tt = 0.223, D_rr = 0.108 d^2 * shear rate).
-
-    Uses bins with r_lo >= r_min, finite D and shear_rate > 0; k is the least-squares slope sum(D g)/sum(g^2).
-
-    Parameters
-    ----------
-    diff : pandas.DataFrame
-        A diffusivity table: r_lo (d), D_rr, D_tt, D_rt (d^2/s) and the shear-rate column (1/s).
-    r_min : float
-        Smallest r_lo used, in d.
-    shear_col : str
-        Name of the shear-rate column.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per component (rr, tt, rt): component, k (d^2), k_err (d^2, standard error), ratio_mean,
-        ratio_median (mean / median of D/shear_rate, d^2), n_bins.
-    """
-    rows = []
-    g_all = diff[shear_col].to_numpy(np.float64)
-    for c in COMPONENTS:
-        D = diff[f"D_{c}"].to_numpy(np.float64)
-        ok = (diff["r_lo"].to_numpy() >= r_min - 1e-9) & np.isfinite(D) & np.isfinite(g_all) & (g_all > 0)
-        g, y = g_all[ok], D[ok]
-        row = dict(component=c, k=np.nan, k_err=np.nan, ratio_mean=np.nan, ratio_median=np.nan, n_bins=int(ok.sum()))
-        if ok.sum() >= 1:
-            k = (g * y).sum() / (g * g).sum()
-            row.update(k=k, ratio_mean=np.mean(y / g), ratio_median=np.median(y / g))
-            if ok.sum() >= 2:
-                row["k_err"] = np.sqrt(((y - k * g) ** 2).sum() / (ok.sum() - 1) / (g * g).sum())
-        rows.append(row)
-    return pd.DataFrame(rows)

@@ -55,3 +55,34 @@ def test_shear_ratio_phi_min_and_fallbacks():
     d.loc[1, "D_rr"] = np.nan  # an undefined bin is left out of the mean
     assert mean_with_ci(d, "D_rr", sel)[0] == pytest.approx(d["D_rr"].mean())
     assert np.isnan(mean_with_ci(d, "D_rr", np.zeros(4, bool))[0])
+
+
+def test_a_slope_whose_bins_err_together_takes_its_error_from_the_joint_resamples():
+    """D = k g exactly in the point estimate, every resample off by one common factor: the residuals are zero, so
+    their standard error says k is exact; the joint resamples give the factor's spread (k x 0.05)."""
+    from postproc.bootstrap import samples_from_table
+    from postproc.shear_scaling import fit_shear_scaling, resampled_slopes
+    from postproc.report.bin_means import slope_ratio_ci
+
+    d = _diff(6)
+    d["shear_rate"] = 0.2 * np.exp(-0.5 * d["r_lo"])
+    for c, k in (("rr", 0.1), ("tt", 0.3), ("rt", -0.02)):
+        d[f"D_{c}"] = k * d["shear_rate"]
+    f = np.random.default_rng(2).normal(1.0, 0.05, (300, 1, 1))
+    S = f * d[["D_rr", "D_tt", "D_rt"]].to_numpy()[None]
+    S[:, 0, :] = np.nan  # a bin below r_min: left out of the fit, not a reason to drop the resample
+    boot = samples_table(d, S)
+    np.testing.assert_array_equal(samples_from_table(boot, d), S)
+    np.testing.assert_array_equal(samples_from_table(boot, d.iloc[::-1])[:, ::-1], S)  # aligned by r_lo
+    plain = fit_shear_scaling(d).set_index("component")
+    joint = fit_shear_scaling(d, samples=S).set_index("component")
+    assert plain.loc["tt", "k"] == pytest.approx(0.3) and plain.loc["tt", "k_err"] < 1e-12
+    assert joint.loc["tt", "k"] == pytest.approx(0.3)
+    assert joint.loc["tt", "k_err"] == pytest.approx(0.3 * np.std(f, ddof=1), rel=1e-9)
+    K = resampled_slopes(d, S)
+    assert K.shape == (300, 3) and np.allclose(K[:, 1] / K[:, 0], 3.0)
+    lo, hi = slope_ratio_ci(boot, d)  # the common factor cancels in the ratio
+    assert lo == pytest.approx(3.0) and hi == pytest.approx(3.0)
+    assert slope_ratio_ci(None, d) is None
+    few = fit_shear_scaling(d, samples=S[:10]).set_index("component")  # too few resamples: the residuals'
+    assert few.loc["tt", "k_err"] < 1e-12

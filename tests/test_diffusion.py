@@ -7,6 +7,7 @@ from postproc import diffusion as pd_
 from postproc import msd as pm
 from postproc import profile as pp
 from postproc import synthetic
+from postproc.shear_scaling import fit_shear_scaling
 
 D_TRUE = synthetic.tensor_from_axes(0.05, 0.15, 25.0)  # minimum 0.05 d^2/s at phi = 25 deg
 
@@ -84,7 +85,7 @@ def test_sparse_bins_nan_with_n_never_inf():
 def test_shear_scaling_through_origin():
     g = np.array([0.01, 0.05, 0.1, 0.5, 1.0])
     diff = pd.DataFrame(dict(r_lo=[1, 2, 3, 4, 5.0], D_rr=0.108 * g, D_tt=0.223 * g, D_rt=-0.01 * g, shear_rate=g))
-    fits = pd_.fit_shear_scaling(diff, r_min=2.0).set_index("component")
+    fits = fit_shear_scaling(diff, r_min=2.0).set_index("component")
     assert fits.loc["tt", "k"] == pytest.approx(0.223) and fits.loc["rr", "k"] == pytest.approx(0.108)
     assert fits.loc["rr", "n_bins"] == 4 and fits.loc["tt", "k_err"] == pytest.approx(0.0, abs=1e-12)
     assert fits.loc["tt", "ratio_median"] == pytest.approx(0.223)

@@ -14,6 +14,7 @@ from snakemake_dry import dry_run
 
 from postproc import report
 from postproc.figures import FIGURES
+from postproc.shear_scaling import fit_shear_scaling
 
 REPO = Path(__file__).resolve().parents[1]
 RUN_FILES = ("run.yaml", "scene.json", "traj.dcd", "system.data", "contacts.dump", "timing.prepare.json",
@@ -183,9 +184,8 @@ def test_bin_mean_of_d_over_rate_weights_every_band_bin_alike():
                           D_rt=0.0 * rate))
     for c in ("rr", "tt", "rt"):
         d[f"D_{c}_lo"], d[f"D_{c}_hi"] = 0.9 * d[f"D_{c}"], 1.1 * d[f"D_{c}"]
-    from postproc import diffusion as pdiff
 
-    fits = pdiff.fit_shear_scaling(d)
+    fits = fit_shear_scaling(d)
     fits.insert(0, "method", "msd")
     rows = pd.DataFrame(_shear_rows([SimpleNamespace(diff=d, shear_fits=fits, boot=None)])).set_index("quantity")
     band = (r_lo >= 2) & (r_lo + 0.5 < 7.5)  # bins 2-3 ... 6-7

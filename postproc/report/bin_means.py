@@ -13,6 +13,8 @@ import numpy as np
 import pandas as pd
 
 from .. import angles as pang
+from ..bootstrap import samples_from_table
+from ..shear_scaling import resampled_slopes
 from ..tables import Z95, se_from_ci
 
 MIN_RESAMPLES = 20  # joint resamples in which every selected bin is defined, below which the CI falls back
@@ -99,3 +101,27 @@ def mean_with_ci(df: pd.DataFrame, col: str, sel, samples: pd.DataFrame | None =
     se = np.asarray(se_from_ci(rows[f"{col}_lo"], rows[f"{col}_hi"]), dtype=np.float64)
     s = float(np.sqrt(np.nansum(se[ok] ** 2)) / ok.sum())
     return m, m - Z95 * s, m + Z95 * s
+
+
+def slope_ratio_ci(boot: pd.DataFrame | None, diff: pd.DataFrame) -> tuple | None:
+    """95% CI of k_tt / k_rr (the slopes of D = k * shear rate, postproc.shear_scaling) over the joint resamples.
+
+    Parameters
+    ----------
+    boot : pandas.DataFrame or None
+        diffusivity_boot.csv of the analysis (None gives None).
+    diff : pandas.DataFrame
+        Its diffusivity.csv (r_lo in d, D in d^2/s, shear_rate in 1/s).
+
+    Returns
+    -------
+    tuple of float or None
+        (lo, hi), dimensionless; None without resamples or with fewer than MIN_RESAMPLES defined ratios.
+    """
+    if boot is None or not len(boot):
+        return None
+    K = resampled_slopes(diff, samples_from_table(boot, diff))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = K[:, 1] / K[:, 0]
+    q = q[np.isfinite(q)]
+    return tuple(float(v) for v in np.quantile(q, [0.025, 0.975])) if q.size >= MIN_RESAMPLES else None

@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pandas as pd
 
-from .. import diffusion as pdiff
 from .. import paper as P
 from ..profile import fit_profile
+from ..shear_scaling import fit_shear_scaling
 from ..tables import Z95, band_rows, diffusive_band, in_flow, resolvable, rows_of_bins
-from .bin_means import mean_with_ci, resampled
+from .bin_means import mean_with_ci, resampled, slope_ratio_ci
 
 NUMBERS_COLUMNS = ["quantity", "paper_value", "simulated_value", "ci_lo", "ci_hi", "units", "where", "note"]
 
@@ -202,7 +202,7 @@ def _shear_rows(runs: list) -> list:
                       f"{int(band.sum())} bins, each D/γ̇ weighted alike (the through-0 slope weights the large γ̇ "
                       "near the wheel); CI from the bootstrap's joint resamples of the bins, γ̇ taken as exact"))
     allrows = pd.concat([r_.diff for r_ in runs], ignore_index=True)
-    pf = pdiff.fit_shear_scaling(allrows)
+    pf = fit_shear_scaling(allrows)
     pf.insert(0, "method", "msd")
     kt, kte = _k(pf, "tt")
     kr, kre = _k(pf, "rr")
@@ -210,7 +210,10 @@ def _shear_rows(runs: list) -> list:
                   f"{len(runs)} run(s) pooled, r ≥ 2 d"))
     R.append(_row("D_rr/γ̇ (all runs)", P.text("k_rr_all"), kr, kr - Z95 * kre, kr + Z95 * kre, "d²", "Fig. 9; diffusivity.csv",
                   f"{len(runs)} run(s) pooled, r ≥ 2 d"))
-    R.append(_row("D_θθ/D_rr", P.text("D_ratio"), *_ratio_ci(kt, kte, kr, kre), "", "Fig. 9", "ratio of the pooled slopes"))
+    joint = slope_ratio_ci(main.boot, d) if len(runs) == 1 else None  # one run: its bins' joint resamples
+    ratio = (kt / kr, *joint) if joint and kr else _ratio_ci(kt, kte, kr, kre)
+    R.append(_row("D_θθ/D_rr", P.text("D_ratio"), *ratio, "", "Fig. 9", "ratio of the pooled slopes"
+                  + ("; CI from the bootstrap's joint resamples" if joint and kr else "")))
     med = pf.set_index("component")["ratio_median"]
     R.append(_row("magnitude D/(d² γ̇), radial … tangential", P.text("magnitude"), f"{med['rr']:.3g}–{med['tt']:.3g}", units="d²",
                   where="§III.B; diffusivity.csv", note="medians of D/γ̇ over r ≥ 2 d, all runs"))

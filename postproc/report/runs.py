@@ -210,17 +210,17 @@ def load_run(path, analysis_dir=None) -> RunData:
 def _fill_missing_tables(run: RunData):
     """Tables absent from an analysis directory (vacf, profile_fit, shear_fits): computed here with the analysis
     modules' own functions (the VACF from the trajectory)."""
-    from .. import diffusion as pdiff
     from .. import profile as pprof
+    from ..shear_scaling import fit_shear_scaling
 
     if run.tables.get("profile_fit") is None and run.profile is not None:
         run.tables["profile_fit"] = pd.DataFrame([pprof.fit_profile(run.profile)])
     if run.tables.get("shear_fits") is None:
-        fits = pdiff.fit_shear_scaling(run.diff)
+        fits = fit_shear_scaling(run.diff)
         fits.insert(0, "method", "msd")
         parts = [fits]
         if run.gk is not None:
-            g = pdiff.fit_shear_scaling(run.gk)
+            g = fit_shear_scaling(run.gk)
             g.insert(0, "method", "green_kubo")
             parts.append(g)
         run.tables["shear_fits"] = pd.concat(parts, ignore_index=True)
