@@ -413,7 +413,7 @@ def test_carried_rows_of_a_changed_error_keep_their_value_and_lose_their_error(t
     change = F.ERROR_CHANGED["chain_angle"]
     before, head = _short_rev(F, f"{change}^"), _short_rev(F, "HEAD")
     at = _short_rev(F, change)
-    old = pd.DataFrame(dict(setting="band", seed=[1, 1, 2, 3], quantity=["chain_angle", "D_ratio", "chain_angle",
+    old = pd.DataFrame(dict(setting="band", seed=[1, 1, 2, 3], quantity=["chain_angle", "vtheta_decay", "chain_angle",
                                                                          "chain_angle"],
                             value=[43.0, 4.0, 41.0, 42.0], se=0.1, table_commit=[before, before, head, at]))
     table = tmp_path / "fidelity_runs.csv"
@@ -421,7 +421,7 @@ def test_carried_rows_of_a_changed_error_keep_their_value_and_lose_their_error(t
     h, _ = F.carry_over(pd.DataFrame(), pd.DataFrame(), table)
     got = {(s, q): (v, e) for s, q, v, e in zip(h["seed"], h["quantity"], h["value"], h["se"])}
     assert got[(1, "chain_angle")][0] == 43.0 and np.isnan(got[(1, "chain_angle")][1])  # tabled before: no error
-    assert got[(1, "D_ratio")] == (4.0, 0.1) and got[(2, "chain_angle")] == (41.0, 0.1)
+    assert got[(1, "vtheta_decay")] == (4.0, 0.1) and got[(2, "chain_angle")] == (41.0, 0.1)
     assert got[(3, "chain_angle")] == (42.0, 0.1)  # tabled at the change itself: measured with it
 
 
