@@ -61,8 +61,8 @@ def test_a_slope_whose_bins_err_together_takes_its_error_from_the_joint_resample
     """D = k g exactly in the point estimate, every resample off by one common factor: the residuals are zero, so
     their standard error says k is exact; the joint resamples give the factor's spread (k x 0.05)."""
     from postproc.bootstrap import samples_from_table
-    from postproc.shear_scaling import fit_shear_scaling, resampled_slopes
     from postproc.report.bin_means import slope_ratio_ci
+    from postproc.shear_scaling import fit_shear_scaling, resampled_slopes
 
     d = _diff(6)
     d["shear_rate"] = 0.2 * np.exp(-0.5 * d["r_lo"])
