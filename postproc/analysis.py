@@ -33,7 +33,7 @@ from .shear_scaling import fit_shear_scaling
 from .threads import thread_limit
 from .tracks import Tracks
 
-N_GROUPS = 32  # azimuthal sectors that carry the bootstraps (bootstrap.comoving_sectors)
+N_GROUPS = 32  # azimuthal sectors that carry the bootstraps (bootstrap.origin_sectors, at each time origin)
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ class AnalysisParameters:
     max_lag : int or None
         Longest MSD lag, frames (default: max(100 s, 2 fit_window[1]) / frame_dt).
     n_boot, seed : int
-        Bootstrap resamples over azimuthal sectors of grains for the 95% CIs; the seed of the resampling.
+        Bootstrap resamples over azimuthal sectors (at each time origin) for the 95% CIs; the seed of the resampling.
     threads : int or None
         Threads of the kernel and the grain blocks, >= 1 (default: postproc.threads; the numbers do not change).
     """
@@ -260,7 +260,7 @@ class _Correlations(_Analysis):
     def _start(self):
         self._sums = None
 
-    def _kw(self) -> dict:  # the bootstrap units: each chunk's comoving sectors, made by compute_msd / compute_vacf
+    def _kw(self) -> dict:  # the bootstrap units (each chunk's sectors per origin) are made by compute_msd / compute_vacf
         r = self.profile.results
         return dict(edges=r.edges, profile=r.profile, flow_removal=self.params.flow_removal, n_groups=N_GROUPS,
                     threads=self.params.threads)

@@ -1,16 +1,17 @@
 """The bootstrap over grains: its resampling units (azimuthal sectors at each time origin) and resamples of sums.
 
-Neighbouring grains move together, so the units are patches of neighbours, not random grains: comoving_sectors
-puts each (time origin, grain) pair in the azimuthal sector where the grain is at that origin, in the frame that
-turns with its bin's mean flow. A unit then holds the grains that are neighbours at that origin, even where shear
-has mixed them since (near the wheel), and a grain's successive, overlapping lag windows stay in one unit while
-it rides with its bin's flow. Sums per unit (postproc.correlate) are then resampled with replacement
-(group_weights, resample_sums) by postproc.diffusion and postproc.greenkubo.
+Neighbouring grains move together, so the units are patches of neighbours, not random grains: origin_sectors puts
+each (time origin, grain) pair in the azimuthal sector where the grain is at that origin, one lab-fixed set of
+sectors for every bin. A unit then holds the grains that are neighbours at that origin, even where shear has mixed
+them since (near the wheel); and a resample, drawn once for all bins, keeps the bins' correlations (the same place
+at the same time is one unit), so means and fits over bins take their CIs from it (samples_table). Sums per unit
+(postproc.correlate) are resampled with replacement (group_weights, resample_sums) by postproc.diffusion and
+postproc.greenkubo.
 
-Limits: a patch that drifts across a sector edge within a lag (shear within a bin, fluctuations) is split
-between two units; sectors (~9 d at the wheel of `band`) are shorter than the streamwise correlated strips;
-neighbouring bins' sectors turn apart, so the units do not hold correlations between bins. Origins at one place
-but far apart in time share a unit, although they are nearly independent (conservative).
+Limits: a grain whose lag window carries it across a sector edge is split between two units (at band's wheel a
+grain moves ~3 d in the MSD's 30 s and ~18 d in Green-Kubo's 185 s, against sectors ~9 d wide); sectors are
+shorter than the streamwise correlated strips. Origins at one place but far apart in time share a unit, although
+they are nearly independent (conservative).
 
 Units: angles in rad.
 """
@@ -19,14 +20,19 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+MIN_RESAMPLES = 100  # joint resamples that a mean's or a fit's CI needs (every bin it uses defined in them) ...
+MAX_DROPPED = 0.05  # ... and the largest fraction of all resamples left out for an undefined bin; else it falls back
+
 
 def origin_sectors(theta: np.ndarray, n_groups: int) -> np.ndarray:
-    """Contiguous azimuthal sectors of angles: the bootstrap's resampling units (see comoving_sectors).
+    """Contiguous azimuthal sectors of angles: the bootstrap's resampling unit of each (origin, grain) pair.
 
     Neighbouring grains move together (collective motion), so resampling random grain groups treats correlated
     grains as independent (in `band tooth gap 0` its per-bin MSD CIs are 1.3-3x narrower than sectors'); a sector
-    holds a patch of neighbours, and sectors far apart are nearly independent. A unit depends on its own grain's
-    track only, so chunks of grains (postproc.streaming) get the units the whole trajectory would.
+    holds a patch of neighbours, and sectors far apart are nearly independent. Taken at each origin, not at a
+    grain's first angle, it keeps the patch together where shear mixes grains over the run
+    (tests/test_bootstrap_sectors.py). A unit depends on its own grain's track only, so chunks of grains
+    (postproc.streaming) get the units the whole trajectory would.
 
     Parameters
     ----------
@@ -41,46 +47,37 @@ def origin_sectors(theta: np.ndarray, n_groups: int) -> np.ndarray:
         int64 of theta's shape, the sector in 0..n_groups-1 (0 where the angle is unknown).
     """
     n = max(1, int(n_groups))
-    th = np.nan_to_num(np.asarray(theta, dtype=np.float64))
-    out = (np.mod(th, 2 * np.pi) * (n / (2 * np.pi))).astype(np.int64)
+    th = np.array(theta, dtype=np.float64)  # one float64 temporary of theta's shape, then the int64 result
+    np.nan_to_num(th, copy=False)
+    np.mod(th, 2 * np.pi, out=th)
+    th *= n / (2 * np.pi)
+    out = th.astype(np.int64)
+    del th
     return np.minimum(out, n - 1, out=out)
 
 
-def comoving_sectors(theta: np.ndarray, bins: np.ndarray, omega_bin: np.ndarray, frame_dt: float,
-                     n_groups: int) -> np.ndarray:
-    """The bootstrap's unit of each (origin, grain): its sector at the origin in the frame turning with its bin's flow.
+def enough_resamples(defined: np.ndarray) -> bool:
+    """Whether the joint resamples in which every bin a statistic uses is defined can give its CI.
 
-    The sector of theta - omega_bin[bin] t (origin_sectors), t = frame index x frame_dt.
+    At least MIN_RESAMPLES of them, and at most MAX_DROPPED of all left out (leaving out the resamples in which a
+    bin is undefined conditions the rest, and narrows the CI when many are).
 
     Parameters
     ----------
-    theta : numpy.ndarray
-        (T, G) angles in rad (NaN where unknown).
-    bins : numpy.ndarray
-        (T, G) int bin of each origin (-1: excluded; such origins get some sector, unused).
-    omega_bin : numpy.ndarray
-        (n_bins,) mean angular velocity of each bin, rad/s (NaN taken as 0).
-    frame_dt : float
-        Time between frames, s.
-    n_groups : int
-        Number of sectors over 2 pi (>= 1).
+    defined : numpy.ndarray
+        (n_boot,) bool, one per resample.
 
     Returns
     -------
-    numpy.ndarray
-        (T, G) int64 sectors in 0..n_groups-1.
+    bool
     """
-    w = np.nan_to_num(np.asarray(omega_bin, dtype=np.float64))
-    if w.size == 0:
-        return origin_sectors(theta, n_groups)
-    turned = w[np.clip(bins, 0, w.size - 1)]
-    turned *= (np.arange(np.shape(theta)[0]) * float(frame_dt))[:, None]
-    np.subtract(theta, turned, out=turned)
-    return origin_sectors(turned, n_groups)
+    defined = np.asarray(defined, dtype=bool)
+    n = int(defined.sum())
+    return n >= MIN_RESAMPLES and (defined.size - n) <= MAX_DROPPED * defined.size
 
 
 def group_weights(group_sums: np.ndarray, n_boot: int, seed: int) -> np.ndarray:
-    """Bootstrap multiplicities of the grain groups: the groups that hold grains, drawn with replacement.
+    """Bootstrap multiplicities of the units (sectors): the units that hold data, drawn with replacement.
 
     As many are drawn as hold grains; a group without any (e.g. a sector outside a partial selection) never is.
 
@@ -146,6 +143,8 @@ def samples_table(diff: pd.DataFrame, samples: np.ndarray) -> pd.DataFrame:
     """
     S = np.asarray(samples, dtype=np.float64)
     nb, k = S.shape[0], len(diff)
+    if S.ndim != 3 or S.shape[1:] != (k, 3):
+        raise ValueError(f"samples_table: samples must be (n_boot, {k}, 3) for this table, got {S.shape}")
     return pd.DataFrame(dict(resample=np.repeat(np.arange(nb), k), r_lo=np.tile(diff["r_lo"].to_numpy(), nb),
                              r_hi=np.tile(diff["r_hi"].to_numpy(), nb), D_rr=S[..., 0].ravel(),
                              D_tt=S[..., 1].ravel(), D_rt=S[..., 2].ravel()))

@@ -88,7 +88,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     max_lag : int
         Longest lag summed, frames.
     keep_lag : int
-        Longest lag kept per grain group, frames.
+        Longest lag kept per group, frames.
     groups : numpy.ndarray
         (G,) int, the group of each grain in 0..n_groups-1, or (T, G) int, the group of each (origin, grain)
         pair (the origin's bin then becomes bin * n_groups + group, and the grains are split among the threads).
@@ -108,7 +108,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     total : numpy.ndarray
         (n_bins, n_acc, max_lag + 1) sums over all grains, in the fields' product units.
     per_group : numpy.ndarray
-        (n_groups, n_bins, n_acc, keep_lag + 1) the same sums per grain group.
+        (n_groups, n_bins, n_acc, keep_lag + 1) the same sums per group (per grain or per origin's group).
     visits : numpy.ndarray
         (n_bins,) int64, distinct grains with an origin in each bin.
 
@@ -121,8 +121,9 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     Products of every term of an accumulator are added per row, summed over rows per (group, bin)
     by one sparse product in the spectral domain, and inverted once (irfft truncated to the lags
     kept). When no origin is excluded, fields that are identically 1 (the masks of gap-free tracks)
-    need no transform: a term whose right field is 1 is a tail sum over origins t <= T - 1 - tau
-    (per-(group, bin, frame) sums, cumulated), and a left field of 1 has the same block transform for
+    need no transform: a term whose right field is 1 is a tail sum over origins t <= T - 1 - tau (each
+    group's total per bin less its per-frame sums over the last max_lag + 1 frames, so its memory does not
+    grow with T), and a left field of 1 has the same block transform for
     every grain. Each group is processed alone (`threads` of them at once), in batches of grains whose rows
     (one per grain and block) are gathered once per field, so a group's working set stays near mem_bytes.
     """
@@ -171,8 +172,8 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
     visits = np.zeros(n_bins, dtype=np.int64)
     tail_f = sorted({fl for _, _, fl in tail})
     cum = {fl: np.zeros((n_groups, n_bins, L + 1)) for fl in tail_f}  # tail sums per group, bin and lag
-    rev = T - 1 - np.arange(L + 1)
-    frames = np.arange(T, dtype=np.int64)  # a tail sum's key: bin * T + frame
+    t_last = T - 1 - L  # tail sums: per bin over every origin, per (bin, frame) over the last L + 1 only
+    last = np.arange(L + 1, dtype=np.int64)  # a tail sum's key there: bin * (L + 1) + frame - t_last
     acc_ids = [a for a in range(n_acc) if spec_terms[a]]
     sl = sorted({fl for a in acc_ids for _, fl, _ in spec_terms[a]})
     sr = sorted({fr for a in acc_ids for _, _, fr in spec_terms[a]})
@@ -197,7 +198,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
         """Group g_'s sums into spec[g_] and cum[.][g_]; its visits per bin (the numerical kernel's body)."""
         vis = np.zeros(n_bins, dtype=np.int64)
         members = np.nonzero(grp == g_)[0]
-        psum: dict = {}  # per (bin, frame), this group's batches added up
+        psum: dict = {}  # per bin, and per (bin, frame) over the last L + 1 frames: this group's batches added up
         for c0 in range(0, members.size, chunk):
             gsel = members[c0:c0 + chunk]
             g = gsel.size
@@ -209,15 +210,25 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
             def rows(f, gsel=gsel, memo=memo):
                 return _rows(fields[f], gsel, memo)
 
-            if tail_f:  # right field == 1: per-(frame, bin) sums of the left field, cumulated per group below
-                key = brow * T
-                key += frames
-                key = key.ravel() if full else key[okrow]
+            if tail_f:  # right field == 1: sums of the left field per bin, and per (bin, frame) at the end
+                b_all = brow.ravel() if full else brow[okrow]
+                b_end = brow[:, t_last:]
+                ok_end = None if full else b_end >= 0
+                key = b_end * (L + 1)
+                key += last
+                key = key.ravel() if full else key[ok_end]
                 for fl in tail_f:
-                    w = None if unit[fl] else (rows(fl).ravel() if full else rows(fl)[okrow])
-                    P = np.bincount(key, weights=w, minlength=T * n_bins).reshape(n_bins, T)
-                    psum[fl] = P if fl not in psum else psum[fl] + P
-                del key
+                    x = None if unit[fl] else rows(fl)
+                    w = None if x is None else (x.ravel() if full else x[okrow])
+                    w_end = None if x is None else (x[:, t_last:].ravel() if full else x[:, t_last:][ok_end])
+                    tot = np.bincount(b_all, weights=w, minlength=n_bins)
+                    P = np.bincount(key, weights=w_end, minlength=(L + 1) * n_bins).reshape(n_bins, L + 1)
+                    if fl in psum:
+                        psum[fl][0] += tot
+                        psum[fl][1] += P
+                    else:
+                        psum[fl] = [tot, P]
+                del key, b_all
 
             def blocks(x, fill=0.0, g=g, nr=nr):
                 if nblk * B != T:
@@ -297,9 +308,12 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
                     spec[g_, ai] += (S @ acc.view(np.float64)).view(np.complex128)  # real sums: S is +-1
                 del acc, buf
             del LD, LM, RT, RM
-        for fl in tail_f:  # cumulated over origins t <= T - 1 - tau
+        for fl in tail_f:  # over origins t <= T - 1 - tau: the total less the origins after T - 1 - tau
             if members.size:
-                cum[fl][g_] = np.cumsum(psum[fl], axis=1)[:, rev]
+                tot, P = psum[fl]
+                after = np.zeros((n_bins, L + 2))
+                after[:, :-1] = np.cumsum(P[:, ::-1], axis=1)[:, ::-1]  # after[:, j]: origins t_last + j onward
+                cum[fl][g_] = tot[:, None] - after[:, L + 1 - last]
         return vis
 
     if threads > 1:  # groups are independent: each thread fills its own groups' slices, same sums
@@ -331,7 +345,8 @@ def _origin_grouped(bins, left, right, accumulators, n_bins, max_lag, keep_lag, 
     """binned_correlations with a group per (origin, grain): the group folded into the bin (bin * n_groups + group).
 
     The grains are split into MAX_DEFAULT_THREADS fixed parts (grain k to part k mod parts), summed on up to
-    `threads` threads and added in order, so the sums are the same whatever the thread count.
+    `threads` threads (so at most MAX_DEFAULT_THREADS at once) and added in order, so the sums are the same
+    whatever the thread count.
     """
     og = np.asarray(groups, dtype=np.int64)
     if og.shape != bins.shape:
@@ -340,12 +355,18 @@ def _origin_grouped(bins, left, right, accumulators, n_bins, max_lag, keep_lag, 
     if og.size and (og.min() < 0 or og.max() >= ng):
         raise ValueError(f"groups per origin must lie in 0..{ng - 1}")
     T, G = bins.shape
-    folded = np.where(bins >= 0, bins * ng + og, -1)
+    folded = bins * ng
+    folded += og
+    folded[bins < 0] = -1
     parts = MAX_DEFAULT_THREADS
+    # a grain now changes bin at every sector edge too: its extra FFT rows need memory the batch size does not
+    # foresee (band, 10152 grains x 1001 frames: peak RSS 1.43 GB at the caller's mem_bytes, 1.02 GB at a quarter)
     total, per, _ = binned_correlations(folded, left, right, accumulators, n_bins * ng, max_lag, keep_lag,
-                                        np.arange(G) % parts, parts, mem_bytes, block, threads=threads)
+                                        np.arange(G) % parts, parts, mem_bytes / 4, block, threads=threads)
     n_acc = len(accumulators)
     total = total.reshape(n_bins, ng, n_acc, -1).sum(1)
     per_group = per.sum(0).reshape(n_bins, ng, n_acc, -1).transpose(1, 0, 2, 3)
-    visits = np.array([(bins == b).any(0).sum() for b in range(n_bins)], dtype=np.int64)
+    seen = np.zeros((n_bins + 1, G), dtype=bool)  # row 0: excluded origins
+    seen[bins + 1, np.arange(G)[None, :]] = True
+    visits = seen[1:].sum(1).astype(np.int64)
     return total, np.ascontiguousarray(per_group), visits

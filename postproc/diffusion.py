@@ -146,7 +146,7 @@ def _tensor_from_moments(res: MSDResult, mom: dict, fit_window) -> np.ndarray:
 
 
 def bootstrap_tensors(res: MSDResult, fit_window=(5.0, 30.0), n_boot: int = 200, seed: int = 0) -> np.ndarray:
-    """Bootstrap over grains: diffusion tensors from resampling the grain groups (azimuthal sectors) with replacement.
+    """Bootstrap: diffusion tensors from resampling the units (azimuthal sectors at each origin) with replacement.
 
     Each resample draws the groups with multinomial weights and refits the slopes. Bins present in fewer than 2
     groups give NaN.
@@ -303,7 +303,7 @@ def add_shear_ratios(tab: pd.DataFrame, min_rel_shear: float = 1e-3) -> pd.DataF
 def diffusivity_bootstrap(tracks: Tracks, fit_window=(5.0, 30.0), bin_width: float = 1.0,
                           flow_removal: str = "current", n_boot: int = 200, seed: int = 0, ci: float = 0.95,
                           profile: pd.DataFrame | None = None, **msd_kw) -> pd.DataFrame:
-    """D tensor per bin with CIs from a bootstrap over azimuthal sectors of grains, straight from Tracks.
+    """D tensor per bin with CIs from a bootstrap over azimuthal sectors (at each origin), straight from Tracks.
 
     Parameters
     ----------

@@ -18,11 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .bootstrap import comoving_sectors, group_weights, resample_sums
+from .bootstrap import group_weights, origin_sectors, resample_sums
 from .correlate import Field, binned_correlations
 from .diffusion import DIFF_COLUMNS, _ci, _shear
 from .msd import check_flow_removal, origin_bins, polar_coordinates
-from .profile import bin_edges, bin_omega, digitize, velocity_profile
+from .profile import bin_edges, digitize, velocity_profile
 from .tracks import Tracks
 
 # left fields: 0 w*v_r, 1 w*v_t, 2 w ; right: 0 v_r, 1 v_t, 2 m
@@ -135,9 +135,9 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
     max_lag : int or None
         Longest lag, frames (default n_frames - 2).
     keep_lag : int or None
-        Lags kept per grain group for the bootstrap, frames (default up to 185 s).
+        Lags kept per bootstrap unit, frames (default up to 185 s).
     n_groups : int
-        Azimuthal sectors that carry the bootstrap (bootstrap.comoving_sectors).
+        Azimuthal sectors that carry the bootstrap (bootstrap.origin_sectors).
     mem_bytes, threads : float, int or None
         Kernel memory (bytes); threads of the kernel and grain blocks (default: postproc.threads; same sums).
     pc : dict or None
@@ -145,8 +145,8 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
         already computed.
     groups : numpy.ndarray or None
         Bootstrap unit in 0..n_groups-1 of each grain (n_grains,) or of each (step start, grain) pair
-        (n_frames - 1, n_grains) (default: the sector at the step's start in the frame turning with its bin,
-        bootstrap.comoving_sectors).
+        (n_frames - 1, n_grains) (default: the grain's azimuthal sector at the step's start,
+        bootstrap.origin_sectors).
 
     Returns
     -------
@@ -187,7 +187,7 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
         keep_lag = int(np.ceil(185.0 / tracks.frame_dt)) + 1
     keep_lag = int(min(max(keep_lag, 1), max_lag))
     if groups is None:
-        groups = comoving_sectors(tracks.theta[:-1], bins, bin_omega(profile, edges), tracks.frame_dt, n_groups)
+        groups = origin_sectors(tracks.theta[:-1], n_groups)
     ng = max(1, int(n_groups))
     total, per_group, visits = binned_correlations(bins, [vr, vt, m], [vr, vt, m], _VACF_ACC, nb, max_lag, keep_lag,
                                                    groups, ng, mem_bytes, threads=threads)
@@ -267,7 +267,7 @@ def gk_tensor(res: VACFResult, window, sums=None) -> np.ndarray:
 
 def green_kubo_table(res: VACFResult, window=(85.0, 185.0), profile: pd.DataFrame | None = None,
                      n_boot: int = 200, seed: int = 0, ci: float = 0.95, min_grains: int = 3) -> pd.DataFrame:
-    """Green-Kubo D per bin (DIFF_COLUMNS + gk_t0, gk_t1), CIs by bootstrap over grain groups.
+    """Green-Kubo D per bin (DIFF_COLUMNS + gk_t0, gk_t1), CIs by bootstrap over azimuthal sectors at each origin.
 
     Parameters
     ----------

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .bootstrap import comoving_sectors
+from .bootstrap import origin_sectors
 from .cartesian import msd_cartesian  # noqa: F401  (re-exported: it lives with the cartesian frame)
 from .correlate import Field, binned_correlations
 from .grain_blocks import grain_block_slices, map_grain_blocks
@@ -324,9 +324,9 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     profile : pandas.DataFrame or None
         velocity_profile table (computed on the same edges if None).
     max_lag, keep_lag : int or None
-        Longest lag (default n_frames - 1) and lags kept per grain group for the bootstrap (default 30 s), frames.
+        Longest lag (default n_frames - 1) and lags kept per bootstrap unit (default 30 s), frames.
     n_groups : int
-        Number of azimuthal sectors that carry the bootstrap (bootstrap.comoving_sectors).
+        Number of azimuthal sectors that carry the bootstrap (bootstrap.origin_sectors).
     mem_bytes, block : float, int or None
         Working memory of the correlation kernel (bytes) and its FFT origin-block length (frames, default
         max(max_lag, 64)).
@@ -336,8 +336,7 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
         polar_coordinates(tracks, profile, flow_removal) when already computed (shared with Green-Kubo).
     groups : numpy.ndarray or None
         Bootstrap unit in 0..n_groups-1 of each grain (n_grains,) or of each (origin, grain) pair
-        (n_frames, n_grains) (default: the sector at the origin in the frame turning with the origin's bin,
-        bootstrap.comoving_sectors).
+        (n_frames, n_grains) (default: the grain's azimuthal sector at the origin, bootstrap.origin_sectors).
     threads : int or None
         Grain groups summed at once by the correlation kernel, and grain blocks of the polar coordinates and bins
         (default: postproc.threads.default_threads()); the sums do not depend on it.
@@ -367,7 +366,7 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     bins = _msd_bins(tracks, pc, edges, bin_by, threads)
     left, right, accs, omega_bin = _msd_fields(pc, profile, edges, flow_removal, means)
     if groups is None:
-        groups = comoving_sectors(tracks.theta, bins, bin_omega(profile, edges), tracks.frame_dt, n_groups)
+        groups = origin_sectors(tracks.theta, n_groups)
     ng = max(1, int(n_groups))
     total, per_group, visits = binned_correlations(bins, left, right, accs, len(edges) - 1, max_lag, keep_lag,
                                                    groups, ng, mem_bytes, block, threads=threads)

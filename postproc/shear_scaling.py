@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .bootstrap import enough_resamples
 from .diffusion import COMPONENTS
 
 
@@ -46,8 +47,9 @@ def fit_shear_scaling(diff: pd.DataFrame, r_min: float = 2.0, shear_col: str = "
     """D = k * shear_rate through the origin, per component (paper: D_tt = 0.223, D_rr = 0.108 d^2 * shear rate).
 
     Uses bins with r_lo >= r_min, finite D and shear_rate > 0; k is the least-squares slope sum(D g)/sum(g^2).
-    Its standard error is the SD of k over the joint bootstrap resamples when they are given (at least 20 with
-    every bin defined; they keep the bins' correlations), else the residuals' (independent, equal-variance bins).
+    Its standard error is the SD of k over the joint bootstrap resamples when they are given and enough have every
+    bin defined (bootstrap.enough_resamples; they keep the bins' correlations), else the residuals' (independent,
+    equal-variance bins).
 
     Parameters
     ----------
@@ -77,9 +79,9 @@ def fit_shear_scaling(diff: pd.DataFrame, r_min: float = 2.0, shear_col: str = "
         if ok.sum() >= 1:
             k = (g * y).sum() / (g * g).sum()
             row.update(k=k, ratio_mean=np.mean(y / g), ratio_median=np.median(y / g))
-            kb = boot_k[:, i][np.isfinite(boot_k[:, i])]
-            if kb.size >= 20:
-                row["k_err"] = float(np.std(kb, ddof=1))
+            defined = np.isfinite(boot_k[:, i])
+            if defined.size and enough_resamples(defined):
+                row["k_err"] = float(np.std(boot_k[defined, i], ddof=1))
             elif ok.sum() >= 2:
                 row["k_err"] = np.sqrt(((y - k * g) ** 2).sum() / (ok.sum() - 1) / (g * g).sum())
         rows.append(row)

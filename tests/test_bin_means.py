@@ -4,8 +4,8 @@ import pandas as pd
 import pytest
 
 from postproc import angles as pang
-from postproc.bootstrap import samples_table
-from postproc.report.bin_means import MIN_RESAMPLES, mean_with_ci, resampled
+from postproc.bootstrap import MIN_RESAMPLES, samples_table
+from postproc.report.bin_means import mean_with_ci, resampled
 from postproc.tables import Z95
 
 

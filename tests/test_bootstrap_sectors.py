@@ -9,10 +9,9 @@ here).
   cover D in 81% (sectors; 91% over 40 further seeds) and 41% (random groups) of cases.
 - A linear shear flow (V0 = 0.5 d/s at the wheel, 0 at 8 d) whose grains share the noise of the lab-fixed cell
   (32 sectors x 1 d rings, straddling the sectors and the bins) they are in at each step: shear and radial
-  wander mix the grains of a first-angle sector over the 400 s. The sector at each origin in the frame turning
-  with the bin's flow (the default, postproc.bootstrap.comoving_sectors) covers D in 89% of cases over seeds
-  0-11, the sector of each grain's first angle in 72%; over the 8 seeds here 80% against 72%, with CIs 1.46x
-  wider.
+  wander mix the grains of a first-angle sector over the 400 s. The sector at each origin (the default,
+  postproc.bootstrap.origin_sectors) covers D in 88% and 81% of cases (seeds 0-11, 100-111), the sector of each
+  grain's first angle in 72% and 68%; over the 8 seeds here 79% against 72%, with CIs 1.31x wider.
 """
 import numpy as np
 import pandas as pd
@@ -105,7 +104,8 @@ def test_only_groups_that_hold_grains_are_drawn():
 
 def test_a_mean_over_bins_takes_its_ci_from_the_joint_resamples():
     """The patches span every bin, so the bins' D are correlated: the per-bin CIs combined as independent cover the
-    mean over bins 1-7 d in 40% of cases (24 seeds), the joint resamples (diffusivity_boot.csv) in 85%, 2.2x wider."""
+    mean over bins 1-7 d in 40% of cases (24 seeds x D_rr, D_tt), the joint resamples (diffusivity_boot.csv) in
+    85%, with CIs 2.2x wider."""
     from postproc.bootstrap import samples_table
     from postproc.report.bin_means import mean_with_ci, resampled
 

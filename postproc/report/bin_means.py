@@ -13,11 +13,9 @@ import numpy as np
 import pandas as pd
 
 from .. import angles as pang
-from ..bootstrap import samples_from_table
+from ..bootstrap import enough_resamples, samples_from_table
 from ..shear_scaling import resampled_slopes
 from ..tables import Z95, se_from_ci
-
-MIN_RESAMPLES = 20  # joint resamples in which every selected bin is defined, below which the CI falls back
 
 
 def _key(r_lo) -> np.ndarray:
@@ -78,8 +76,8 @@ def mean_with_ci(df: pd.DataFrame, col: str, sel, samples: pd.DataFrame | None =
         The bins averaged (rows of df).
     samples : pandas.DataFrame or None
         resampled(...) of the same quantity: the CI is the percentile interval of the mean over the joint
-        resamples in which every selected bin is defined (at least MIN_RESAMPLES); otherwise (or None) it is
-        +-Z95 of the per-bin standard errors combined as independent.
+        resamples in which every selected bin is defined (when enough are, bootstrap.enough_resamples); otherwise
+        (or None) it is +-Z95 of the per-bin standard errors combined as independent.
 
     Returns
     -------
@@ -95,7 +93,7 @@ def mean_with_ci(df: pd.DataFrame, col: str, sel, samples: pd.DataFrame | None =
     if samples is not None:
         S = samples.reindex(_key(rows["r_lo"].to_numpy()[ok])).to_numpy(np.float64)  # (bins, resamples)
         full = np.isfinite(S).all(0)
-        if full.sum() >= MIN_RESAMPLES:
+        if enough_resamples(full):
             lo, hi = np.quantile(S[:, full].mean(0), [0.025, 0.975])
             return m, float(lo), float(hi)
     se = np.asarray(se_from_ci(rows[f"{col}_lo"], rows[f"{col}_hi"]), dtype=np.float64)
@@ -116,12 +114,12 @@ def slope_ratio_ci(boot: pd.DataFrame | None, diff: pd.DataFrame) -> tuple | Non
     Returns
     -------
     tuple of float or None
-        (lo, hi), dimensionless; None without resamples or with fewer than MIN_RESAMPLES defined ratios.
+        (lo, hi), dimensionless; None without resamples or without enough defined ratios (bootstrap.enough_resamples).
     """
     if boot is None or not len(boot):
         return None
     K = resampled_slopes(diff, samples_from_table(boot, diff))
     with np.errstate(invalid="ignore", divide="ignore"):
         q = K[:, 1] / K[:, 0]
-    q = q[np.isfinite(q)]
-    return tuple(float(v) for v in np.quantile(q, [0.025, 0.975])) if q.size >= MIN_RESAMPLES else None
+    defined = np.isfinite(q)
+    return tuple(float(v) for v in np.quantile(q[defined], [0.025, 0.975])) if enough_resamples(defined) else None

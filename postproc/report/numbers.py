@@ -48,7 +48,8 @@ BAND_R_MAX = 7.5  # d: the paper's exponential fit to v_theta(r) (Fig. 2) covers
 DIFFUSIVE_BAND = ("mean over bins from r = 3 d out to the first whose MSD exponent over the fit window is < 0.8 "
                   "(tables.diffusive_band; beyond it the grains are caged, as the paper's unresolved far field); "
                   "NaN: the bin at 3 d is caged already")
-DIFFUSIVE_NOTE = DIFFUSIVE_BAND + "; CI from the bootstrap's joint resamples of the bins (report.bin_means)"
+DIFFUSIVE_NOTE = DIFFUSIVE_BAND + ("; CI from the bootstrap's joint resamples of the bins (report.bin_means; from the "
+                                  "per-bin CIs as independent when the analysis has no diffusivity_boot.csv)")
 DIFFUSIVE_NOTE_GK = DIFFUSIVE_BAND + "; CI from the per-bin CIs combined as independent"
 
 
@@ -200,7 +201,8 @@ def _shear_rows(runs: list) -> list:
         R.append(_row(name, paper, *mean_with_ci(per, "x", band, resampled(main.boot, d, f"D_{comp}/shear")), "d²",
                       "Figs. 8, 9B; diffusivity.csv",
                       f"{int(band.sum())} bins, each D/γ̇ weighted alike (the through-0 slope weights the large γ̇ "
-                      "near the wheel); CI from the bootstrap's joint resamples of the bins, γ̇ taken as exact"))
+                      "near the wheel); CI from the bootstrap's joint resamples of the bins (per-bin CIs as independent "
+                      "without diffusivity_boot.csv), γ̇ taken as exact"))
     allrows = pd.concat([r_.diff for r_ in runs], ignore_index=True)
     pf = fit_shear_scaling(allrows)
     pf.insert(0, "method", "msd")
@@ -211,9 +213,10 @@ def _shear_rows(runs: list) -> list:
     R.append(_row("D_rr/γ̇ (all runs)", P.text("k_rr_all"), kr, kr - Z95 * kre, kr + Z95 * kre, "d²", "Fig. 9; diffusivity.csv",
                   f"{len(runs)} run(s) pooled, r ≥ 2 d"))
     joint = slope_ratio_ci(main.boot, d) if len(runs) == 1 else None  # one run: its bins' joint resamples
-    ratio = (kt / kr, *joint) if joint and kr else _ratio_ci(kt, kte, kr, kre)
+    joint = joint if joint and np.isfinite(kr) and kr != 0 else None
+    ratio = (kt / kr, *joint) if joint else _ratio_ci(kt, kte, kr, kre)
     R.append(_row("D_θθ/D_rr", P.text("D_ratio"), *ratio, "", "Fig. 9", "ratio of the pooled slopes"
-                  + ("; CI from the bootstrap's joint resamples" if joint and kr else "")))
+                  + ("; CI from the bootstrap's joint resamples" if joint else "")))
     med = pf.set_index("component")["ratio_median"]
     R.append(_row("magnitude D/(d² γ̇), radial … tangential", P.text("magnitude"), f"{med['rr']:.3g}–{med['tt']:.3g}", units="d²",
                   where="§III.B; diffusivity.csv", note="medians of D/γ̇ over r ≥ 2 d, all runs"))
