@@ -377,11 +377,10 @@ ESTIMATOR_CHANGED = {"chain_angle": "cac6552",  # pooled inside the annulus (the
 # tabulated before that commit keeps its value and loses its error (NaN: the setting's error is then the pooled
 # seed scatter's floor, postproc.fidelity)
 ERROR_CHANGED = {"chain_angle": "90f2403",  # the bins' Birge ratio scales the pooled error (chain_diffusion)
-                 # the bootstrap's units: comoving sectors at each origin (b0a5427, bootstrap.comoving_sectors; after
-                 # sectors of each grain's first angle, 4972173); means over bins from joint resamples (1f6ee75)
-                 **{q: "1f6ee75" for q in ("D_rr_binmean", "D_tt_binmean", "D_rt_far", "phi_min_far")},
-                 # the D = k shear-rate slopes' error from the joint resamples, not the residuals (shear_scaling)
-                 **{q: "cdc1d82" for q in ("D_rr_over_rate", "D_tt_over_rate", "D_ratio")}}
+                 # the bootstrap's units: lab sectors at each origin (e0a5f8f, bootstrap.origin_sectors; after sectors
+                 # of each grain's first angle, 4972173), joint-resample means over bins and D = k shear-rate slopes
+                 **{q: "e0a5f8f" for q in ("D_rr_binmean", "D_tt_binmean", "D_rt_far", "phi_min_far",
+                                           "D_rr_over_rate", "D_tt_over_rate", "D_ratio")}}
 
 
 def _tabled_before(old: pd.DataFrame, changes: dict[str, str]) -> pd.Series:
