@@ -91,7 +91,7 @@ def binned_correlations(bins: np.ndarray, left: list, right: list, accumulators:
         Longest lag kept per group, frames.
     groups : numpy.ndarray
         (G,) int, the group of each grain in 0..n_groups-1, or (T, G) int, the group of each (origin, grain)
-        pair (the origin's bin then becomes bin * n_groups + group, and the grains are split among the threads).
+        pair (the origin's bin then becomes bin * n_groups + group; see _origin_grouped).
     n_groups : int
         Number of groups.
     mem_bytes : float
