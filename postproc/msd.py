@@ -29,7 +29,7 @@ from .bootstrap import origin_sectors
 from .cartesian import msd_cartesian  # noqa: F401  (re-exported: it lives with the cartesian frame)
 from .correlate import Field, binned_correlations
 from .grain_blocks import grain_block_slices, map_grain_blocks
-from .profile import bin_edges, bin_omega, digitize, fill_gaps, omega_interpolator, velocity_profile, wrap_angle
+from .profile import bin_edges, digitize, fill_gaps, omega_interpolator, velocity_profile, wrap_angle
 from .tracks import Tracks, cumsum_frames
 
 FLOW_REMOVAL = ("current", "initial", "none")
@@ -301,7 +301,8 @@ def _msd_fields(pc: dict, profile, edges: np.ndarray, flow_removal: str, means: 
         R = Field(np.multiply, pc["R"], m)
         left = left + [R, Field(np.multiply, R, R), Field(np.multiply, R, s), Field(np.multiply, R, r)]
         accs = accs + _MSD_ACC_INITIAL
-        omega_bin = bin_omega(profile, edges)
+        node = np.where(np.isfinite(profile["r_mean"]), profile["r_mean"], 0.5 * (edges[1:] + edges[:-1]))
+        omega_bin = omega_interpolator(profile)(node.to_numpy() if hasattr(node, "to_numpy") else node)
     return left, right, accs, omega_bin
 
 

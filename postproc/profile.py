@@ -311,27 +311,3 @@ def omega_interpolator(profile: pd.DataFrame):
     order = np.argsort(x)
     x, y = x[order], y[order]
     return lambda r: np.interp(r, x, y)
-
-
-def bin_omega(profile: pd.DataFrame | None, edges: np.ndarray) -> np.ndarray:
-    """Mean angular velocity of each bin: the profile's omega(r) at the bin's mean r (its centre if empty).
-
-    Parameters
-    ----------
-    profile : pandas.DataFrame or None
-        velocity_profile table on these edges (omega in rad/s, r_mean in d); None gives zeros.
-    edges : numpy.ndarray
-        Bin edges, d.
-
-    Returns
-    -------
-    numpy.ndarray
-        (n_bins,) rad/s.
-    """
-    edges = np.asarray(edges, dtype=np.float64)
-    if profile is None:
-        return np.zeros(len(edges) - 1)
-    centre = 0.5 * (edges[1:] + edges[:-1])
-    r_mean = profile["r_mean"].to_numpy(np.float64)
-    node = np.where(np.isfinite(r_mean), r_mean, centre) if len(r_mean) == len(centre) else centre
-    return omega_interpolator(profile)(node)

@@ -40,27 +40,24 @@ def resampled(boot: pd.DataFrame | None, diff: pd.DataFrame, quantity: str) -> p
     pandas.DataFrame or None
         Index r_lo rounded to 1e-9 d, one column per resample.
     """
-    if boot is None or not len(boot):
-        return None
-    comp = {"D_rr": "D_rr", "D_tt": "D_tt", "D_rt": "D_rt", "D_rr/shear": "D_rr", "D_tt/shear": "D_tt"}
+    comp = {"D_rr": 0, "D_tt": 1, "D_rt": 2, "D_rr/shear": 0, "D_tt/shear": 1}
     if quantity != "phi_min" and quantity not in comp:
         raise ValueError(f"resampled: quantity must be one of {sorted(comp) + ['phi_min']}, got {quantity!r}")
-    b = boot.assign(key=_key(boot["r_lo"]))
+    if boot is None or not len(boot):
+        return None
+    S = samples_from_table(boot, diff)  # (n_boot, bins of diff, 3)
     if quantity == "phi_min":
-        wide = {c: b.pivot(index="key", columns="resample", values=c) for c in ("D_rr", "D_tt", "D_rt")}
-        S = np.stack([wide[c].to_numpy() for c in ("D_rr", "D_tt", "D_rt")], -1).transpose(1, 0, 2)  # (boot, bins, 3)
         phis = pang.PHI_GRID
-        sp = pang.phi_min_parabola(phis, pang.d_phiphi(S[..., 0], S[..., 1], S[..., 2], phis), 30.0)
-        d = diff.set_index(_key(diff["r_lo"])).reindex(wide["D_rr"].index)
-        own = pang.phi_min_parabola(phis, pang.d_phiphi(d["D_rr"], d["D_tt"], d["D_rt"], phis), 30.0)
-        sp = own[None, :] + pang.wrap180(sp - own[None, :])
-        return pd.DataFrame(sp.T, index=wide["D_rr"].index)
-    wide = b.pivot(index="key", columns="resample", values=comp[quantity])
-    if quantity.endswith("/shear"):
-        g = diff.set_index(_key(diff["r_lo"]))["shear_rate"].reindex(wide.index).to_numpy(np.float64)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            wide = wide.div(np.where(g > 0, g, np.nan), axis=0)
-    return wide
+        q = pang.phi_min_parabola(phis, pang.d_phiphi(S[..., 0], S[..., 1], S[..., 2], phis), 30.0)
+        own = pang.phi_min_parabola(phis, pang.d_phiphi(diff["D_rr"], diff["D_tt"], diff["D_rt"], phis), 30.0)
+        q = own[None, :] + pang.wrap180(q - own[None, :])
+    else:
+        q = S[..., comp[quantity]]
+        if quantity.endswith("/shear"):
+            g = diff["shear_rate"].to_numpy(np.float64)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                q = q / np.where(g > 0, g, np.nan)[None, :]
+    return pd.DataFrame(q.T, index=_key(diff["r_lo"]))
 
 
 def mean_with_ci(df: pd.DataFrame, col: str, sel, samples: pd.DataFrame | None = None) -> tuple:
