@@ -14,6 +14,7 @@ import pandas as pd
 
 from inputs.rundir import RunDir
 
+from .bootstrap import samples_from_table, stack_samples
 from .paper import K_ALL
 from .shear_scaling import fit_shear_scaling
 
@@ -59,8 +60,33 @@ def collect(run_dirs: list[str | Path]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0) -> pd.DataFrame:
+def collect_samples(rows: pd.DataFrame) -> dict:
+    """Each run's joint bootstrap resamples (analysis/diffusivity_boot.csv), aligned with its rows in `rows`.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The table of `collect` (its run column names the run directories).
+
+    Returns
+    -------
+    dict
+        run -> (n_boot, the run's rows, 3) D_rr, D_tt, D_rt in d^2/s, or None for a run analysed before the
+        resamples were written.
+    """
+    out = {}
+    for run, group in rows.groupby("run", sort=False):
+        table = Path(run) / "analysis" / "diffusivity_boot.csv"
+        out[run] = samples_from_table(pd.read_csv(table), group) if table.is_file() else None
+    return out
+
+
+def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0, samples: dict | None = None) -> pd.DataFrame:
     """k = D/shear rate (d^2) through the origin per run and pooled over all runs, per component, beside the paper's.
+
+    A run's k_err comes from its joint bootstrap resamples when `samples` has them, the pooled k_err from every
+    run's resamples stacked (bootstrap.stack_samples: the runs are independent); otherwise from the residuals
+    (shear_scaling.fit_shear_scaling).
 
     Parameters
     ----------
@@ -68,6 +94,8 @@ def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0) -> pd.DataFrame:
         Diffusivity rows of several runs, as returned by `collect`.
     r_min : float
         Use only bins with r_lo >= r_min (d).
+    samples : dict or None
+        run -> its resamples (collect_samples), or None.
 
     Returns
     -------
@@ -76,14 +104,17 @@ def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0) -> pd.DataFrame:
         standard error), ratio_mean, ratio_median (d^2), n_bins, the run's wheel_speed_sim (sim units),
         paper_frequency_mhz (mHz), seed, frame_dt_s (s), run, and paper_k (d^2, paper Fig. 9).
     """
-    out = []
+    out, parts = [], []
+    samples = samples or {}
     for run, group in rows.groupby("run", sort=False):
-        fit = fit_shear_scaling(group, r_min=r_min)
+        parts.append(samples.get(run))
+        fit = fit_shear_scaling(group, r_min=r_min, samples=parts[-1])
         for k, v in group.iloc[0][["wheel_speed_sim", "paper_frequency_mhz", "seed", "frame_dt_s"]].items():
             fit[k] = v
         fit["run"] = run
         out.append(fit)
-    pooled = fit_shear_scaling(rows, r_min=r_min)
+    stacked = pd.concat([g for _, g in rows.groupby("run", sort=False)], ignore_index=True)  # in the parts' order
+    pooled = fit_shear_scaling(stacked, r_min=r_min, samples=stack_samples(parts))
     pooled["run"] = "all"
     out.append(pooled)
     table = pd.concat(out, ignore_index=True)
@@ -145,7 +176,7 @@ def run_aggregate(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows.to_csv(out / "diffusivity_all.csv", index=False)
-    scaling = shear_scaling(rows, r_min=args.r_min)
+    scaling = shear_scaling(rows, r_min=args.r_min, samples=collect_samples(rows))
     scaling.to_csv(out / "shear_scaling.csv", index=False)
     check = rate_independence(scaling)
     check.to_csv(out / "rate_independence.csv", index=False)

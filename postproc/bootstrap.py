@@ -170,3 +170,26 @@ def samples_from_table(boot: pd.DataFrame, diff: pd.DataFrame) -> np.ndarray:
     wide = [boot.assign(key=key).pivot(index="key", columns="resample", values=c).reindex(rows).to_numpy(np.float64).T
             for c in ("D_rr", "D_tt", "D_rt")]
     return np.stack(wide, -1)
+
+
+def stack_samples(parts: list) -> np.ndarray | None:
+    """Joint resamples of several independent runs' tables, stacked along the bins as their tables are stacked.
+
+    The runs share no grains, so resample i of one run drawn with resample i of another is a joint draw of the
+    stacked table: the stack keeps each run's bins' correlations and makes the runs independent. It is cut to
+    the fewest resamples any run has.
+
+    Parameters
+    ----------
+    parts : list of numpy.ndarray or None
+        Per run, its (n_boot, n_bins, 3) samples (samples_from_table), in the order the tables are stacked.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        (min n_boot, total bins, 3) in the parts' units; None when a run has no resamples (or there is no run).
+    """
+    if not parts or any(p is None or not np.shape(p)[0] for p in parts):
+        return None
+    n = min(np.shape(p)[0] for p in parts)
+    return np.concatenate([np.asarray(p, dtype=np.float64)[:n] for p in parts], axis=1)

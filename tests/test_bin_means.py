@@ -81,8 +81,39 @@ def test_a_slope_whose_bins_err_together_takes_its_error_from_the_joint_resample
     assert joint.loc["tt", "k_err"] == pytest.approx(0.3 * np.std(f, ddof=1), rel=1e-9)
     K = resampled_slopes(d, S)
     assert K.shape == (300, 3) and np.allclose(K[:, 1] / K[:, 0], 3.0)
-    lo, hi = slope_ratio_ci(boot, d)  # the common factor cancels in the ratio
+    lo, hi = slope_ratio_ci(d, samples_from_table(boot, d))  # the common factor cancels in the ratio
     assert lo == pytest.approx(3.0) and hi == pytest.approx(3.0)
-    assert slope_ratio_ci(None, d) is None
+    assert slope_ratio_ci(d, None) is None
     few = fit_shear_scaling(d, samples=S[:10]).set_index("component")  # too few resamples: the residuals'
     assert few.loc["tt", "k_err"] < 1e-12
+
+
+def test_pooled_runs_stack_their_resamples_so_the_pooled_slope_keeps_each_runs_common_factor():
+    """Two runs, D = k g exactly, each run's resamples off by its own common factor (independent between runs):
+    the pooled slope's SE is sqrt(A1^2 var1 + A2^2 var2) / (A1 + A2) with A = sum g^2 per run; residuals say 0."""
+    from types import SimpleNamespace
+
+    from postproc.bootstrap import stack_samples
+    from postproc.report.bin_means import pooled, slope_ratio_ci
+    from postproc.shear_scaling import fit_shear_scaling
+
+    rng = np.random.default_rng(3)
+    runs, A, var = [], [], []
+    for n_boot, scale, sd in ((300, 1.0, 0.05), (250, 2.0, 0.10)):
+        d = _diff(6)
+        d["shear_rate"] = scale * 0.2 * np.exp(-0.5 * d["r_lo"])
+        for c, k in (("rr", 0.1), ("tt", 0.3), ("rt", -0.02)):
+            d[f"D_{c}"] = k * d["shear_rate"]
+        f = rng.normal(1.0, sd, (n_boot, 1, 1))
+        runs.append(SimpleNamespace(diff=d, boot=samples_table(d, f * d[["D_rr", "D_tt", "D_rt"]].to_numpy()[None])))
+        A.append((d["shear_rate"][d["r_lo"] >= 2] ** 2).sum())
+        var.append(np.var(f[:250], ddof=1))
+    rows, S = pooled(runs)
+    assert len(rows) == 12 and S.shape == (250, 12, 3)  # cut to the fewest resamples
+    fit = fit_shear_scaling(rows, samples=S).set_index("component")
+    want = 0.3 * np.sqrt(A[0] ** 2 * var[0] + A[1] ** 2 * var[1]) / (A[0] + A[1])
+    assert fit.loc["tt", "k"] == pytest.approx(0.3) and fit.loc["tt", "k_err"] == pytest.approx(want, rel=0.05)
+    assert fit_shear_scaling(rows).loc[1, "k_err"] < 1e-12  # the residuals see no error at all
+    assert slope_ratio_ci(rows, S) == pytest.approx((3.0, 3.0))
+    runs[1].boot = None  # a run without resamples: no stack, the residuals' error
+    assert pooled(runs)[1] is None and stack_samples([]) is None

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from .. import angles as pang
-from ..bootstrap import enough_resamples, samples_from_table
+from ..bootstrap import enough_resamples, samples_from_table, stack_samples
 from ..shear_scaling import resampled_slopes
 from ..tables import Z95, se_from_ci
 
@@ -98,24 +98,43 @@ def mean_with_ci(df: pd.DataFrame, col: str, sel, samples: pd.DataFrame | None =
     return m, m - Z95 * s, m + Z95 * s
 
 
-def slope_ratio_ci(boot: pd.DataFrame | None, diff: pd.DataFrame) -> tuple | None:
-    """95% CI of k_tt / k_rr (the slopes of D = k * shear rate, postproc.shear_scaling) over the joint resamples.
+def pooled(runs: list) -> tuple[pd.DataFrame, np.ndarray | None]:
+    """The runs' diffusivity tables stacked, with their joint resamples stacked alike (bootstrap.stack_samples).
 
     Parameters
     ----------
-    boot : pandas.DataFrame or None
-        diffusivity_boot.csv of the analysis (None gives None).
+    runs : list of RunData
+        The report's runs (their diff and boot tables).
+
+    Returns
+    -------
+    tuple
+        (diffusivity rows of every run, r_lo in d, D in d^2/s; (n_boot, rows, 3) resamples in d^2/s or None when a
+        run has none).
+    """
+    rows = pd.concat([r.diff for r in runs], ignore_index=True)
+    parts = [samples_from_table(r.boot, r.diff) if r.boot is not None and len(r.boot) else None for r in runs]
+    return rows, stack_samples(parts)
+
+
+def slope_ratio_ci(diff: pd.DataFrame, samples: np.ndarray | None) -> tuple | None:
+    """95% CI of k_tt / k_rr (the slopes of D = k * shear rate, postproc.shear_scaling) over joint resamples.
+
+    Parameters
+    ----------
     diff : pandas.DataFrame
-        Its diffusivity.csv (r_lo in d, D in d^2/s, shear_rate in 1/s).
+        A diffusivity table (r_lo in d, D in d^2/s, shear_rate in 1/s): one run's, or several stacked (pooled).
+    samples : numpy.ndarray or None
+        (n_boot, len(diff), 3) its joint resamples in d^2/s (None gives None).
 
     Returns
     -------
     tuple of float or None
         (lo, hi), dimensionless; None without resamples or without enough defined ratios (bootstrap.enough_resamples).
     """
-    if boot is None or not len(boot):
+    if samples is None or not len(samples):
         return None
-    K = resampled_slopes(diff, samples_from_table(boot, diff))
+    K = resampled_slopes(diff, samples)
     with np.errstate(invalid="ignore", divide="ignore"):
         q = K[:, 1] / K[:, 0]
     defined = np.isfinite(q)

@@ -10,7 +10,7 @@ from .. import paper as P
 from ..profile import fit_profile
 from ..shear_scaling import fit_shear_scaling
 from ..tables import Z95, band_rows, diffusive_band, in_flow, resolvable, rows_of_bins
-from .bin_means import mean_with_ci, resampled, slope_ratio_ci
+from .bin_means import mean_with_ci, pooled, resampled, slope_ratio_ci
 
 NUMBERS_COLUMNS = ["quantity", "paper_value", "simulated_value", "ci_lo", "ci_hi", "units", "where", "note"]
 
@@ -203,17 +203,15 @@ def _shear_rows(runs: list) -> list:
                       f"{int(band.sum())} bins, each D/γ̇ weighted alike (the through-0 slope weights the large γ̇ "
                       "near the wheel); CI from the bootstrap's joint resamples of the bins (per-bin CIs as independent "
                       "without diffusivity_boot.csv), γ̇ taken as exact"))
-    allrows = pd.concat([r_.diff for r_ in runs], ignore_index=True)
-    pf = fit_shear_scaling(allrows)
+    allrows, stacked = pooled(runs)  # every run's bins, with their joint resamples stacked (runs independent)
+    pf = fit_shear_scaling(allrows, samples=stacked)
     pf.insert(0, "method", "msd")
     kt, kte = _k(pf, "tt")
     kr, kre = _k(pf, "rr")
-    R.append(_row("D_θθ/γ̇ (all runs)", P.text("k_tt_all"), kt, kt - Z95 * kte, kt + Z95 * kte, "d²", "Fig. 9; diffusivity.csv",
-                  f"{len(runs)} run(s) pooled, r ≥ 2 d"))
-    R.append(_row("D_rr/γ̇ (all runs)", P.text("k_rr_all"), kr, kr - Z95 * kre, kr + Z95 * kre, "d²", "Fig. 9; diffusivity.csv",
-                  f"{len(runs)} run(s) pooled, r ≥ 2 d"))
-    joint = slope_ratio_ci(main.boot, d) if len(runs) == 1 else None  # one run: its bins' joint resamples
-    joint = joint if joint and np.isfinite(kr) and kr != 0 else None
+    how = f"{len(runs)} run(s) pooled, r ≥ 2 d; SE " + ("from the runs' joint resamples" if stacked is not None else "of the residuals")
+    R.append(_row("D_θθ/γ̇ (all runs)", P.text("k_tt_all"), kt, kt - Z95 * kte, kt + Z95 * kte, "d²", "Fig. 9; diffusivity.csv", how))
+    R.append(_row("D_rr/γ̇ (all runs)", P.text("k_rr_all"), kr, kr - Z95 * kre, kr + Z95 * kre, "d²", "Fig. 9; diffusivity.csv", how))
+    joint = slope_ratio_ci(allrows, stacked) if np.isfinite(kr) and kr != 0 else None
     ratio = (kt / kr, *joint) if joint else _ratio_ci(kt, kte, kr, kre)
     R.append(_row("D_θθ/D_rr", P.text("D_ratio"), *ratio, "", "Fig. 9", "ratio of the pooled slopes"
                   + ("; CI from the bootstrap's joint resamples" if joint else "")))
