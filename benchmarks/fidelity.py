@@ -58,6 +58,7 @@ band area fraction 0.84: grains.area_fraction=0.84
 band area fraction 0.845: grains.area_fraction=0.845
 band tooth gap 0: walls.tooth_gap=0.0
 band tooth gap 0, area fraction 0.837: walls.tooth_gap=0.0,grains.area_fraction=0.837
+band size spread 0.15: grains.size_spread=0.15
 """
 SETTINGS = {name.strip(): sets.strip() for name, sets in
             (line.split(":", 1) for line in _SETTINGS_TABLE.strip().splitlines())}
@@ -80,6 +81,7 @@ area fraction 0.86 -> 0.84 (calibration): band | band area fraction 0.84
 area fraction 0.86 -> 0.845 (calibration): band | band area fraction 0.845
 tooth gap 0.9 -> 0 d (calibration): band | band tooth gap 0
 tooth gap 0.9 -> 0 d at band's pressure (area fraction 0.837): band | band tooth gap 0, area fraction 0.837
+size spread 0 -> 0.15 (calibration, the small grains' order): band | band size spread 0.15
 """
 # the seed scatter that floors a setting's error is pooled over the settings of one wheel radius (a smaller wheel
 # has fewer grains per bin and scatters more: R_i 20 d's two seeds differ ~10x more in D_rr/gamma-dot per bin than

@@ -40,6 +40,23 @@ class Scene:
         return 2.0 - self.d_small
 
     @property
+    def size_spread(self) -> float:
+        """grains.size_spread s (dimensionless, 0 when absent): diameters (1 + s u)/sqrt(1 + s^2/3) x the species'."""
+        return float(self.config["grains"].get("size_spread", 0.0))
+
+    @property
+    def d_smallest(self) -> float:
+        """The smallest flowing grain's diameter in d: d_small (1 - s)/sqrt(1 + s^2/3), s the size spread."""
+        s = self.size_spread
+        return self.d_small * (1.0 - s) / math.sqrt(1.0 + s * s / 3.0)
+
+    @property
+    def d_largest(self) -> float:
+        """The largest flowing grain's diameter in d: d_large (1 + s)/sqrt(1 + s^2/3), s the size spread."""
+        s = self.size_spread
+        return self.d_large * (1.0 + s) / math.sqrt(1.0 + s * s / 3.0)
+
+    @property
     def annulus_area(self) -> float:
         """Area between the wheel's and the ring's surfaces, pi (R_o^2 - R_i^2), in d^2."""
         g = self.config["geometry"]
@@ -136,9 +153,9 @@ class Scene:
     # --- time ---
     @property
     def contact_time(self) -> float:
-        """Binary contact time of two small grains (hooke, with restitution damping), sim time."""
+        """Binary contact time of two of the smallest grains (hooke, with restitution damping), sim time."""
         c, g = self.config["contact"], self.config["grains"]
-        m = g["density"] * math.pi / 4 * self.d_small ** 2
+        m = g["density"] * math.pi / 4 * self.d_smallest ** 2
         m_eff = m / 2
         ln_e = math.log(c["restitution"])
         zeta2 = ln_e ** 2 / (math.pi ** 2 + ln_e ** 2)

@@ -61,6 +61,8 @@ def deck_values(scene: Scene) -> dict:
         dt and wheel_period in sim time; wheel_speed and base_v_reg in d per sim time; kn, kt (force per d;
         hertz: force per d^1.5), gamma_n (1/sim time), damp_prepare (fix viscous, mass per sim time),
         ke_limit (mean kinetic energy per flowing grain, sim units);
+        size_spread (grains.size_spread), spread_norm (1/sqrt(1 + s^2/3)) and spread_phase (the id sequence's
+        offset from the seed, in [0, 1));
         the static base law's base_stick (d) and base_stick2 (its square), base_cap (mu_b g, d per sim time^2)
         and base_cap2, base_w2 (its spring's w^2, per sim time^2) and base_damp (2 w, critical damping, per
         sim time); frame_dt_s in paper s; names (contact_model,
@@ -80,11 +82,13 @@ def deck_values(scene: Scene) -> dict:
         "n_wheel_backing": scene.n_wheel_backing, "n_ring_backing": scene.n_ring_backing,
         "wheel_backing_radius": scene.wheel_backing_radius, "ring_backing_radius": scene.ring_backing_radius,
         "trace_steps": scene.trace_steps,
-        "insert_inner": c["geometry"]["wheel_radius"] + 0.5 * grow_from * scene.d_large,
-        "insert_outer": c["geometry"]["ring_radius"] - 0.5 * grow_from * scene.d_large,
-        "insert_overlap": grow_from * scene.d_large,
+        "insert_inner": c["geometry"]["wheel_radius"] + 0.5 * grow_from * scene.d_largest,
+        "insert_outer": c["geometry"]["ring_radius"] - 0.5 * grow_from * scene.d_largest,
+        "insert_overlap": grow_from * scene.d_largest,
         "large_fraction": scene.n_large / scene.n_flow,
         "d_small_start": grow_from * scene.d_small, "d_large_start": grow_from * scene.d_large,
+        "size_spread": scene.size_spread, "spread_norm": _short(1.0 / math.sqrt(1.0 + scene.size_spread ** 2 / 3.0)),
+        "spread_phase": _short((c["protocol"]["seed"] * 0.7548776662466927) % 1.0),
         "grow_factor": 1.0 / grow_from,
         "tooth_diameter": c["walls"]["tooth_diameter"], "density": c["grains"]["density"],
         "seed": c["protocol"]["seed"],

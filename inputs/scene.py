@@ -162,6 +162,10 @@ def check_engine(config: dict, ranks: int | None = None) -> None:
             f"contact.model = {c['model']!r}: run.engine = liggghts supports hooke only; LIGGGHTS 3.8's "
             "hertz ties kt/kn to Poisson's ratio (3(1-nu)/(2-nu), 1..1.5) and its hertz/stiffness damps as "
             "sqrt(R delta), not as LAMMPS's hertz/mindlin/coeff_restitution; use contact.model = hooke or run.engine = lammps")
+    if config["grains"].get("size_spread", 0.0) > 0:
+        raise LiggghtsError(f"grains.size_spread = {config['grains']['size_spread']}: run.engine = liggghts grows "
+                            "two diameters, one per species (its fix adapt has no per-grain scale); use "
+                            "grains.size_spread = 0 or run.engine = lammps")
     if c.get("base_every", 1) > 1:
         raise LiggghtsError(f"contact.base_every = {c['base_every']}: run.engine = liggghts applies base friction "
                             "every step (LIGGGHTS 3.8's fix addforce has no every keyword); use contact.base_every = 1")

@@ -252,7 +252,7 @@ def test_every_setting_is_a_valid_band_scene_that_changes_what_it_names():
         cfg = F.scene_for(setting, 1).config  # validated on load: a bad key or value raises here
         named = {tuple(item.split("=")[0].split(".")): float(item.split("=")[1]) for item in filter(None, sets.split(","))}
         for (section, key), value in named.items():
-            assert cfg[section][key] == value != base[section][key], (setting, section, key)
+            assert cfg[section][key] == value != base[section].get(key), (setting, section, key)
         changed = {(sec, k) for sec in cfg if isinstance(cfg[sec], dict) for k in cfg[sec] if cfg[sec][k] != base[sec].get(k)}
         assert changed == set(named), (setting, changed)
 
