@@ -96,7 +96,7 @@ def deck_values(scene: Scene) -> dict:
         "kn": c["contact"]["kn"], "kt": c["contact"]["kn"] * c["contact"]["kt_over_kn"],
         "restitution": c["contact"]["restitution"], "friction": c["contact"]["friction"],
         "skin": 0.3 * scene.d_large,
-        "grow_skin": (1.0 - grow_from) * scene.d_large + 0.3 * scene.d_large,
+        "grow_skin": (1.0 - grow_from) * scene.d_largest + 0.3 * scene.d_large,
         "wheel_type": WHEEL_TYPE, "ring_type": RING_TYPE,
         "dt": scene.dt,
         "damp_prepare": 1.0 / (200.0 * scene.contact_time) * c["grains"]["density"],

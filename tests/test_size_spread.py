@@ -7,7 +7,7 @@ import pytest
 
 from inputs.liggghts import LiggghtsError
 from inputs.packing import read_sphere_atoms
-from inputs.render import render_decks
+from inputs.render import deck_values, render_decks
 from inputs.scene import Scene, SceneError, load_config
 
 
@@ -25,6 +25,8 @@ def test_no_spread_renders_the_two_sizes_and_a_spread_shortens_the_step_to_the_s
     assert spread.d_smallest == pytest.approx(plain.d_small * 0.9 / np.sqrt(1 + 0.01 / 3))
     assert spread.dt / plain.dt == pytest.approx(spread.d_smallest / plain.d_small)  # t_c ~ sqrt(m) ~ d
     assert spread.n_flow == plain.n_flow  # the spread keeps each species' mean area
+    grow = 1 - spread.config["protocol"]["grow_from"]  # the skin covers the largest grain's growth, with margin
+    assert deck_values(spread)["grow_skin"] - grow * spread.d_largest == pytest.approx(0.3 * spread.d_large)
 
 
 @pytest.mark.lammps
