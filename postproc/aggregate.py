@@ -108,6 +108,9 @@ def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0, samples: dict | None =
     samples = samples or {}
     for run, group in rows.groupby("run", sort=False):
         parts.append(samples.get(run))
+        if parts[-1] is not None and np.shape(parts[-1])[1] != len(group):
+            raise ValueError(f"shear_scaling: {run}'s resamples hold {np.shape(parts[-1])[1]} bins, its rows "
+                             f"{len(group)}: pass the samples collect_samples made from these rows")
         fit = fit_shear_scaling(group, r_min=r_min, samples=parts[-1])
         for k, v in group.iloc[0][["wheel_speed_sim", "paper_frequency_mhz", "seed", "frame_dt_s"]].items():
             fit[k] = v
@@ -173,6 +176,10 @@ def run_aggregate(args) -> int:
         0 when the three tables are written.
     """
     rows = collect(args.runs)
+    seeds = rows.groupby("run", sort=False)["seed"].first()
+    if seeds.duplicated().any():
+        print(f"couette aggregate: runs share a packing (protocol.seed {sorted(set(seeds[seeds.duplicated()]))}): the "
+              "pooled error treats them as independent and understates it")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows.to_csv(out / "diffusivity_all.csv", index=False)

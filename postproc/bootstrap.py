@@ -175,9 +175,12 @@ def samples_from_table(boot: pd.DataFrame, diff: pd.DataFrame) -> np.ndarray:
 def stack_samples(parts: list) -> np.ndarray | None:
     """Joint resamples of several independent runs' tables, stacked along the bins as their tables are stacked.
 
-    The runs share no grains, so resample i of one run drawn with resample i of another is a joint draw of the
-    stacked table: the stack keeps each run's bins' correlations and makes the runs independent. It is cut to
-    the fewest resamples any run has.
+    Runs from different packings share no grains, so a resample of one drawn with a resample of another is a joint
+    draw of the stacked table: the stack keeps each run's bins' correlations and makes the runs independent. The
+    analyses draw their resamples with one seed (postproc.diffusion), so runs with as many units draw the same
+    multiplicities in resample i; each run after the first is therefore paired in a fixed random order of its
+    resamples (a permutation seeded by its place in the list), then the stack is cut to the fewest resamples any
+    run has. Runs that share a packing (one protocol seed) are not independent: their stack understates the error.
 
     Parameters
     ----------
@@ -192,4 +195,6 @@ def stack_samples(parts: list) -> np.ndarray | None:
     if not parts or any(p is None or not np.shape(p)[0] for p in parts):
         return None
     n = min(np.shape(p)[0] for p in parts)
-    return np.concatenate([np.asarray(p, dtype=np.float64)[:n] for p in parts], axis=1)
+    order = [np.arange(np.shape(p)[0]) if k == 0 else np.random.default_rng(k).permutation(np.shape(p)[0])
+             for k, p in enumerate(parts)]
+    return np.concatenate([np.asarray(p, dtype=np.float64)[o[:n]] for p, o in zip(parts, order)], axis=1)

@@ -65,8 +65,9 @@ def fit_shear_scaling(diff: pd.DataFrame, r_min: float = 2.0, shear_col: str = "
     Returns
     -------
     pandas.DataFrame
-        One row per component (rr, tt, rt): component, k (d^2), k_err (d^2, standard error), ratio_mean,
-        ratio_median (mean / median of D/shear_rate, d^2), n_bins.
+        One row per component (rr, tt, rt): component, k (d^2), k_err (d^2, standard error), k_err_from
+        ("resamples", "residuals", or "" without an error), ratio_mean, ratio_median (mean / median of
+        D/shear_rate, d^2), n_bins.
     """
     rows = []
     g_all = diff[shear_col].to_numpy(np.float64)
@@ -75,14 +76,15 @@ def fit_shear_scaling(diff: pd.DataFrame, r_min: float = 2.0, shear_col: str = "
         D = diff[f"D_{c}"].to_numpy(np.float64)
         ok = (diff["r_lo"].to_numpy() >= r_min - 1e-9) & np.isfinite(D) & np.isfinite(g_all) & (g_all > 0)
         g, y = g_all[ok], D[ok]
-        row = dict(component=c, k=np.nan, k_err=np.nan, ratio_mean=np.nan, ratio_median=np.nan, n_bins=int(ok.sum()))
+        row = dict(component=c, k=np.nan, k_err=np.nan, k_err_from="", ratio_mean=np.nan, ratio_median=np.nan,
+                   n_bins=int(ok.sum()))
         if ok.sum() >= 1:
             k = (g * y).sum() / (g * g).sum()
             row.update(k=k, ratio_mean=np.mean(y / g), ratio_median=np.median(y / g))
             defined = np.isfinite(boot_k[:, i])
             if defined.size and enough_resamples(defined):
-                row["k_err"] = float(np.std(boot_k[defined, i], ddof=1))
+                row.update(k_err=float(np.std(boot_k[defined, i], ddof=1)), k_err_from="resamples")
             elif ok.sum() >= 2:
-                row["k_err"] = np.sqrt(((y - k * g) ** 2).sum() / (ok.sum() - 1) / (g * g).sum())
+                row.update(k_err=np.sqrt(((y - k * g) ** 2).sum() / (ok.sum() - 1) / (g * g).sum()), k_err_from="residuals")
         rows.append(row)
     return pd.DataFrame(rows)

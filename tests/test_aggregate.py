@@ -41,3 +41,9 @@ def test_each_runs_error_and_the_pooled_one_come_from_the_resamples_written_besi
     assert pooled["k"] == pytest.approx(0.3) and pooled["k_err"] == pytest.approx(want, rel=0.1)
     check = rate_independence(shear_scaling(both, samples=samples)).set_index("component")
     assert check.loc["tt", "n_runs"] == 2 and check.loc["tt", "consistent"]  # same k, finite errors
+
+
+def test_resamples_that_do_not_match_the_rows_are_refused():
+    rows = _run_rows("a", 1.0)
+    with pytest.raises(ValueError, match="resamples hold 5 bins, its rows 6"):
+        shear_scaling(rows, samples={"a": np.ones((200, 5, 3))})

@@ -86,6 +86,7 @@ def test_a_slope_whose_bins_err_together_takes_its_error_from_the_joint_resample
     assert slope_ratio_ci(d, None) is None
     few = fit_shear_scaling(d, samples=S[:10]).set_index("component")  # too few resamples: the residuals'
     assert few.loc["tt", "k_err"] < 1e-12
+    assert (joint.loc["tt", "k_err_from"], few.loc["tt", "k_err_from"]) == ("resamples", "residuals")
 
 
 def test_pooled_runs_stack_their_resamples_so_the_pooled_slope_keeps_each_runs_common_factor():
@@ -117,3 +118,16 @@ def test_pooled_runs_stack_their_resamples_so_the_pooled_slope_keeps_each_runs_c
     assert slope_ratio_ci(rows, S) == pytest.approx((3.0, 3.0))
     runs[1].boot = None  # a run without resamples: no stack, the residuals' error
     assert pooled(runs)[1] is None and stack_samples([]) is None
+
+
+def test_runs_drawn_with_the_same_multiplicities_are_stacked_in_independent_orders():
+    """Analyses share one bootstrap seed, so two runs with as many units resample alike: stacked as drawn, their
+    errors would move together; the stack pairs them in a random order, so the two runs' slopes are uncorrelated."""
+    from postproc.bootstrap import stack_samples
+
+    S = np.random.default_rng(4).normal(1.0, 0.1, (400, 3, 3))
+    st = stack_samples([S, S.copy()])
+    assert st.shape == (400, 6, 3)
+    np.testing.assert_array_equal(st[:, :3], S)  # the first run as drawn
+    assert sorted(st[:, 3, 0]) == sorted(S[:, 0, 0])  # the second: the same resamples, reordered
+    assert abs(np.corrcoef(st[:, 0, 0], st[:, 3, 0])[0, 1]) < 0.15  # 400 pairs: |r| < 3 sigma

@@ -208,9 +208,11 @@ def _shear_rows(runs: list) -> list:
     pf.insert(0, "method", "msd")
     kt, kte = _k(pf, "tt")
     kr, kre = _k(pf, "rr")
-    how = f"{len(runs)} run(s) pooled, r ≥ 2 d; SE " + ("from the runs' joint resamples" if stacked is not None else "of the residuals")
-    R.append(_row("D_θθ/γ̇ (all runs)", P.text("k_tt_all"), kt, kt - Z95 * kte, kt + Z95 * kte, "d²", "Fig. 9; diffusivity.csv", how))
-    R.append(_row("D_rr/γ̇ (all runs)", P.text("k_rr_all"), kr, kr - Z95 * kre, kr + Z95 * kre, "d²", "Fig. 9; diffusivity.csv", how))
+    src = pf.set_index("component")["k_err_from"].map({"resamples": "; SE from the runs' joint resamples",
+                                                        "residuals": "; SE of the residuals"}).fillna("")
+    for c, k, ke in (("tt", kt, kte), ("rr", kr, kre)):
+        R.append(_row(f"D_{'θθ' if c == 'tt' else 'rr'}/γ̇ (all runs)", P.text(f"k_{c}_all"), k, k - Z95 * ke, k + Z95 * ke,
+                      "d²", "Fig. 9; diffusivity.csv", f"{len(runs)} run(s) pooled, r ≥ 2 d{src.get(c, '')}"))
     joint = slope_ratio_ci(allrows, stacked) if np.isfinite(kr) and kr != 0 else None
     ratio = (kt / kr, *joint) if joint else _ratio_ci(kt, kte, kr, kre)
     R.append(_row("D_θθ/D_rr", P.text("D_ratio"), *ratio, "", "Fig. 9", "ratio of the pooled slopes"
