@@ -12,9 +12,11 @@ loop time x ranks x its '% CPU use' (LAMMPS's own accounting: other jobs and ste
 """
 from __future__ import annotations
 
+import argparse
 import copy
 import json
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -28,6 +30,7 @@ from inputs.runner.errors import CheckFailed
 from inputs.runner.logs import loop_totals
 from inputs.runner.sequence import run_stages
 from inputs.scene import RING_TYPE, WHEEL_TYPE, Scene, load_config, parse_set, validate
+from postproc.provenance import head_commit
 from postproc.run_scenes import config_differences
 
 WALL_TYPES = (WHEEL_TYPE, RING_TYPE)  # atom types of the wheel's and the ring's glued teeth
@@ -241,3 +244,23 @@ def publish(title: str, command: str, table: str, load: float, out: Path | None 
     if out:
         Path(out).write_text(text)
     return text
+
+
+def publish_runs(title: str, script: str, argv: list[str], blocks: list[str], out: Path | None = None) -> str:
+    """Per-run Markdown blocks under `title`, headed by the commit and the command (`python benchmarks/SCRIPT ARGV`)
+    that made them; printed, and written to `out` when given. Returns the text."""
+    text = (f"# {title} (commit {head_commit()})\n\n    python benchmarks/{script} {shlex.join(argv)}\n\n"
+            + "\n".join(blocks))
+    print(text)
+    if out:
+        Path(out).write_text(text)
+    return text
+
+
+def runs_parser(doc: str) -> argparse.ArgumentParser:
+    """A parser for a benchmark that reads finished run directories: RUN_DIR ... and --out FILE.md (its
+    description: the first line of `doc`)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR")
+    ap.add_argument("--out", type=Path, help="also write the table here (Markdown)")
+    return ap

@@ -17,8 +17,6 @@ the command). Lengths in d, times in s of the paper's clock.
 """
 from __future__ import annotations
 
-import argparse
-import shlex
 import sys
 from pathlib import Path
 
@@ -28,10 +26,11 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _harness import publish_runs, runs_parser  # noqa: E402
+
 from postproc.io import read_run_tracks  # noqa: E402
 from postproc.profile import bin_edges, velocity_profile  # noqa: E402
 from postproc.profile_fit import fit_profile  # noqa: E402
-from postproc.provenance import head_commit  # noqa: E402
 from postproc.tables import resolvable  # noqa: E402
 from postproc.tracks import Tracks  # noqa: E402
 
@@ -76,11 +75,9 @@ def trends(tab: pd.DataFrame, r_min: float) -> pd.DataFrame:
 
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR")
+    ap = runs_parser(__doc__)
     ap.add_argument("--parts", type=int, default=4, help="equal time parts of the production (default 4)")
     ap.add_argument("--r-min", type=float, default=8.0, help="smallest r_lo shown, d (default 8)")
-    ap.add_argument("--out", type=Path, help="also write the table here (Markdown)")
     args = ap.parse_args(argv)
     if args.parts < 3:
         raise SystemExit("--parts must be >= 3 (a trend needs three points)")
@@ -95,12 +92,7 @@ def main(argv=None) -> int:
                       f"{args.parts} parts of {span / args.parts:.0f} s\n\n"
                       + fits.to_markdown(index=False, floatfmt=".3g") + "\n\n"
                       + tab.to_markdown(index=False, floatfmt=".3g") + "\n")
-    commit = head_commit()
-    text = (f"# Far-field drift per time part (commit {commit})\n\n    python benchmarks/far_field_drift.py "
-            f"{shlex.join(argv)}\n\n" + "\n".join(blocks))
-    print(text)
-    if args.out:
-        args.out.write_text(text)
+    publish_runs("Far-field drift per time part", "far_field_drift.py", argv, blocks, args.out)
     return 0
 
 

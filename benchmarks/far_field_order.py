@@ -18,8 +18,6 @@ headed by the commit and the command). Lengths in d, times in s of the paper's c
 """
 from __future__ import annotations
 
-import argparse
-import shlex
 import sys
 import warnings
 from pathlib import Path
@@ -32,8 +30,9 @@ from scipy.stats import spearmanr
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _harness import publish_runs, runs_parser  # noqa: E402
+
 from postproc.io import read_run_tracks  # noqa: E402
-from postproc.provenance import head_commit  # noqa: E402
 
 ORDERED = 0.7  # |psi6| above which a grain counts as ordered
 MIN_NEIGHBOURS = 4  # fewer bonds than this give no psi6 in that frame
@@ -91,13 +90,11 @@ def order_and_creep(run_dir: Path, every: int, cutoff: float, r_min: float, r_ma
 
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR")
+    ap = runs_parser(__doc__)
     ap.add_argument("--every", type=int, default=25, help="frames between psi6 samples (default 25)")
     ap.add_argument("--cutoff", type=float, default=1.3, help="neighbour distance, d (default 1.3: the first shell)")
     ap.add_argument("--r-min", type=float, default=3.0, help="smallest bin edge, d (default 3)")
     ap.add_argument("--r-max", type=float, default=21.0, help="largest bin edge, d (default 21)")
-    ap.add_argument("--out", type=Path, help="also write the table here (Markdown)")
     args = ap.parse_args(argv)
     if args.every < 1 or args.cutoff <= 0 or args.r_max <= args.r_min:
         raise SystemExit("--every must be >= 1, --cutoff > 0 d and --r-max > --r-min")
@@ -105,11 +102,7 @@ def main(argv=None) -> int:
     for d in args.runs:
         tab, head = order_and_creep(d, args.every, args.cutoff, args.r_min, args.r_max)
         blocks.append(head + "\n\n" + tab.to_markdown(index=False, floatfmt=".3g") + "\n")
-    text = (f"# Far-field order against creep (commit {head_commit()})\n\n    python benchmarks/far_field_order.py "
-            f"{shlex.join(argv)}\n\n" + "\n".join(blocks))
-    print(text)
-    if args.out:
-        args.out.write_text(text)
+    publish_runs("Far-field order against creep", "far_field_order.py", argv, blocks, args.out)
     return 0
 
 
