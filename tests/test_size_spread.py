@@ -30,10 +30,15 @@ def test_no_spread_renders_the_two_sizes_and_a_spread_shortens_the_step_to_the_s
 
 
 @pytest.mark.lammps
-def test_prepared_diameters_spread_uniformly_about_each_species_at_the_target_area_fraction(tmp_path):
+def test_a_spread_run_prepares_at_the_target_area_fraction_and_dumps_touching_pairs_only(tmp_path):
+    """Prepared diameters spread uniformly about each species' at the target area fraction; the production's
+    contact dump (ids and forces over the same pairs) holds touching pairs only."""
+    from postproc.contacts import read_contacts
+
     run = tmp_path / "spread"
-    for args in (["render", "--preset", "tiny", "--set", "grains.size_spread=0.1", "--out", str(run)],
-                 ["run", str(run), "--stage", "prepare", "--quiet"]):
+    for args in (["render", "--preset", "tiny", "--set", "grains.size_spread=0.1", "--set", "protocol.require_steady=false",
+                  "--set", "protocol.production_s=20.0", "--set", "output.contact_dt_s=5.0", "--out", str(run)],
+                 ["run", str(run), "--quiet"]):
         out = subprocess.run([sys.executable, "-m", "postproc.cli", *args], cwd=tmp_path, capture_output=True, text=True)
         assert out.returncode == 0, out.stdout + out.stderr
     scene = Scene(load_config("tiny", overrides={"grains": {"size_spread": 0.1}}))
@@ -49,3 +54,7 @@ def test_prepared_diameters_spread_uniformly_about_each_species_at_the_target_ar
     flow = np.isin(atoms["type"], (1, 2))
     area = np.pi / 4 * np.sum(atoms["diameter"][flow] ** 2) / scene.annulus_area
     assert area == pytest.approx(scene.area_fraction, rel=0.01)  # the spread keeps the area fraction
+    pairs = read_contacts(str(run / "contacts.dump")).entries
+    radius = dict(zip(atoms["id"], atoms["diameter"] / 2))
+    reach = pairs["id_i"].map(radius).to_numpy() + pairs["id_j"].map(radius).to_numpy()
+    assert len(pairs) > 50 and (pairs["dist"].to_numpy() < reach + 1e-9).all()  # every dumped pair touches
