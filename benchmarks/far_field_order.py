@@ -55,8 +55,8 @@ def order_and_creep(run_dir: Path, every: int, cutoff: float, r_min: float, r_ma
     """Per 2 d bin of mean r: the ordered fraction, v_theta/V0, q of ordered and other grains, their rank correlation."""
     tracks, cfg = read_run_tracks(run_dir)
     v0 = float(cfg["wheel_speed_d_per_s"])
-    R = tracks.wheel_radius + tracks.r  # frames x grains, d from the wheel's centre (mirrored if clockwise:
-    x, y = R * np.cos(tracks.theta), R * np.sin(tracks.theta)  # |psi6| does not change under a mirror)
+    R = tracks.wheel_radius + tracks.r  # frames x grains, d from the wheel's centre
+    x, y = R * np.cos(tracks.theta), R * np.sin(tracks.theta)  # mirrored for a clockwise wheel: |psi6| is the same
     frames = np.arange(0, tracks.n_frames, every)
     with warnings.catch_warnings():  # a grain never with enough neighbours (next to a wall) stays NaN
         warnings.simplefilter("ignore", RuntimeWarning)

@@ -104,10 +104,11 @@ def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0, samples: dict | None =
         standard error), ratio_mean, ratio_median (d^2), n_bins, the run's wheel_speed_sim (sim units),
         paper_frequency_mhz (mHz), seed, frame_dt_s (s), run, and paper_k (d^2, paper Fig. 9).
     """
-    out, parts = [], []
+    out, parts, groups = [], [], []
     samples = samples or {}
     for run, group in rows.groupby("run", sort=False):
         parts.append(samples.get(run))
+        groups.append(group)
         if parts[-1] is not None and np.shape(parts[-1])[1] != len(group):
             raise ValueError(f"shear_scaling: {run}'s resamples hold {np.shape(parts[-1])[1]} bins, its rows "
                              f"{len(group)}: pass the samples collect_samples made from these rows")
@@ -116,8 +117,7 @@ def shear_scaling(rows: pd.DataFrame, r_min: float = 2.0, samples: dict | None =
             fit[k] = v
         fit["run"] = run
         out.append(fit)
-    stacked = pd.concat([g for _, g in rows.groupby("run", sort=False)], ignore_index=True)  # in the parts' order
-    pooled = fit_shear_scaling(stacked, r_min=r_min, samples=stack_samples(parts))
+    pooled = fit_shear_scaling(pd.concat(groups, ignore_index=True), r_min=r_min, samples=stack_samples(parts))
     pooled["run"] = "all"
     out.append(pooled)
     table = pd.concat(out, ignore_index=True)
