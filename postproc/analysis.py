@@ -320,7 +320,8 @@ class GreenKubo(_Correlations):
 
     results.vacf : vacf.csv (t in s, c_rr, c_tt, c_rt in d^2/s^2, running integrals D_*_run in d^2/s)
     results.diffusivity : diffusivity_gk.csv (D_rr, D_tt, D_rt in d^2/s with 95% CIs, gk_t0, gk_t1 in s)
-    results.shear_fits : D = k shear rate fits of the Green-Kubo D (k in d^2)
+    results.shear_fits : D = k shear rate fits of the Green-Kubo D (k in d^2; errors from the joint resamples)
+    results.samples : joint bootstrap tensors (n_boot x bins x 3, d^2/s), diffusivity_gk_boot.csv
     results.vacf_result : the raw postproc.greenkubo.VACFResult, summed over grain chunks
     """
 
@@ -337,8 +338,10 @@ class GreenKubo(_Correlations):
 
     def _finish(self):
         p, vac = self.params, self._sums
-        gk = pgk.green_kubo_table(vac, p.gk_window, self.profile.results.profile, p.n_boot, p.seed)
-        self.results.update(vacf_result=vac, vacf=vac.table(), diffusivity=gk, shear_fits=fit_shear_scaling(gk))
+        samples = pgk.gk_bootstrap_tensors(vac, p.gk_window, p.n_boot, p.seed)
+        gk = pgk.green_kubo_table(vac, p.gk_window, self.profile.results.profile, samples=samples)
+        self.results.update(vacf_result=vac, vacf=vac.table(), samples=samples, diffusivity=gk,
+                            shear_fits=fit_shear_scaling(gk, samples=samples))
 
 
 class DiffusionAngles:

@@ -265,8 +265,45 @@ def gk_tensor(res: VACFResult, window, sums=None) -> np.ndarray:
                              np.full(c["c_rr"].shape[:-1], np.nan) for k in ("rr", "tt", "rt")], axis=-1)
 
 
+def gk_bootstrap_tensors(res: VACFResult, window=(85.0, 185.0), n_boot: int = 200, seed: int = 0) -> np.ndarray:
+    """Joint bootstrap of the Green-Kubo D: the units (azimuthal sectors at each origin) drawn once for all bins.
+
+    Each resample takes the plateau means of the resampled correlations, so means and fits over bins can take
+    their CIs from the same draws (bootstrap.samples_table, report.bin_means).
+
+    Parameters
+    ----------
+    res : VACFResult
+        The correlation sums with their per-unit sums (compute_vacf).
+    window : (float, float)
+        Requested plateau window (T0, T1), s (see plateau_window).
+    n_boot : int
+        Number of resamples.
+    seed : int
+        Seed of the resampling's random generator.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_boot, n_bins, 3) D_rr, D_tt, D_rt in d^2/s; all NaN when there are fewer than 2 units or the units keep
+        fewer lags than the window needs, NaN in bins present in fewer than 2 units.
+    """
+    w = plateau_window(res, window)
+    G = res.group_sums.shape[0]
+    Lg = res.group_sums.shape[-1]
+    if n_boot <= 0 or G < 2 or res.t[Lg - 1] < w[1] - 1e-9:
+        return np.full((max(n_boot, 0), len(res.n), 3), np.nan)
+    k = group_weights(res.group_sums, n_boot, seed)
+    samples = np.concatenate([gk_tensor(res, w, resample_sums(k[i:i + 50], res.group_sums))
+                              for i in range(0, n_boot, 50)])
+    present = (res.group_sums[:, :, 0, :].sum(-1) > 0).sum(0)
+    samples[:, present < 2] = np.nan
+    return samples
+
+
 def green_kubo_table(res: VACFResult, window=(85.0, 185.0), profile: pd.DataFrame | None = None,
-                     n_boot: int = 200, seed: int = 0, ci: float = 0.95, min_grains: int = 3) -> pd.DataFrame:
+                     n_boot: int = 200, seed: int = 0, ci: float = 0.95, min_grains: int = 3,
+                     samples: np.ndarray | None = None) -> pd.DataFrame:
     """Green-Kubo D per bin (DIFF_COLUMNS + gk_t0, gk_t1), CIs by bootstrap over azimuthal sectors at each origin.
 
     Parameters
@@ -278,13 +315,15 @@ def green_kubo_table(res: VACFResult, window=(85.0, 185.0), profile: pd.DataFram
     profile : pandas.DataFrame or None
         velocity_profile table, for the shear_rate column (1/s).
     n_boot : int
-        Bootstrap resamples (0: no CIs).
+        Bootstrap resamples when `samples` is not given (0: no CIs).
     seed : int
         Seed of the bootstrap.
     ci : float
         Confidence level of the intervals (0.95: 95%).
     min_grains : int
         Bins with fewer distinct grains are NaN.
+    samples : numpy.ndarray or None
+        Precomputed joint resamples (n_boot, n_bins, 3) in d^2/s (gk_bootstrap_tensors).
 
     Returns
     -------
@@ -293,15 +332,10 @@ def green_kubo_table(res: VACFResult, window=(85.0, 185.0), profile: pd.DataFram
     """
     w = plateau_window(res, window)
     D = gk_tensor(res, w)
-    G = res.group_sums.shape[0]
-    Lg = res.group_sums.shape[-1]
+    if samples is None:
+        samples = gk_bootstrap_tensors(res, window, n_boot, seed)
     lo = hi = np.full_like(D, np.nan)
-    if n_boot > 0 and G >= 2 and res.t[Lg - 1] >= w[1] - 1e-9:
-        k = group_weights(res.group_sums, n_boot, seed)
-        samples = np.concatenate([gk_tensor(res, w, resample_sums(k[i:i + 50], res.group_sums))
-                                  for i in range(0, n_boot, 50)])
-        present = (res.group_sums[:, :, 0, :].sum(-1) > 0).sum(0)
-        samples[:, present < 2] = np.nan
+    if len(samples) and np.isfinite(samples).any():
         lo, hi = _ci(samples, ci)
     tab = pd.DataFrame(dict(r_lo=res.edges[:-1], r_hi=res.edges[1:], n=res.n))
     tab["shear_rate"] = _shear(tab, profile)

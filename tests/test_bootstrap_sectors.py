@@ -125,3 +125,46 @@ def test_a_mean_over_bins_takes_its_ci_from_the_joint_resamples():
                 widths[how].append(hi - lo)
     assert np.mean(hits["joint"]) >= 0.75 and np.mean(hits["independent"]) <= 0.6, hits
     assert np.mean(widths["joint"]) >= 1.5 * np.mean(widths["independent"]), widths
+
+
+def test_the_green_kubo_mean_over_bins_takes_its_ci_from_its_joint_resamples():
+    """The same correlated bins through Green-Kubo (white-noise steps: the plateau is D from the first lag on): the
+    per-bin CIs combined as independent cover the mean over bins 1-7 d in 50% of cases (12 seeds x D_rr, D_tt),
+    the joint resamples (diffusivity_gk_boot.csv, greenkubo.gk_bootstrap_tensors) in 83%, with CIs 2.1x wider."""
+    from postproc import greenkubo as pgk
+    from postproc.bootstrap import samples_table
+    from postproc.report.bin_means import mean_with_ci, resampled
+
+    hits, widths = {"joint": [], "independent": []}, {"joint": [], "independent": []}
+    for seed in range(12):
+        res = pgk.compute_vacf(_patch_walk(seed), edges=np.arange(0.0, 9.0), flow_removal="none", max_lag=21,
+                               keep_lag=21, n_groups=32)
+        S = pgk.gk_bootstrap_tensors(res, (2.0, 10.0), 200, seed)
+        tab = pgk.green_kubo_table(res, (2.0, 10.0), samples=S)
+        boot = samples_table(tab, S)
+        sel = (tab["r_lo"] >= 1) & (tab["r_hi"] <= 7)
+        for c in ("D_rr", "D_tt"):
+            for how, samples in (("joint", resampled(boot, tab, c)), ("independent", None)):
+                m, lo, hi = mean_with_ci(tab, c, sel, samples)
+                hits[how].append(lo <= D_OWN + D_PATCH <= hi)
+                widths[how].append(hi - lo)
+    assert np.mean(hits["joint"]) >= 0.75 and np.mean(hits["independent"]) <= 0.6, hits
+    assert np.mean(widths["joint"]) >= 1.5 * np.mean(widths["independent"]), widths
+
+
+def test_green_kubo_table_from_given_resamples_equals_its_own_bootstrap():
+    """green_kubo_table(samples=gk_bootstrap_tensors(...)) is the table it makes itself with the same seed: the
+    analysis's CIs and its diffusivity_gk_boot.csv come from one set of draws."""
+    from postproc import greenkubo as pgk
+
+    res = pgk.compute_vacf(_patch_walk(3), edges=np.arange(0.0, 9.0), flow_removal="none", max_lag=21, keep_lag=21,
+                           n_groups=32)
+    own = pgk.green_kubo_table(res, (2.0, 10.0), n_boot=60, seed=5)
+    given = pgk.green_kubo_table(res, (2.0, 10.0), samples=pgk.gk_bootstrap_tensors(res, (2.0, 10.0), 60, 5))
+    pd.testing.assert_frame_equal(own, given)
+    assert own["D_rr_lo"].notna().sum() >= 6
+    few = pgk.compute_vacf(_patch_walk(3), edges=np.arange(0.0, 9.0), flow_removal="none", max_lag=21, keep_lag=11,
+                           n_groups=32)  # the units keep lags to 5 s, the window ends at 10 s
+    short = pgk.gk_bootstrap_tensors(few, (2.0, 10.0), 10, 0)
+    assert short.shape == (10, 8, 3) and np.isnan(short).all()
+    assert pgk.green_kubo_table(few, (2.0, 10.0), samples=short)["D_rr_lo"].isna().all()

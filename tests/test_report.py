@@ -243,7 +243,7 @@ def test_far_field_means_stop_at_the_first_caged_bin():
     diff = pd.DataFrame(dict(r_lo=r, r_hi=r + 1, D_rt=drt, D_rt_lo=drt - 1e-7, D_rt_hi=drt + 1e-7, D_rr=1e-4,
                              alpha_rr=alpha, alpha_tt=np.where(r == 6, 0.7, alpha)))
     gk = pd.DataFrame(dict(r_lo=r + 1e-12, r_hi=r + 1, D_rt=2 * drt, D_rt_lo=2 * drt - 1e-7, D_rt_hi=2 * drt + 1e-7))
-    run = SimpleNamespace(phi_min=pm, diff=diff, gk=gk, chains=None, boot=None,
+    run = SimpleNamespace(phi_min=pm, diff=diff, gk=gk, chains=None, boot=None, gk_boot=None,
                           meta=dict(wheel_radius=8.0, ring_radius=22.0, diameter=1.0))
     rows = {row["quantity"]: row for row in angle_rows([run]) + N._drt_rows([run])}
     phi_row = rows["φ_min away from the wheel (mean over the diffusive bins r ≥ 3 d)"]

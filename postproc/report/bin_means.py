@@ -28,7 +28,7 @@ def resampled(boot: pd.DataFrame | None, diff: pd.DataFrame, quantity: str) -> p
     Parameters
     ----------
     boot : pandas.DataFrame or None
-        diffusivity_boot.csv (postproc.bootstrap.samples_table); None gives None.
+        diffusivity_boot.csv or diffusivity_gk_boot.csv (postproc.bootstrap.samples_table); None gives None.
     diff : pandas.DataFrame
         diffusivity.csv of the same analysis (r_lo in d, D_* in d^2/s, shear_rate in 1/s).
     quantity : str

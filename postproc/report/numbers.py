@@ -43,7 +43,8 @@ def _profile_fit_ci(profile, V0, n_boot=200, seed=0):
 BAND_R_MAX = 7.5  # d: the paper's exponential fit to v_theta(r) (Fig. 2) covers r < 7.5 d
 
 
-DIFFUSIVE_NOTE_GK = DIFFUSIVE_BAND + "; CI from the per-bin CIs combined as independent"
+DIFFUSIVE_NOTE_GK = DIFFUSIVE_BAND + ("; CI from the Green-Kubo bootstrap's joint resamples of the bins (from the "
+                                     "per-bin CIs as independent when the analysis has no diffusivity_gk_boot.csv)")
 
 
 def _k(fits, comp, method="msd"):
@@ -231,7 +232,7 @@ def _drt_rows(runs: list) -> list:
                   "Fig. 10; diffusivity.csv", DIFFUSIVE_NOTE))
     gk = main.gk
     if gk is not None:
-        m_, lo_, hi_ = mean_with_ci(gk, "D_rt", rows_of_bins(gk, band))
+        m_, lo_, hi_ = mean_with_ci(gk, "D_rt", rows_of_bins(gk, band), resampled(main.gk_boot, gk, "D_rt"))
         R.append(_row("D_rθ away from the wheel (diffusive bins r ≥ 3 d, cross-correlation)", P.text("D_rt_sign"), m_,
                       lo_, hi_, "d²/s", "Fig. 18; diffusivity_gk.csv",
                       DIFFUSIVE_NOTE_GK))

@@ -14,7 +14,7 @@ from inputs.rundir import RUN_YAML, RunDir
 from .. import paper as P
 
 TABLES = ("profile", "profile_fit", "msd", "diffusivity", "diffusivity_gk", "vacf", "angles", "phi_min",
-          "shear_fits", "diffusivity_boot")
+          "shear_fits", "diffusivity_boot", "diffusivity_gk_boot")
 
 
 @dataclass
@@ -69,6 +69,7 @@ class RunData:
     phi_min = property(lambda s: s.tables.get("phi_min"))
     shear_fits = property(lambda s: s.tables.get("shear_fits"))
     boot = property(lambda s: s.tables.get("diffusivity_boot"))  # the joint bootstrap tensors (None before they were written)
+    gk_boot = property(lambda s: s.tables.get("diffusivity_gk_boot"))  # the same for the Green-Kubo D
 
     @property
     def V0(self) -> float:
