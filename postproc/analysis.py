@@ -28,7 +28,7 @@ from . import diffusion as pdiff
 from . import greenkubo as pgk
 from . import msd as pmsd
 from . import profile as pprof
-from . import streaming
+from .analysis_inputs import as_source, as_tracks  # noqa: F401  (as_tracks: part of this API)
 from .shear_scaling import fit_shear_scaling
 from .threads import thread_limit
 from .tracks import Tracks
@@ -44,6 +44,12 @@ class AnalysisParameters:
     ----------
     bin_width : float
         Width of the r bins, d (paper: 1 or 0.5).
+    flow_bin_width : float
+        Width of the r bins of the angular-velocity profile that "current" flow removal interpolates, d. Finer than
+        bin_width: linear interpolation through bin means leaves a residual flow of order omega'' w^2 / 8 whose
+        slope is a spurious shear, and that shear couples to the radial steps as a positive D_rt (band's v_theta
+        decays 0.53 per d: synthetic walkers with D_rt = 0 gain D_rt ≈ +0.7% of D_rr over 5-30 s at w = 1 d, 0.1% at
+        0.25 d; tests/test_flow_removal.py).
     fit_window : (float, float)
         MSD-slope fit window, s (paper: 5-30 s).
     gk_window : (float, float)
@@ -59,6 +65,7 @@ class AnalysisParameters:
     """
 
     bin_width: float = 1.0
+    flow_bin_width: float = 0.25
     fit_window: tuple = (5.0, 30.0)
     gk_window: tuple = (85.0, 185.0)
     flow_removal: str = "current"
@@ -76,66 +83,6 @@ class Results(dict):
             return self[key]
         except KeyError as exc:
             raise AttributeError(key) from exc
-
-
-def as_tracks(obj, *, center=None, wheel_radius=None, frame_dt=None, diameter: float = 1.0, sense: int = 1) -> Tracks:
-    """Tracks from Tracks (returned as is) or an MDAnalysis Universe / AtomGroup (every frame of its trajectory).
-
-    Parameters
-    ----------
-    obj : Tracks or MDAnalysis Universe / AtomGroup
-        The input.
-    center : (float, float) or None
-        Wheel centre (x, y), the Universe's length units.
-    wheel_radius : float or None
-        R_i, the Universe's length units.
-    frame_dt : float or None
-        Time between frames, s.
-    diameter : float
-        The mean grain diameter d the lengths are divided by, the Universe's length units.
-    sense : int
-        +1 for a counter-clockwise wheel, -1 clockwise.
-
-    Returns
-    -------
-    Tracks
-        Polar tracks (r in d, theta in rad, frame_dt in s).
-    """
-    if isinstance(obj, Tracks):
-        return obj
-    atoms = getattr(obj, "atoms", None)
-    if atoms is None or not hasattr(atoms, "universe"):
-        raise TypeError(f"expected Tracks or an MDAnalysis Universe/AtomGroup, got {type(obj).__name__}")
-    from .cartesian import _build, check_finite_positions
-
-    pos = atoms.universe.trajectory.timeseries(atomgroup=atoms, order="fac")  # frames x atoms x 3
-    check_finite_positions(pos[:, :, 0], pos[:, :, 1], atoms.ids, str(atoms.universe.trajectory.filename))
-    return _build(pos[:, :, 0], pos[:, :, 1], atoms.ids, np.full(len(atoms), np.nan), None,
-                  center=None if center is None else [float(c) for c in center], wheel_radius=wheel_radius,
-                  diameter=diameter, frame_dt=frame_dt, sense=sense,
-                  meta=dict(source=str(atoms.universe.trajectory.filename), format="mdanalysis"))
-
-
-def as_source(obj, *, chunk_bytes: float | None = None, **geometry):
-    """A grain-chunk source (postproc.streaming) from a source (as is), Tracks, or a Universe / AtomGroup.
-
-    Parameters
-    ----------
-    obj : streaming source, Tracks, or MDAnalysis Universe / AtomGroup
-        The input (a Universe is read into Tracks by as_tracks with `geometry`).
-    chunk_bytes : float or None
-        Working memory per grain chunk, bytes (None keeps the source's).
-    **geometry : dict
-        as_tracks's center, wheel_radius, frame_dt, diameter, sense.
-
-    Returns
-    -------
-    TracksSource or DCDSource
-        The source.
-    """
-    if isinstance(obj, streaming._Source):
-        return streaming.as_source(obj, chunk_bytes)
-    return streaming.as_source(as_tracks(obj, **geometry), chunk_bytes)
 
 
 class _Analysis:
@@ -232,22 +179,32 @@ class VelocityProfile(_Analysis):
     results.edges : r bin edges, d
     results.profile : profile.csv (r_lo, r_hi, r_mid, n, v_theta and v_theta_err in d/s, Eq. 9 limits, ...)
     results.fit : dict of fit_profile (exp_a, exp_b in 1/d, gauss_*, tail_*, n_fit, n_tail)
+    results.flow_profile : the same table on flow_bin_width bins, which PolarMSD and GreenKubo remove the flow with
     """
 
     def _start(self):
         src, slices = self.source, self.source.slices()
         r = src.chunk(slices[0]).r if len(slices) == 1 else np.array(src.r_range())
-        self._edges, self._parts = pprof.bin_edges(r, self.params.bin_width), []
+        self._edges = pprof.bin_edges(r, self.params.bin_width)
+        w = self.params.flow_bin_width
+        if not (w > 0):
+            raise ValueError(f"flow_bin_width must be > 0 d, got {w}")
+        self._flow_edges = None if w == self.params.bin_width else pprof.bin_edges(r, w)
+        self._parts, self._flow_parts = [], []
 
     def _add(self, tracks, grains, cache):
         self._parts.append(pprof.profile_sums(tracks, self._edges, threads=self.params.threads))
+        if self._flow_edges is not None:
+            self._flow_parts.append(pprof.profile_sums(tracks, self._flow_edges, threads=self.params.threads))
 
     def _finish(self):
         src, edges = self.source, self._edges
         prof = pprof.profile_from_sums(pprof.combine_profile_sums(self._parts), edges, src.n_frames, src.frame_dt,
                                        src.wheel_radius)
-        self._parts = []
-        self.results.update(edges=edges, profile=prof, fit=pprof.fit_profile(prof))
+        flow = prof if self._flow_edges is None else pprof.profile_from_sums(
+            pprof.combine_profile_sums(self._flow_parts), self._flow_edges, src.n_frames, src.frame_dt, src.wheel_radius)
+        self._parts = self._flow_parts = []
+        self.results.update(edges=edges, profile=prof, fit=pprof.fit_profile(prof), flow_profile=flow)
 
 
 class _Correlations(_Analysis):
@@ -259,6 +216,10 @@ class _Correlations(_Analysis):
 
     def _start(self):
         self._sums = None
+
+    def _flow(self) -> pd.DataFrame:  # the profile "current" removal interpolates (VelocityProfile.results.flow_profile)
+        r = self.profile.results
+        return r.get("flow_profile", r.profile)
 
     def _kw(self) -> dict:  # the bootstrap units (each chunk's sectors per origin) are made by compute_msd / compute_vacf
         r = self.profile.results
@@ -294,7 +255,7 @@ class PolarMSD(_Correlations):
         self._max_lag = max(max_lag, self._keep)
 
     def _add(self, tracks, grains, cache):
-        pc = _polar(cache, tracks, self.profile.results.profile, self.params.flow_removal, self.params.threads)
+        pc = _polar(cache, tracks, self._flow(), self.params.flow_removal, self.params.threads)
         part = pmsd.compute_msd(tracks, max_lag=self._max_lag, keep_lag=self._keep, pc=pc, **self._kw())
         self._sums = _add_sums(self._sums, part)
 
@@ -332,7 +293,7 @@ class GreenKubo(_Correlations):
     def _add(self, tracks, grains, cache):
         # Green-Kubo removes the flow per step ("current") unless there is none
         mode = "none" if self.params.flow_removal == "none" else "current"
-        pc = _polar(cache, tracks, self.profile.results.profile, mode, self.params.threads)
+        pc = _polar(cache, tracks, self._flow(), mode, self.params.threads)
         part = pgk.compute_vacf(tracks, max_lag=self._keep, keep_lag=self._keep, pc=pc, **self._kw())
         self._sums = _add_sums(self._sums, part)
 

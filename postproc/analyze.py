@@ -69,6 +69,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--sense", type=int, choices=(1, -1), help="+1 wheel turns counter-clockwise, -1 clockwise")
     p.add_argument("--types", nargs="+", metavar="T", help="atom types of flowing grains (default: all, or config flow_types)")
     p.add_argument("--bin-width", type=float, default=1.0, metavar="W", help="radial bin width in d (default 1)")
+    p.add_argument("--flow-bin-width", type=float, default=0.25, metavar="W",
+                   help="bin width of the angular-velocity profile that 'current' flow removal interpolates, d "
+                        "(default 0.25; see postproc.analysis.AnalysisParameters)")
     p.add_argument("--fit-window", nargs=2, type=float, default=(5.0, 30.0), metavar=("T0", "T1"),
                    help="MSD fit window in s (default 5 30)")
     p.add_argument("--gk-window", nargs=2, type=float, default=(85.0, 185.0), metavar=("T0", "T1"),
@@ -154,13 +157,16 @@ def resolve_inputs(args) -> dict:
         raise ValueError(f"gk_window: need 0 <= T0 < T1 (s), got {g0} {g1}")
     if not (args.bin_width > 0):
         raise ValueError(f"bin_width must be > 0 d (paper: 1 or 0.5), got {args.bin_width}")
+    if not (args.flow_bin_width > 0):
+        raise ValueError(f"flow_bin_width must be > 0 d (default 0.25), got {args.flow_bin_width}")
     if args.n_boot < 0:
         raise ValueError(f"n_boot must be >= 0, got {args.n_boot}")
     return g
 
 
 def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(85.0, 185.0),
-            flow_removal="current", max_lag=None, n_boot=200, seed=0, chunk_bytes=None, threads=None) -> dict:
+            flow_removal="current", max_lag=None, n_boot=200, seed=0, chunk_bytes=None, threads=None,
+            flow_bin_width=0.25) -> dict:
     """Run every measurement on `tracks` (postproc.analysis classes) and write the tables into `out`.
 
     Also writes analysis.json (parameters, sizes, per-stage wall seconds).
@@ -190,6 +196,8 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
     threads : int or None
         Threads of every pass inside (postproc.threads.thread_limit: the correlation kernel and the grain blocks;
         default: the CPUs this process may use, at most 4; the tables do not depend on it).
+    flow_bin_width : float
+        Bin width of the profile that "current" flow removal interpolates, d (AnalysisParameters.flow_bin_width).
 
     Returns
     -------
@@ -197,7 +205,7 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
         {table name: pandas.DataFrame}, the tables written (lengths in d, times in s, D in d^2/s).
     """
     with thread_limit(threads):  # every pass inside, not only the kernel (postproc.threads)
-        params = AnalysisParameters(bin_width=bin_width, fit_window=tuple(fit_window), gk_window=tuple(gk_window),
+        params = AnalysisParameters(bin_width=bin_width, flow_bin_width=flow_bin_width, fit_window=tuple(fit_window), gk_window=tuple(gk_window),
                                     flow_removal=flow_removal, max_lag=max_lag, n_boot=n_boot, seed=seed, threads=threads)
         os.makedirs(out, exist_ok=True)
         src = as_source(tracks, chunk_bytes=chunk_bytes)
@@ -222,7 +230,8 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
         timings["write"] = time.perf_counter() - t
         with open(os.path.join(out, "analysis.json"), "w") as fh:
             json.dump(dict(n_frames=src.n_frames, n_grains=src.n_grains, frame_dt=src.frame_dt,
-                           wheel_radius=src.wheel_radius, bin_width=bin_width, fit_window=list(fit_window),
+                           wheel_radius=src.wheel_radius, bin_width=bin_width, flow_bin_width=flow_bin_width,
+                           fit_window=list(fit_window),
                            gk_window=list(gk_window), flow_removal=flow_removal, n_boot=n_boot, seed=seed,
                            n_chunks=len(src.slices()), threads=threads or default_threads(), timings_s=timings,
                            source=src.meta.get("source"), commit=code_commit()), fh, indent=1, default=str)
@@ -285,7 +294,7 @@ def run_analyze(args) -> int:
     max_lag = int(round(args.max_lag_time / g["frame_dt"]))
     analyze(tracks, args.out, bin_width=args.bin_width, fit_window=tuple(args.fit_window),
             gk_window=tuple(args.gk_window), flow_removal=args.flow_removal, max_lag=max_lag,
-            n_boot=args.n_boot, seed=args.seed, threads=args.threads)
+            n_boot=args.n_boot, seed=args.seed, threads=args.threads, flow_bin_width=args.flow_bin_width)
     print(f"couette analyze: {tracks.n_grains} grains x {tracks.n_frames} frames read in {t_read:.2f} s; "
           f"tables in {args.out}")
     return 0

@@ -56,14 +56,16 @@ def test_chunked_sums_equal_one_chunk():
 
 
 def assert_tables_close(t1: dict, t2: dict, names, rtol=1e-8):
-    """Tables `names` of two analyze() results: same NaN pattern, numbers equal to rtol (relative)."""
+    """Tables `names` of two analyze() results: same NaN pattern, numbers equal to rtol (relative) or within 1e-12 of
+    their column's largest magnitude (round-off of a value that cancels to ~0, e.g. a one-grain bin's c_tt)."""
     for name in names:
         a, b = t1[name], t2[name]
         num = a.select_dtypes("number").columns
         x, y = a[num].to_numpy(float), b[num].to_numpy(float)
         np.testing.assert_array_equal(np.isnan(x), np.isnan(y))
+        scale = np.nanmax(np.abs(x), axis=0, initial=0.0)[None, :] * np.ones_like(x)
         ok = np.isfinite(x)
-        assert np.max(np.abs(x[ok] - y[ok]) / (np.abs(x[ok]) + 1e-12 * np.abs(x[ok]).max())) < rtol, name
+        assert np.max(np.abs(x[ok] - y[ok]) / (np.abs(x[ok]) + 1e-12 / rtol * scale[ok])) < rtol, name
 
 
 def test_analyze_tables_equal_with_chunks(tmp_path):
