@@ -47,9 +47,10 @@ class AnalysisParameters:
     flow_bin_width : float
         Width of the r bins of the angular-velocity profile that "current" flow removal interpolates, d. Finer than
         bin_width: linear interpolation through bin means leaves a residual flow of order omega'' w^2 / 8 whose
-        slope is a spurious shear, and that shear couples to the radial steps as a positive D_rt (band's v_theta
-        decays 0.53 per d: synthetic walkers with D_rt = 0 gain D_rt ≈ +0.7% of D_rr over 5-30 s at w = 1 d, 0.1% at
-        0.25 d; tests/test_flow_removal.py).
+        slope is a spurious shear, and that shear couples to the radial steps as a positive D_rt (synthetic walkers
+        with D_rt = 0 in band's flow gain ~1% of D_rr over 5-30 s at w = 1 d, none at 0.25 d,
+        tests/test_flow_removal.py; on band's runs the far-field D_rt moves by -1.12e-5, -1.56e-5, -1.73e-5 d^2/s
+        at 0.5, 0.25, 0.125 d against 1 d, benchmarks/results/flow_removal_resolution.md).
     fit_window : (float, float)
         MSD-slope fit window, s (paper: 5-30 s).
     gk_window : (float, float)
@@ -65,7 +66,7 @@ class AnalysisParameters:
     """
 
     bin_width: float = 1.0
-    flow_bin_width: float = 0.25
+    flow_bin_width: float = 0.125
     fit_window: tuple = (5.0, 30.0)
     gk_window: tuple = (85.0, 185.0)
     flow_removal: str = "current"

@@ -69,9 +69,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--sense", type=int, choices=(1, -1), help="+1 wheel turns counter-clockwise, -1 clockwise")
     p.add_argument("--types", nargs="+", metavar="T", help="atom types of flowing grains (default: all, or config flow_types)")
     p.add_argument("--bin-width", type=float, default=1.0, metavar="W", help="radial bin width in d (default 1)")
-    p.add_argument("--flow-bin-width", type=float, default=0.25, metavar="W",
+    p.add_argument("--flow-bin-width", type=float, default=0.125, metavar="W",
                    help="bin width of the angular-velocity profile that 'current' flow removal interpolates, d "
-                        "(default 0.25; see postproc.analysis.AnalysisParameters)")
+                        "(default 0.125; see postproc.analysis.AnalysisParameters)")
     p.add_argument("--fit-window", nargs=2, type=float, default=(5.0, 30.0), metavar=("T0", "T1"),
                    help="MSD fit window in s (default 5 30)")
     p.add_argument("--gk-window", nargs=2, type=float, default=(85.0, 185.0), metavar=("T0", "T1"),
@@ -158,7 +158,7 @@ def resolve_inputs(args) -> dict:
     if not (args.bin_width > 0):
         raise ValueError(f"bin_width must be > 0 d (paper: 1 or 0.5), got {args.bin_width}")
     if not (args.flow_bin_width > 0):
-        raise ValueError(f"flow_bin_width must be > 0 d (default 0.25), got {args.flow_bin_width}")
+        raise ValueError(f"flow_bin_width must be > 0 d (default 0.125), got {args.flow_bin_width}")
     if args.n_boot < 0:
         raise ValueError(f"n_boot must be >= 0, got {args.n_boot}")
     return g
@@ -166,7 +166,7 @@ def resolve_inputs(args) -> dict:
 
 def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(85.0, 185.0),
             flow_removal="current", max_lag=None, n_boot=200, seed=0, chunk_bytes=None, threads=None,
-            flow_bin_width=0.25) -> dict:
+            flow_bin_width=0.125) -> dict:
     """Run every measurement on `tracks` (postproc.analysis classes) and write the tables into `out`.
 
     Also writes analysis.json (parameters, sizes, per-stage wall seconds).
