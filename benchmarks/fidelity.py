@@ -90,8 +90,9 @@ SCATTER_GROUPS = {name: next((f"R_i {x.split('=')[1]} d" for x in sets.split(","
                              "R_i 44.6 d") for name, sets in SETTINGS.items()}
 LEGS = {leg.strip(): tuple(s.strip() for s in pair.split("|")) for leg, pair in
         (line.split(": ", 1) for line in _LEGS_TABLE.strip().splitlines())}
-SEEDS = {"band": [2004, 777, 31, 4242, 1234, 99, 5150, 8128], "default": [2004, 777],
-         # band's 6th to 8th: D_rt's sign is undecided at 5 (a 2-sigma sign at the pooled scatter needs ~10)
+SEEDS = {"band": [2004, 777, 31, 4242, 1234, 99, 5150, 8128, 6161, 7272], "default": [2004, 777],
+         # band's 6th to 8th: D_rt's sign is undecided at 5 (a 2-sigma sign at the pooled scatter needs ~10); 9th,
+         # 10th: the four carried seeds' D_rt predates the 0.125 d flow removal (f1f3447) and is dropped
          "band production x2": [2004, 31],  # 31: a band seed whose run directory (its state) is at hand
          "band area fraction 0.85": [2004, 777, 31, 4242],  # fits the profile as band does; D_tt verdict differs
          # touching teeth leave no notches, so 0.86 packs denser (P 121-123); 0.837 is meant to give band's P
@@ -372,7 +373,10 @@ def carry_over(heads: pd.DataFrame, diags: pd.DataFrame, table: Path | None) -> 
 # headline -> the commit that changed how it is measured; a carried row of it tabulated before that commit is
 # dropped (its run directory is not here to measure it again)
 ESTIMATOR_CHANGED = {"chain_angle": "cac6552",  # pooled inside the annulus (the ring-notch bin left out)
-                     "phi_min_far": "5e1be5b", "D_rt_far": "5e1be5b"}  # over the diffusive bins only (tables.diffusive_band)
+                     # over the diffusive bins only (tables.diffusive_band, 5e1be5b), then the flow removed through a
+                     # 0.125 d profile (f1f3447: D_rt far -1.7e-5 d^2/s, flow_removal_resolution.md); the other
+                     # diffusion headlines move < 0.5% with it (D_tt/shear per bin -0.4%), their carried rows kept
+                     "phi_min_far": "f1f3447", "D_rt_far": "f1f3447"}
 
 
 # headline -> the commit that changed how its run's own error (not its value) is measured; a carried row of it
