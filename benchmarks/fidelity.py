@@ -214,7 +214,8 @@ def made_at(d: Path, stage: str) -> str:
 def changed_since(commit: str) -> list[str]:
     """The quantities whose estimator or error changed (ESTIMATOR_CHANGED, ERROR_CHANGED) after `commit`; every
     one for "" or a commit this clone does not know, so that an unstamped analysis or report is made again."""
-    return sorted({q for q, change in {**ESTIMATOR_CHANGED, **ERROR_CHANGED}.items() if _before(commit, change)})
+    return sorted({q for changes in (ESTIMATOR_CHANGED, ERROR_CHANGED)  # a quantity may be in both, each its commit
+                   for q, change in changes.items() if _before(commit, change)})
 
 
 def _same_state_decks(scene: Scene, src: Path) -> bool:

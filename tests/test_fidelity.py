@@ -485,3 +485,7 @@ def test_a_run_directorys_analysis_or_report_made_before_a_change_is_made_again(
     assert "chain_angle" in F.changed_since(head + "-dirty")  # made by uncommitted code: made again
     monkeypatch.setattr(F, "ERROR_CHANGED", {"D_ratio": "0000000"})  # a change this clone does not know
     assert F.changed_since(head) == ["D_ratio"]
+    # a quantity in both tables: its estimator's change counts even when its error's change is older
+    monkeypatch.setattr(F, "ESTIMATOR_CHANGED", {"D_rt_far": "0000000"})
+    monkeypatch.setattr(F, "ERROR_CHANGED", {"D_rt_far": change})
+    assert F.changed_since(head) == ["D_rt_far"]
