@@ -30,7 +30,7 @@ from _harness import publish_runs, runs_parser  # noqa: E402
 from postproc.analyze import analyze  # noqa: E402
 from postproc.io import read_run_tracks  # noqa: E402
 from postproc.report import numbers as N  # noqa: E402
-from postproc.report.numbers_beyond_d import angle_rows  # noqa: E402
+from postproc.report.numbers_beyond_d import _angle_rows  # noqa: E402
 from postproc.report.runs import load_run  # noqa: E402
 
 ROWS = {  # column name: the report's quantity
@@ -50,7 +50,7 @@ def rows_at(run_dir: Path, tracks, width: float) -> dict:
     run = SimpleNamespace(diff=t["diffusivity"], gk=t["diffusivity_gk"], boot=t["diffusivity_boot"],
                           gk_boot=t["diffusivity_gk_boot"], phi_min=t["phi_min"], shear_fits=t["shear_fits"],
                           meta=meta, chains=None)
-    got = {r["quantity"]: r for r in N._drt_rows([run]) + angle_rows([run]) + N._shear_rows([run])}
+    got = {r["quantity"]: r for r in N._drt_rows([run]) + _angle_rows([run]) + N._shear_rows([run])}
     return {k: (float(got[q]["simulated_value"]), float(got[q]["ci_lo"]), float(got[q]["ci_hi"])) for k, q in ROWS.items()}
 
 

@@ -277,10 +277,8 @@ def gk_bootstrap_tensors(res: VACFResult, window=(85.0, 185.0), n_boot: int = 20
         The correlation sums with their per-unit sums (compute_vacf).
     window : (float, float)
         Requested plateau window (T0, T1), s (see plateau_window).
-    n_boot : int
-        Number of resamples.
-    seed : int
-        Seed of the resampling's random generator.
+    n_boot, seed : int
+        Number of resamples; seed of their random generator.
 
     Returns
     -------

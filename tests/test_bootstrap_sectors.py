@@ -15,6 +15,7 @@ here).
 """
 import numpy as np
 import pandas as pd
+import pytest
 
 from postproc import diffusion as pdiff
 from postproc import msd as pmsd
@@ -102,45 +103,35 @@ def test_only_groups_that_hold_grains_are_drawn():
     assert (group_weights(np.zeros((4, 2)), 3, 0) == 0).all()
 
 
-def test_a_mean_over_bins_takes_its_ci_from_the_joint_resamples():
-    """The patches span every bin, so the bins' D are correlated: the per-bin CIs combined as independent cover the
-    mean over bins 1-7 d in 40% of cases (24 seeds x D_rr, D_tt), the joint resamples (diffusivity_boot.csv) in
-    85%, with CIs 2.2x wider."""
-    from postproc.bootstrap import samples_table
-    from postproc.report.bin_means import mean_with_ci, resampled
-
-    hits, widths = {"joint": [], "independent": []}, {"joint": [], "independent": []}
-    for seed in range(12):
-        tr = _patch_walk(seed)
-        res = pmsd.compute_msd(tr, edges=np.arange(0.0, 9.0), flow_removal="none", max_lag=21, keep_lag=21,
-                               n_groups=32)
-        S = pdiff.bootstrap_tensors(res, (2.0, 10.0), 200, seed)
-        tab = pdiff.diffusivity_table(res, (2.0, 10.0), samples=S)
-        boot = samples_table(tab, S)
-        sel = (tab["r_lo"] >= 1) & (tab["r_hi"] <= 7)
-        for c in ("D_rr", "D_tt"):
-            for how, samples in (("joint", resampled(boot, tab, c)), ("independent", None)):
-                m, lo, hi = mean_with_ci(tab, c, sel, samples)
-                hits[how].append(lo <= D_OWN + D_PATCH <= hi)
-                widths[how].append(hi - lo)
-    assert np.mean(hits["joint"]) >= 0.75 and np.mean(hits["independent"]) <= 0.6, hits
-    assert np.mean(widths["joint"]) >= 1.5 * np.mean(widths["independent"]), widths
+def _msd_tables(seed):
+    """One patch walk's MSD diffusivity table and its joint resamples (MSD slopes over 2-10 s)."""
+    res = pmsd.compute_msd(_patch_walk(seed), edges=np.arange(0.0, 9.0), flow_removal="none", max_lag=21, keep_lag=21,
+                           n_groups=32)
+    S = pdiff.bootstrap_tensors(res, (2.0, 10.0), 200, seed)
+    return pdiff.diffusivity_table(res, (2.0, 10.0), samples=S), S
 
 
-def test_the_green_kubo_mean_over_bins_takes_its_ci_from_its_joint_resamples():
-    """The same correlated bins through Green-Kubo (white-noise steps: the plateau is D from the first lag on): the
-    per-bin CIs combined as independent cover the mean over bins 1-7 d in 50% of cases (12 seeds x D_rr, D_tt),
-    the joint resamples (diffusivity_gk_boot.csv, greenkubo.gk_bootstrap_tensors) in 83%, with CIs 2.1x wider."""
+def _gk_tables(seed):
+    """The same through Green-Kubo (plateau over 2-10 s; white-noise steps: D from the first lag on)."""
     from postproc import greenkubo as pgk
+
+    res = pgk.compute_vacf(_patch_walk(seed), edges=np.arange(0.0, 9.0), flow_removal="none", max_lag=21, keep_lag=21,
+                           n_groups=32)
+    S = pgk.gk_bootstrap_tensors(res, (2.0, 10.0), 200, seed)
+    return pgk.green_kubo_table(res, (2.0, 10.0), samples=S), S
+
+
+@pytest.mark.parametrize("tables", [_msd_tables, _gk_tables], ids=["msd", "green_kubo"])
+def test_a_mean_over_bins_takes_its_ci_from_the_joint_resamples(tables):
+    """The patches span every bin, so the bins' D are correlated: over 12 seeds x (D_rr, D_tt) the per-bin CIs
+    combined as independent cover the mean over bins 1-7 d in 46% (MSD) and 50% (Green-Kubo) of cases, the joint
+    resamples (diffusivity_boot.csv, diffusivity_gk_boot.csv) in 88% and 83%, with CIs 2.2x and 2.1x wider."""
     from postproc.bootstrap import samples_table
     from postproc.report.bin_means import mean_with_ci, resampled
 
     hits, widths = {"joint": [], "independent": []}, {"joint": [], "independent": []}
     for seed in range(12):
-        res = pgk.compute_vacf(_patch_walk(seed), edges=np.arange(0.0, 9.0), flow_removal="none", max_lag=21,
-                               keep_lag=21, n_groups=32)
-        S = pgk.gk_bootstrap_tensors(res, (2.0, 10.0), 200, seed)
-        tab = pgk.green_kubo_table(res, (2.0, 10.0), samples=S)
+        tab, S = tables(seed)
         boot = samples_table(tab, S)
         sel = (tab["r_lo"] >= 1) & (tab["r_hi"] <= 7)
         for c in ("D_rr", "D_tt"):

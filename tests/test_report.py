@@ -204,7 +204,7 @@ def test_far_field_means_leave_out_the_grains_in_the_notches():
     import pandas as pd
 
     from postproc.report import numbers as N
-    from postproc.report.numbers_beyond_d import angle_rows
+    from postproc.report.numbers_beyond_d import _angle_rows
 
     r = np.arange(-1.0, 8.0)  # bins -1..0 (wheel notches) to 7..8; the ring's teeth at r = 7 d
     phi = np.where(r < 0, 0.0, np.where(r >= 7, -80.0, -30.0))
@@ -214,7 +214,7 @@ def test_far_field_means_leave_out_the_grains_in_the_notches():
                              alpha_rr=1.0, alpha_tt=1.0))
     run = SimpleNamespace(phi_min=pm, diff=diff, gk=None, chains=None, boot=None,
                           meta=dict(wheel_radius=8.0, ring_radius=15.0, diameter=1.0))
-    rows = {row["quantity"]: row["simulated_value"] for row in angle_rows([run]) + N._drt_rows([run])}
+    rows = {row["quantity"]: row["simulated_value"] for row in _angle_rows([run]) + N._drt_rows([run])}
     assert rows["φ_min next to the wheel (0<r<1 d)"] == -30.0
     assert rows["φ_min away from the wheel (mean over the diffusive bins r ≥ 3 d)"] == -30.0
     assert rows["D_rθ away from the wheel (diffusive bins r ≥ 3 d, MSD)"] == -1e-6
@@ -230,7 +230,7 @@ def test_far_field_means_stop_at_the_first_caged_bin():
     import pandas as pd
 
     from postproc.report import numbers as N
-    from postproc.report.numbers_beyond_d import angle_rows
+    from postproc.report.numbers_beyond_d import _angle_rows
 
     r = np.arange(0.0, 14.0)
     caged = r >= 7
@@ -245,7 +245,7 @@ def test_far_field_means_stop_at_the_first_caged_bin():
     gk = pd.DataFrame(dict(r_lo=r + 1e-12, r_hi=r + 1, D_rt=2 * drt, D_rt_lo=2 * drt - 1e-7, D_rt_hi=2 * drt + 1e-7))
     run = SimpleNamespace(phi_min=pm, diff=diff, gk=gk, chains=None, boot=None, gk_boot=None,
                           meta=dict(wheel_radius=8.0, ring_radius=22.0, diameter=1.0))
-    rows = {row["quantity"]: row for row in angle_rows([run]) + N._drt_rows([run])}
+    rows = {row["quantity"]: row for row in _angle_rows([run]) + N._drt_rows([run])}
     phi_row = rows["φ_min away from the wheel (mean over the diffusive bins r ≥ 3 d)"]
     assert phi_row["simulated_value"] == pytest.approx(3.0) and "caged" in phi_row["note"]
     assert rows["D_rθ away from the wheel (diffusive bins r ≥ 3 d, MSD)"]["simulated_value"] == pytest.approx(-1e-5)

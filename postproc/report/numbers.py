@@ -13,7 +13,7 @@ from ..tables import Z95, band_rows, diffusive_band, in_flow, resolvable, rows_o
 from .bin_means import mean_with_ci, pooled, resampled, slope_ratio_ci
 from .number_rows import DIFFUSIVE_BAND, DIFFUSIVE_NOTE, NUMBERS_COLUMNS
 from .number_rows import row as _row
-from .numbers_beyond_d import angle_rows, event_rows, walk_rows
+from .numbers_beyond_d import _angle_rows, _event_rows, _walk_rows
 
 __all__ = ["NUMBERS_COLUMNS", "numbers_table"]
 
@@ -260,7 +260,7 @@ def _green_kubo_rows(runs: list) -> list:
     return R
 
 
-SECTIONS = (_setup_rows, _profile_rows, _msd_rows, _shear_rows, _drt_rows, walk_rows, angle_rows, _green_kubo_rows, event_rows)
+SECTIONS = (_setup_rows, _profile_rows, _msd_rows, _shear_rows, _drt_rows, _walk_rows, _angle_rows, _green_kubo_rows, _event_rows)
 
 
 def numbers_table(runs: list, figures: list | None = None) -> pd.DataFrame:

@@ -12,19 +12,8 @@ from .number_rows import DIFFUSIVE_NOTE
 from .number_rows import row as _row
 
 
-def walk_rows(runs: list) -> list:
-    """The paper's random walk with the measured v(r) (Figs. 11, 12, 16, 18).
-
-    Parameters
-    ----------
-    runs : list of RunData
-        The runs; the first (the main run) gives these rows.
-
-    Returns
-    -------
-    list of dict
-        Rows of the numbers table (number_rows.row), in the units each row names.
-    """
+def _walk_rows(runs: list) -> list:
+    """The paper's random walk with the measured v(r) (Figs. 11, 12, 16, 18)."""
     R = []
     main = runs[0]
     d = main.diff
@@ -57,19 +46,8 @@ def walk_rows(runs: list) -> list:
     return R
 
 
-def angle_rows(runs: list) -> list:
-    """φ_min and the force chains (Figs. 13-16).
-
-    Parameters
-    ----------
-    runs : list of RunData
-        The runs; the first (the main run) gives these rows.
-
-    Returns
-    -------
-    list of dict
-        Rows of the numbers table (number_rows.row), in the units each row names.
-    """
+def _angle_rows(runs: list) -> list:
+    """φ_min and the force chains (Figs. 13-16)."""
     R = []
     main = runs[0]
     pm = main.phi_min
@@ -106,19 +84,8 @@ def angle_rows(runs: list) -> list:
     return R
 
 
-def event_rows(runs: list) -> list:
-    """Lévy-like flights and vortices (Figs. 19, 20; postproc.events).
-
-    Parameters
-    ----------
-    runs : list of RunData
-        The runs; the first (the main run) gives these rows.
-
-    Returns
-    -------
-    list of dict
-        Rows of the numbers table (number_rows.row), in the units each row names.
-    """
+def _event_rows(runs: list) -> list:
+    """Lévy-like flights and vortices (Figs. 19, 20; postproc.events)."""
     R = []
     main = runs[0]
     ev = main.events or {}
