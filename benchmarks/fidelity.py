@@ -218,6 +218,22 @@ def changed_since(commit: str) -> list[str]:
                    for q, change in changes.items() if _before(commit, change)})
 
 
+def stale_since(d: Path, stage: str) -> list[str]:
+    """changed_since for a run's analysis or report (made_at), except that a stage stamped with a commit this
+    clone does not know is kept (made by newer code, e.g. main's while this clone runs a campaign: an older clone
+    must not overwrite it) and said so."""
+    stamp = made_at(d, stage)
+    if stamp and not stamp.endswith("-dirty") and not _known(stamp):
+        print(f"fidelity: {d.name}'s {stage} was made by commit {stamp}, unknown to this clone: kept", flush=True)
+        return []
+    return changed_since(stamp)
+
+
+def _known(commit: str) -> bool:
+    """Whether this clone has `commit`."""
+    return subprocess.run(["git", "cat-file", "-e", f"{commit}^{{commit}}"], cwd=ROOT, capture_output=True).returncode == 0
+
+
 def _same_state_decks(scene: Scene, src: Path) -> bool:
     """Whether src's prepare and shear decks are the ones `scene` renders (reuse_state's first test; a run made
     before a change to those decks cannot lend its state)."""
@@ -314,11 +330,11 @@ def collect(runs: Path, todo: list[tuple[str, int]]) -> tuple[pd.DataFrame, pd.D
         d = run_dir(runs, setting, seed)
         if finished(d):
             log = d.parent / f"{d.name}.log"
-            analysed = bool(changed_since(made_at(d, "analysis")))  # its CIs may have changed too
+            analysed = bool(stale_since(d, "analysis"))  # its CIs may have changed too
             if analysed:
                 print(f"fidelity: {d.name}'s analysis predates an estimator change: making it again", flush=True)
                 _analyze(d, log)
-            later = changed_since(made_at(d, "report"))
+            later = stale_since(d, "report")
             if later or analysed:  # a report reads the analysis: made again after it
                 print(f"fidelity: {d.name}'s report predates the change of {later or 'its analysis'}: making it "
                       "again", flush=True)

@@ -483,6 +483,11 @@ def test_a_run_directorys_analysis_or_report_made_before_a_change_is_made_again(
     assert F.made_at(tmp_path, "analysis") == before and F.made_at(tmp_path, "report") == head
     assert "chain_angle" in F.changed_since(before) and F.changed_since(head) == []
     assert "chain_angle" in F.changed_since(head + "-dirty")  # made by uncommitted code: made again
+    # a stage made by a commit this clone does not know (newer code than a campaign's clone): kept, not made again
+    (tmp_path / "analysis" / "analysis.json").write_text(json.dumps(dict(commit="0123abc")))
+    assert F.stale_since(tmp_path, "analysis") == [] and F.stale_since(tmp_path, "report") == []
+    (tmp_path / "analysis" / "analysis.json").write_text(json.dumps(dict(commit=before)))
+    assert "chain_angle" in F.stale_since(tmp_path, "analysis")
     monkeypatch.setattr(F, "ERROR_CHANGED", {"D_ratio": "0000000"})  # a change this clone does not know
     assert F.changed_since(head) == ["D_ratio"]
     # a quantity in both tables: its estimator's change counts even when its error's change is older
