@@ -207,7 +207,7 @@ def made_at(d: Path, stage: str) -> str:
         f = d / "analysis" / "analysis.json"
         return str(json.loads(f.read_text()).get("commit", "")) if f.is_file() else ""
     f = d / "report" / "report.md"
-    m = re.search(r"\(commit ([0-9a-f]{4,40})\)", f.read_text()) if f.is_file() else None
+    m = re.search(r"\(commit ([0-9a-f]{4,40}(?:-dirty)?)\)", f.read_text()) if f.is_file() else None
     return m.group(1) if m else ""
 
 
@@ -223,7 +223,7 @@ def stale_since(d: Path, stage: str) -> list[str]:
     clone does not know is kept (made by newer code, e.g. main's while this clone runs a campaign: an older clone
     must not overwrite it) and said so."""
     stamp = made_at(d, stage)
-    if stamp and not stamp.endswith("-dirty") and not _known(stamp):
+    if stamp and not _known(stamp.removesuffix("-dirty")):
         print(f"fidelity: {d.name}'s {stage} was made by commit {stamp}, unknown to this clone: kept", flush=True)
         return []
     return changed_since(stamp)

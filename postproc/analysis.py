@@ -33,6 +33,7 @@ from .shear_scaling import fit_shear_scaling
 from .threads import thread_limit
 from .tracks import Tracks
 
+MIN_FLOW_GRAINS = 3  # grains a thin bin of the flow-removal profile needs (VelocityProfile.results.flow_profile)
 N_GROUPS = 32  # azimuthal sectors that carry the bootstraps (bootstrap.origin_sectors, at each time origin)
 
 
@@ -147,9 +148,10 @@ def run_together(*analyses) -> None:
 
 def _polar(cache: dict, tracks: Tracks, profile: pd.DataFrame, mode: str, threads: int | None = None) -> dict:
     """polar_coordinates of this chunk with flow removal `mode`, computed once per chunk."""
-    if mode not in cache:
-        cache[mode] = pmsd.polar_coordinates(tracks, profile, mode, threads=threads)
-    return cache[mode]
+    key = (mode, id(profile))  # analyses run together with different profiles do not share coordinates
+    if key not in cache:
+        cache[key] = pmsd.polar_coordinates(tracks, profile, mode, threads=threads)
+    return cache[key]
 
 
 def _add_sums(total, part):
@@ -181,6 +183,7 @@ class VelocityProfile(_Analysis):
     results.profile : profile.csv (r_lo, r_hi, r_mid, n, v_theta and v_theta_err in d/s, Eq. 9 limits, ...)
     results.fit : dict of fit_profile (exp_a, exp_b in 1/d, gauss_*, tail_*, n_fit, n_tail)
     results.flow_profile : the same table on flow_bin_width bins, which PolarMSD and GreenKubo remove the flow with
+        (flow_profile.csv; omega NaN in bins visited by fewer than MIN_FLOW_GRAINS grains, interpolated across)
     """
 
     def _start(self):
@@ -204,6 +207,8 @@ class VelocityProfile(_Analysis):
                                        src.wheel_radius)
         flow = prof if self._flow_edges is None else pprof.profile_from_sums(
             pprof.combine_profile_sums(self._flow_parts), self._flow_edges, src.n_frames, src.frame_dt, src.wheel_radius)
+        if flow is not prof:  # a thin bin visited by fewer than MIN_FLOW_GRAINS grains is noise: left out (omega NaN)
+            flow["omega"] = flow["omega"].where(flow["n"] >= MIN_FLOW_GRAINS)
         self._parts = self._flow_parts = []
         self.results.update(edges=edges, profile=prof, fit=pprof.fit_profile(prof), flow_profile=flow)
 

@@ -11,6 +11,7 @@ motion, phi from r-hat toward theta-hat):
   angles.csv          D_phiphi(phi) per bin (postproc.angles)
   phi_min.csv         angle of minimum diffusivity per bin, parabola fit and exact, with CIs
   shear_fits.csv      D = k shear_rate fits through the origin
+  flow_profile.csv    profile.csv on --flow-bin-width bins: the angular velocity "current" removal interpolates
   diffusivity_boot.csv, diffusivity_gk_boot.csv  the joint bootstrap tensors behind the MSD and Green-Kubo CIs
                       (one row per resample and bin; postproc.bootstrap.samples_table)
 """
@@ -224,6 +225,7 @@ def analyze(tracks, out: str, bin_width=1.0, fit_window=(5.0, 30.0), gk_window=(
         flag_tables(tables)  # thin bins and negative D: a flag column and a warning, never a silent table
         tables["diffusivity_boot"] = samples_table(msd.results.diffusivity, msd.results.samples)  # joint resamples
         tables["diffusivity_gk_boot"] = samples_table(gk.results.diffusivity, gk.results.samples)
+        tables["flow_profile"] = prof.results.flow_profile  # what "current" removal interpolated
         t = time.perf_counter()
         for name, df in tables.items():
             df.to_csv(os.path.join(out, f"{name}.csv"), index=False)

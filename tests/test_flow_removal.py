@@ -49,3 +49,21 @@ def test_flow_bin_width_must_be_positive():
     tr = random_walk(n_grains=50, n_frames=20, seed=0)
     with pytest.raises(ValueError, match="flow_bin_width must be > 0 d"):
         VelocityProfile(tr, AnalysisParameters(flow_bin_width=0.0)).run()
+
+
+def test_thin_bins_with_too_few_grains_are_left_out_of_the_flow_profile():
+    """A lone grain far out gives its thin bins an omega of its own motion: left out (NaN, interpolated across),
+    while the 1 d profile (profile.csv, Fig. 2) keeps its bin."""
+    from postproc.analysis import MIN_FLOW_GRAINS
+    from postproc.tracks import Tracks
+
+    many = random_walk(n_grains=300, n_frames=40, frame_dt=1.0, D=((D, 0), (0, D)), r_range=(0.0, 4.0), seed=1)
+    lone = random_walk(n_grains=1, n_frames=40, frame_dt=1.0, D=((1e-6, 0), (0, 1e-6)), r_range=(9.5, 9.51), seed=2)
+    tr = Tracks(r=np.c_[many.r, lone.r], theta=np.c_[many.theta, lone.theta], wheel_radius=many.wheel_radius,
+                frame_dt=1.0, ids=np.arange(1, 302), diameter=np.ones(301))
+    res = VelocityProfile(tr, AnalysisParameters(flow_bin_width=0.125)).run().results
+    flow, prof = res.flow_profile, res.profile
+    far = flow["r_lo"] >= 9
+    assert (flow.loc[far & (flow["n"] > 0), "n"] < MIN_FLOW_GRAINS).all() and flow.loc[far, "omega"].isna().all()
+    assert flow.loc[(flow["r_lo"] >= 0.5) & (flow["r_hi"] <= 3.5), "omega"].notna().all()
+    assert prof.loc[prof["r_lo"] == 9, "omega"].notna().all()  # the measurement profile is left as it is

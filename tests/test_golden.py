@@ -90,7 +90,7 @@ def test_analysis_csvs_equal_the_golden(made):
     _, out = made
     want = sorted(p.name for p in (GOLDEN / "analysis").glob("*.csv"))
     assert sorted(p.name for p in out["analysis"].glob("*.csv")) == want
-    assert len(want) == 11
+    assert len(want) == 12
     for f in want:
         assert_same_table(pd.read_csv(out["analysis"] / f), pd.read_csv(GOLDEN / "analysis" / f), f,
                           FIT_RTOL if f in FIT_TABLES else RTOL)

@@ -135,13 +135,13 @@ def events_analysis(run: RunData) -> dict:
         tr = run.tracks()
         T = (tr.n_frames - 1) * tr.frame_dt
         w = 25.0 if T > 25.0 else max(tr.frame_dt, T / 2)
-        det, vt = V.vortex_census(tr, w, profile=run.profile)
+        det, vt = V.vortex_census(tr, w, profile=run.flow)
         out.update(vortex_window_s=w, vortex_detections=det, vortex_tracks=vt,
                    n_windows=len(range(0, tr.n_frames - int(round(w / tr.frame_dt)), max(1, int(round(5.0 / tr.frame_dt))))))
     except Exception as exc:  # noqa: BLE001
         out["vortex_error"] = f"{type(exc).__name__}: {exc}"
     try:
-        out["levy"] = E.levy_tail_table(run.tracks(), windows_s=(5.0,), profile=run.profile, n_boot=50)
+        out["levy"] = E.levy_tail_table(run.tracks(), windows_s=(5.0,), profile=run.flow, n_boot=50)
     except Exception as exc:  # noqa: BLE001
         out["levy_error"] = f"{type(exc).__name__}: {exc}"
     return out

@@ -14,7 +14,7 @@ from inputs.rundir import RUN_YAML, RunDir
 from .. import paper as P
 
 TABLES = ("profile", "profile_fit", "msd", "diffusivity", "diffusivity_gk", "vacf", "angles", "phi_min",
-          "shear_fits", "diffusivity_boot", "diffusivity_gk_boot")
+          "shear_fits", "diffusivity_boot", "diffusivity_gk_boot", "flow_profile")
 
 
 @dataclass
@@ -70,6 +70,12 @@ class RunData:
     shear_fits = property(lambda s: s.tables.get("shear_fits"))
     boot = property(lambda s: s.tables.get("diffusivity_boot"))  # the joint bootstrap tensors (None before they were written)
     gk_boot = property(lambda s: s.tables.get("diffusivity_gk_boot"))  # the same for the Green-Kubo D
+
+    @property
+    def flow(self) -> pd.DataFrame | None:
+        """The profile that removes the mean flow (flow_profile.csv; profile.csv for an analysis made without it)."""
+        f = self.tables.get("flow_profile")
+        return f if f is not None else self.profile
 
     @property
     def V0(self) -> float:
@@ -232,7 +238,7 @@ def _fill_missing_tables(run: RunData):
             tr = run.tracks()
             edges = np.r_[run.profile["r_lo"].to_numpy(), run.profile["r_hi"].to_numpy()[-1]]
             keep = int(np.ceil(185.0 / tr.frame_dt)) + 1
-            vac = pgk.compute_vacf(tr, edges=edges, profile=run.profile, flow_removal=run.flow_removal, keep_lag=keep)
+            vac = pgk.compute_vacf(tr, edges=edges, profile=run.flow, flow_removal=run.flow_removal, keep_lag=keep)
             run.tables["vacf"] = vac.table()
         except Exception as exc:  # noqa: BLE001
             run.tables["vacf"] = None
