@@ -392,7 +392,7 @@ def carry_over(heads: pd.DataFrame, diags: pd.DataFrame, table: Path | None) -> 
 ESTIMATOR_CHANGED = {"chain_angle": "cac6552",  # pooled inside the annulus (the ring-notch bin left out)
                      # over the diffusive bins only (tables.diffusive_band, 5e1be5b), then the flow removed through a
                      # 0.125 d profile (f1f3447: D_rt far -1.7e-5 d^2/s, flow_removal_resolution.md); the other
-                     # diffusion headlines move < 0.5% with it (D_tt/shear per bin -0.4%), their carried rows kept
+                     # diffusion headlines move < 0.5% with it (D_tt/shear per bin -0.3%), their carried rows kept
                      "phi_min_far": "f1f3447", "D_rt_far": "f1f3447"}
 
 
