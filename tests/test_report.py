@@ -106,6 +106,7 @@ def test_numbers_table_has_paper_rows_with_simulated_values(built):
     assert abs(float(by.loc["wheel speed V_0 at f = 1 mHz", "simulated_value"]) - 0.28) < 0.01
     md = (built / "report.md").read_text()
     assert "| exponential fit decay rate | 0.521 |" in md
+    assert "| current (0.125 d bins) |" in md  # the runs table says through which profile the flow was removed
     for q in ("force-chain", "Green–Kubo plateau window", "φ_min next to the wheel", "vortices", "Lévy"):
         assert num["quantity"].str.contains(q, regex=False).any() or num["note"].astype(str).str.contains(q).any(), q
 

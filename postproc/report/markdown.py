@@ -150,6 +150,12 @@ def _figures_markdown(figures: list) -> list:
     return L
 
 
+
+def _removal(run) -> str:
+    """The run's flow removal, with the bin width of the profile "current" removal interpolated (analysis.json)."""
+    w = run.analysis.get("flow_bin_width")
+    return f"{run.flow_removal} ({float(w):g} d bins)" if run.flow_removal == "current" and w else run.flow_removal
+
 def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, timings: dict,
                    cross: list | None = None, fidelity: str = "") -> Path:
     """Write out/report.md: runs, missing figures and notes, the numbers table, the figures and the timings.
@@ -187,7 +193,7 @@ def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, 
     for r in runs:
         wall = sum(float(t.get("wall_s", 0)) for t in r.timing.values())
         L.append(f"| {r.tag or r.name} | {r.name}{' (main)' if r is runs[0] else ''} | `{r.path}` | {r.f_mhz:g} | {r.V0:.3g} | "
-                 f"{1 / r.frame_dt:.3g} | {r.n_frames} | {r.n_grains} | {r.flow_removal} | {wall:.0f} |")
+                 f"{1 / r.frame_dt:.3g} | {r.n_frames} | {r.n_grains} | {_removal(r)} | {wall:.0f} |")
     if len(runs) == 1:
         L += ["", "Only one run was given: the multi-run figures (Fig. 3 frame rates, Fig. 9 wheel rates, "
               "Fig. 16 φ_min for several data sets) show that one run and say so."]
