@@ -128,7 +128,8 @@ def compute_vacf(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | Non
     bin_width, edges : float, numpy.ndarray or None
         Width of the initial-r bins (d), or the explicit bin edges (d) that override it.
     profile : pandas.DataFrame or None
-        velocity_profile table (computed on the same edges if None and the flow is removed).
+        velocity_profile table (computed on the same edges if None and the flow is removed; postproc.analysis
+        passes a finer one for "current" removal, AnalysisParameters.flow_bin_width, since 1 d bins bias D_rt).
     flow_removal : str
         "current" (default) or "initial" remove the mean flow per step at the current radius (a per-lag
         subtraction is not a velocity); "none" keeps it.

@@ -323,7 +323,8 @@ def compute_msd(tracks: Tracks, bin_width: float = 1.0, edges: np.ndarray | None
     flow_removal, bin_by : str
         One of FLOW_REMOVAL; "origin" (bin by r at each time origin) or "first" (at the first valid frame).
     profile : pandas.DataFrame or None
-        velocity_profile table (computed on the same edges if None).
+        velocity_profile table (computed on the same edges if None; postproc.analysis passes a finer one for
+        "current" removal, AnalysisParameters.flow_bin_width, since 1 d bins bias D_rt).
     max_lag, keep_lag : int or None
         Longest lag (default n_frames - 1) and lags kept per bootstrap unit (default 30 s), frames.
     n_groups : int
