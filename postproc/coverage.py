@@ -27,6 +27,7 @@ from . import greenkubo as pgk
 from . import msd as pmsd
 from . import profile as pprof
 from . import synthetic
+from .analysis import AnalysisParameters
 
 TRUE_D = synthetic.tensor_from_axes(0.02, 0.05, 30.0)  # D_min along 30 deg: D_rt != 0, phi_min defined
 
@@ -112,8 +113,9 @@ def trial(seed: int, ou_tau: float | None = None, n_grains: int = 5000, n_frames
                                ou_tau=ou_tau, flow_at="mid")
     edges = pprof.bin_edges(tr.r, 1.0)
     prof = pprof.velocity_profile(tr, edges=edges)
+    flow = pprof.velocity_profile(tr, bin_width=AnalysisParameters.flow_bin_width)  # as couette analyze removes it
     keep = int(np.ceil(fit_window[1] / frame_dt)) + 1
-    res = pmsd.compute_msd(tr, edges=edges, profile=prof, max_lag=keep, keep_lag=keep)
+    res = pmsd.compute_msd(tr, edges=edges, profile=flow, max_lag=keep, keep_lag=keep)
     samples = pdiff.bootstrap_tensors(res, fit_window, n_boot, seed)
     diff = pdiff.diffusivity_table(res, fit_window, prof, samples=samples)
     ok = (edges[:-1] >= r_window[0] - 1e-9) & (edges[1:] <= r_window[1] + 1e-9)
@@ -136,7 +138,7 @@ def trial(seed: int, ou_tau: float | None = None, n_grains: int = 5000, n_frames
                          quantity="phi_min_exact", bin=int(b), est=phi["phi_min_exact_deg"].iloc[b],
                          lo=phi["phi_min_exact_lo"].iloc[b], hi=phi["phi_min_exact_hi"].iloc[b], truth=phi_true))
     L = int(np.ceil(max(w[1] for w in gk_windows) / frame_dt)) + 1
-    vac = pgk.compute_vacf(tr, edges=edges, profile=prof, max_lag=L, keep_lag=L)
+    vac = pgk.compute_vacf(tr, edges=edges, profile=flow, max_lag=L, keep_lag=L)
     for w in gk_windows:
         add("gk", w, pgk.green_kubo_table(vac, w, prof, n_boot, seed), ("rr", "tt", "rt"))
     return pd.DataFrame(rows)
