@@ -150,11 +150,11 @@ def _figures_markdown(figures: list) -> list:
     return L
 
 
-
 def _removal(run) -> str:
     """The run's flow removal, with the bin width of the profile "current" removal interpolated (analysis.json)."""
     w = run.analysis.get("flow_bin_width")
     return f"{run.flow_removal} ({float(w):g} d bins)" if run.flow_removal == "current" and w else run.flow_removal
+
 
 def write_markdown(out: Path, runs: list, figures: list, numbers: pd.DataFrame, timings: dict,
                    cross: list | None = None, fidelity: str = "") -> Path:
